@@ -1,0 +1,6 @@
+# Console only (W&B disabled).
+mode: disabled
+project: leggedrl
+entity: null
+group: null
+tags: []

@@ -1,0 +1,108 @@
+# leggedrl training: `python -m leggedrl.train robot=a1 terrain=flat`
+# Groups: robot/ (MJCF + per-robot settings), terrain/, algo/ (PPO graph), logger/.
+defaults:
+  - _self_
+  - robot: a1
+  - terrain: flat
+  - algo: ppo
+  - logger: wandb
+
+num_envs: 4096
+device: auto            # auto | cuda | cpu (auto: CUDA when present, else CPU with a warning)
+seed: 1
+max_iterations: 1500
+num_steps_per_env: 24   # rollout length per iteration
+save_interval: 50       # iterations between checkpoints (one is always written at the end)
+resume: null            # path to a checkpoint (or a run directory) to continue from
+run_name: ${robot.name}_${terrain.name}
+log_interval: 1
+
+env:
+  _target_: leggedrl.envs.LeggedEnv
+  robot: ${robot}
+  terrain: ${terrain}
+  num_envs: ${num_envs}
+  seed: ${seed}
+  episode_length_s: 20.0
+  decimation: 4                   # 4 x 5 ms physics = 50 Hz policy
+  clip_actions: 100.0
+  clip_observations: 100.0
+  random_initial_episode_length: true
+  physics:
+    dt: 0.005
+    integrator: implicitfast       # euler | implicitfast
+    cone: pyramidal                # pyramidal | elliptic
+    iterations: 4
+    ls_iterations: 8
+  buffers:                         # MJWarp per-world capacity; overflow is detected and counted
+    nconmax: 16
+    njmax: 64
+  commands:
+    resampling_time_s: 10.0
+    heading_command: true
+    zero_threshold: 0.2            # |cmd_xy| <= this is zeroed: the robot also learns to stand
+    ranges:
+      lin_vel_x: [-1.0, 1.0]
+      lin_vel_y: [-1.0, 1.0]
+      ang_vel_yaw: [-1.0, 1.0]
+      heading: [-3.14, 3.14]
+  rewards:
+    only_positive_rewards: true
+    tracking_sigma: 0.25
+    soft_torque_limit: 1.0
+    base_height_target: 1.0
+    max_contact_force: 100.0
+    # legged_gym's defaults (multiplied by dt at build time); robots override some in robot/*.yaml
+    scales:
+      termination: -0.0
+      tracking_lin_vel: 1.0
+      tracking_ang_vel: 0.5
+      lin_vel_z: -2.0
+      ang_vel_xy: -0.05
+      orientation: -0.0
+      torques: -0.00001
+      dof_vel: -0.0
+      dof_acc: -2.5e-7
+      base_height: -0.0
+      feet_air_time: 1.0
+      collision: -1.0
+      action_rate: -0.01
+      stand_still: -0.0
+  obs_scales:
+    lin_vel: 2.0
+    ang_vel: 0.25
+    dof_pos: 1.0
+    dof_vel: 0.05
+    height_measurements: 5.0
+  height_scan: ${terrain.height_scan}
+  domain_rand:
+    randomize_friction: true
+    friction_range: [0.5, 1.25]
+    added_mass_range: ${oc.select:robot.added_mass_range,null}
+    push_robots: true
+    push_interval_s: 10.0          # the paper: every 10 s (legged_gym's code: 15 s)
+    max_push_vel_xy: 1.0
+  init_state:
+    joint_pos_scale_range: [0.5, 1.5]
+    base_vel_range: 0.5
+
+# Observation noise, per observation component: uniform in [-scale, +scale] after scaling
+# (legged_gym noise_scales x obs_scales, noise_level 1). Applied by a TorchRL transform.
+noise:
+  enabled: true
+  scales:
+    base_lin_vel: 0.2
+    base_ang_vel: 0.05
+    projected_gravity: 0.05
+    commands: 0.0
+    joint_pos: 0.01
+    joint_vel: 0.075
+    actions: 0.0
+    height_scan: 0.5
+
+hydra:
+  run:
+    dir: logs/${run_name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: logs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}

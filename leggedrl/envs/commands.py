@@ -1,0 +1,54 @@
+"""Velocity commands: (lin_vel_x, lin_vel_y, yaw rate), optionally derived from a heading target.
+
+legged_gym's rules: resampled at reset and every `resampling_time_s`; commands with a planar norm
+at or below `zero_threshold` are zeroed (the robot must also learn to stand); in heading mode the
+yaw-rate command follows 0.5 * heading error, clipped to the yaw-rate range.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import torch
+
+from leggedrl.envs.math_utils import wrap_to_pi
+
+
+class VelocityCommands:
+    def __init__(self, cfg: Mapping[str, Any], num_envs: int, device: torch.device, generator: torch.Generator):
+        self.ranges = {k: tuple(float(x) for x in v) for k, v in cfg["ranges"].items()}
+        for key in ("lin_vel_x", "lin_vel_y", "ang_vel_yaw", "heading"):
+            if key not in self.ranges:
+                raise ValueError(f"env.commands.ranges needs {key!r}; got {sorted(self.ranges)}")
+            lo, hi = self.ranges[key]
+            if lo > hi:
+                raise ValueError(f"env.commands.ranges.{key}: low {lo} > high {hi}")
+        self.heading_command = bool(cfg["heading_command"])
+        self.zero_threshold = float(cfg["zero_threshold"])
+        self.generator = generator
+        # columns: vx, vy, yaw rate (what the policy sees), heading target
+        self.values = torch.zeros(num_envs, 4, device=device)
+
+    @property
+    def velocity(self) -> torch.Tensor:
+        """(N, 3): the commanded vx, vy [m/s] and yaw rate [rad/s]."""
+        return self.values[:, :3]
+
+    def resample(self, mask: torch.Tensor) -> None:
+        """Draw new commands for the worlds in `mask` (bool (N,)); others keep theirs."""
+        n = self.values.shape[0]
+        fresh = torch.empty_like(self.values)
+        for col, key in enumerate(("lin_vel_x", "lin_vel_y", "ang_vel_yaw", "heading")):
+            lo, hi = self.ranges[key]
+            fresh[:, col] = lo + (hi - lo) * torch.rand(n, device=self.values.device, generator=self.generator)
+        small = torch.linalg.vector_norm(fresh[:, :2], dim=1) <= self.zero_threshold
+        fresh[:, :2] *= (~small).unsqueeze(1)
+        self.values.copy_(torch.where(mask.unsqueeze(1), fresh, self.values))
+
+    def update_heading(self, heading: torch.Tensor) -> None:
+        """In heading mode, steer the yaw-rate command towards the heading target."""
+        if not self.heading_command:
+            return
+        lo, hi = self.ranges["ang_vel_yaw"]
+        error = wrap_to_pi(self.values[:, 3] - heading)
+        self.values[:, 2] = torch.clamp(0.5 * error, lo, hi)

@@ -1,0 +1,365 @@
+"""LeggedEnv: a TorchRL `EnvBase` over `num_envs` MuJoCo Warp worlds of one legged robot.
+
+One `_step` is one policy step (50 Hz): joint targets -> `decimation` physics substeps (one CUDA
+graph) -> state read from zero-copy views -> commands, terminations, rewards, observation.
+Episodes that end return their true final observation in `"next"`; TorchRL's `maybe_reset` then
+calls `_reset` with the `"_reset"` mask and only those worlds are re-initialised.
+
+The env owns no policy and knows nothing of learning.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from leggedrl.envs import observations as obs_lib
+from leggedrl.envs.commands import VelocityCommands
+from leggedrl.envs.ground import make_ground
+from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
+from leggedrl.envs.rewards import RewardFunction
+from leggedrl.envs.scene import build_scene
+from leggedrl.envs.sim import BufferSizes, Simulation
+
+
+class LeggedEnv(EnvBase):
+    batch_locked = True
+
+    def __init__(
+        self,
+        *,
+        robot: Mapping[str, Any],
+        terrain: Mapping[str, Any],
+        num_envs: int,
+        device: str | torch.device,
+        seed: int,
+        episode_length_s: float,
+        decimation: int,
+        physics: Mapping[str, Any],
+        buffers: Mapping[str, int],
+        commands: Mapping[str, Any],
+        rewards: Mapping[str, Any],
+        obs_scales: Mapping[str, float],
+        domain_rand: Mapping[str, Any],
+        init_state: Mapping[str, Any],
+        clip_actions: float = 100.0,
+        clip_observations: float = 100.0,
+        height_scan: Mapping[str, Any] | None = None,
+        random_initial_episode_length: bool = True,
+    ):
+        device = torch.device(device)
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if episode_length_s <= 0:
+            raise ValueError(f"env.episode_length_s must be > 0, got {episode_length_s}")
+        super().__init__(device=device, batch_size=torch.Size([num_envs]))
+        self.num_envs = num_envs
+        self.generator = torch.Generator(device=device)
+        self.generator.manual_seed(int(seed))
+
+        # ---- model + simulation
+        self.ground = make_ground(terrain, num_envs, device, self.generator)
+        mj_model, info = build_scene(robot, physics, self.ground.add_to_spec)
+        self.decimation = int(decimation)
+        self.dt = self.decimation * float(physics["dt"])
+        self.sim = Simulation(mj_model, num_envs, device, self.decimation, BufferSizes(**buffers))
+        self.info = info
+        self.max_episode_length = math.ceil(episode_length_s / self.dt)
+        self.episode_length_s = float(episode_length_s)
+        self.random_initial_episode_length = random_initial_episode_length
+
+        # ---- robot constants
+        f32 = dict(dtype=torch.float32, device=device)
+        self.num_joints = len(info.joint_names)
+        self.default_joint_pos = torch.tensor(info.default_joint_pos, **f32)
+        self.torque_limits = torch.tensor(info.torque_limits, **f32)
+        self.soft_joint_limits = _soft_limits(info.joint_limits, float(robot["soft_dof_pos_limit"]), f32)
+        self.action_scale = float(robot["action_scale"])
+        self.init_height = float(robot["init_height"])
+        self._qpos_idx = self.sim.joint_qpos_index(info.joint_names)
+        self._qvel_idx = self.sim.joint_qvel_index(info.joint_names)
+        self._foot_idx = _xyz_index(info.foot_sensor_adr, device)
+        self._penalized_idx = _xyz_index(info.penalized_sensor_adr, device)
+        self._termination_idx = _xyz_index(info.termination_sensor_adr, device)
+        self.clip_actions = float(clip_actions)
+        self.clip_observations = float(clip_observations)
+        self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32).expand(num_envs, 3)
+
+        # ---- task
+        self.commands = VelocityCommands(commands, num_envs, device, self.generator)
+        self.resample_steps = max(1, round(float(commands["resampling_time_s"]) / self.dt))
+        self.reward_cfg = dict(rewards)
+        scales = dict(rewards["scales"])
+        self.reward_fn = RewardFunction(scales, self.dt, bool(rewards["only_positive_rewards"]), num_envs, device)
+        self.obs_scales = dict(obs_scales)
+        self.command_obs_scale = obs_lib.command_scale(obs_scales).to(device)
+        self.domain_rand = dict(domain_rand)
+        self.init_state = dict(init_state)
+        self.push_interval = max(1, round(float(domain_rand["push_interval_s"]) / self.dt))
+        self._setup_height_scan(height_scan)
+        self.obs_layout = obs_lib.observation_layout(self.num_joints, self.num_height_points)
+        obs_dim = max(s.stop for s in self.obs_layout.values())
+
+        # ---- state buffers (preallocated; the step writes into them)
+        n, j, nf = num_envs, self.num_joints, len(info.foot_sensor_adr)
+        zeros = lambda *shape: torch.zeros(*shape, **f32)  # noqa: E731
+        self.actions, self.last_actions = zeros(n, j), zeros(n, j)
+        self.last_joint_vel = zeros(n, j)
+        self.feet_air_time, self.first_contact = zeros(n, nf), zeros(n, nf)
+        self.last_foot_contact = torch.zeros(n, nf, dtype=torch.bool, device=device)
+        self.episode_length = torch.zeros(n, dtype=torch.long, device=device)
+        self.episode_return = zeros(n)
+        self.terminated = torch.zeros(n, dtype=torch.bool, device=device)
+        self.measured_heights = zeros(n, max(self.num_height_points, 1))
+        self.obs_buf = zeros(n, obs_dim)
+        self._stats = _EpisodeStats(self.reward_fn.all_names, device)
+        self._randomize_physical_parameters()
+        self._make_specs(obs_dim)
+
+    # =========================================================================== TorchRL API
+    def _make_specs(self, obs_dim: int) -> None:
+        n, dev = self.num_envs, self.device
+        self.observation_spec = Composite(
+            observation=Unbounded(shape=(n, obs_dim), device=dev), shape=(n,), device=dev
+        )
+        self.action_spec = Bounded(
+            low=-self.clip_actions, high=self.clip_actions, shape=(n, self.num_joints), device=dev
+        )
+        self.reward_spec = Unbounded(shape=(n, 1), device=dev)
+        flag = lambda: Bounded(0, 1, shape=(n, 1), dtype=torch.bool, device=dev)  # noqa: E731
+        self.done_spec = Composite(done=flag(), terminated=flag(), truncated=flag(), shape=(n,), device=dev)
+
+    def _set_seed(self, seed: int | None) -> None:
+        self.generator.manual_seed(int(seed) if seed is not None else 0)
+
+    def _step(self, tensordict: TensorDict) -> TensorDict:
+        actions = tensordict.get("action").clamp(-self.clip_actions, self.clip_actions)
+        self.last_actions.copy_(self.actions)
+        self.actions.copy_(actions)
+        self.sim.ctrl.copy_(self.default_joint_pos + self.action_scale * actions)
+        self.sim.step()
+
+        self.episode_length += 1
+        self._refresh_state()
+        resample = (self.episode_length % self.resample_steps) == 0
+        self.commands.resample(resample)
+        self.commands.update_heading(yaw_from_quat(self.base_quat))
+        if self.has_height_scan:
+            self._measure_heights()
+
+        unstable = self._detect_unstable()
+        base_contact = torch.any(torch.linalg.vector_norm(self.termination_forces, dim=-1) > 1.0, dim=1)
+        terminated = base_contact | unstable
+        truncated = (self.episode_length >= self.max_episode_length) & ~terminated
+        self.terminated.copy_(terminated)
+
+        self._update_feet_contact()
+        reward = torch.where(unstable, 0.0, self.reward_fn(self))
+        self.feet_air_time *= ~self._filtered_contact
+        self.episode_return += reward
+
+        obs = obs_lib.write_observation(self, self.obs_buf).clone()
+        self.last_joint_vel.copy_(self.joint_vel)
+        self._push_robots()
+        done = terminated | truncated
+        return TensorDict(
+            {
+                "observation": obs,
+                "reward": reward.unsqueeze(-1),
+                "done": done.unsqueeze(-1),
+                "terminated": terminated.unsqueeze(-1),
+                "truncated": truncated.unsqueeze(-1),
+            },
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    def _reset(self, tensordict: TensorDict | None = None, **kwargs) -> TensorDict:
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        full = mask is None
+        mask = torch.ones(self.num_envs, dtype=torch.bool, device=self.device) if full else mask.view(-1)
+        if not full:
+            self._stats.record(mask, self)
+            self.ground.on_reset(mask, self.sim.qpos[:, :2], self.commands.velocity[:, :2], self.episode_length_s)
+        self._reset_physics(mask)
+
+        keep = ~mask
+        self.episode_length *= keep
+        if full and self.random_initial_episode_length:
+            # legged_gym's init_at_random_ep_len: stagger the time-outs of the first episodes
+            self.episode_length.random_(0, self.max_episode_length, generator=self.generator)
+        self.commands.resample(mask)
+        for buf in (self.actions, self.last_actions, self.last_joint_vel, self.feet_air_time):
+            buf *= keep.unsqueeze(1)
+        self.episode_return *= keep
+        self.reward_fn.episode_sums *= keep.unsqueeze(1)
+        self.terminated &= keep
+
+        self._refresh_state()
+        self.commands.update_heading(yaw_from_quat(self.base_quat))
+        if self.has_height_scan:
+            self._measure_heights()
+        obs = obs_lib.write_observation(self, self.obs_buf).clone()
+        flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
+        return TensorDict(
+            {"observation": obs, "done": flags, "terminated": flags.clone(), "truncated": flags.clone()},
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    # =========================================================================== state
+    def _refresh_state(self) -> None:
+        """Everything the rewards and the observation read, computed from qpos/qvel/sensors."""
+        qpos, qvel, sens = self.sim.qpos, self.sim.qvel, self.sim.sensordata
+        self.base_pos = qpos[:, 0:3]
+        self.base_quat = qpos[:, 3:7]
+        # MuJoCo's free joint: linear velocity in the world frame, angular velocity in the body frame.
+        self.base_lin_vel = quat_rotate_inverse(self.base_quat, qvel[:, 0:3])
+        self.base_ang_vel = qvel[:, 3:6]
+        self.projected_gravity = quat_rotate_inverse(self.base_quat, self.gravity_dir)
+        self.joint_pos = qpos[:, self._qpos_idx]
+        self.joint_vel = qvel[:, self._qvel_idx]
+        self.torques = self.sim.actuator_force
+        self.foot_forces = sens[:, self._foot_idx]
+        self.penalized_forces = sens[:, self._penalized_idx]
+        self.termination_forces = sens[:, self._termination_idx]
+        ground_z = self.ground.heights(self.base_pos[:, :2]) if self.ground.has_heights else 0.0
+        self.base_height = self.base_pos[:, 2] - ground_z
+
+    def _update_feet_contact(self) -> None:
+        """legged_gym's air-time bookkeeping; a one-step contact dropout in stance is ignored."""
+        contact = self.foot_forces[..., 2].abs() > 1.0
+        self._filtered_contact = contact | self.last_foot_contact
+        self.last_foot_contact.copy_(contact)
+        self.first_contact.copy_(((self.feet_air_time > 0) & self._filtered_contact).float())
+        self.feet_air_time += self.dt
+
+    def _detect_unstable(self) -> torch.Tensor:
+        """Worlds whose state is no longer trustworthy: non-finite, exploding or buffer overflow."""
+        qpos, qvel = self.sim.qpos, self.sim.qvel
+        finite = torch.isfinite(qpos).all(dim=1) & torch.isfinite(qvel).all(dim=1)
+        exploding = qvel.abs().amax(dim=1) > 1e3
+        overflow = self.sim.take_fatal_overflow()
+        unstable = ~finite | exploding | overflow
+        self._stats.count_unstable(unstable, overflow)
+        return unstable
+
+    # =========================================================================== resets, randomisation
+    def _reset_physics(self, mask: torch.Tensor) -> None:
+        """Masked MJWarp reset, then legged_gym's randomised initial state for those worlds."""
+        self.sim.reset_worlds(mask)
+        n, dev, g = self.num_envs, self.device, self.generator
+        qpos, qvel = self.sim.qpos, self.sim.qvel
+        new_qpos = qpos.clone()
+        origin = self.ground.origins
+        xy_noise = self.ground.spawn_xy_noise
+        new_qpos[:, 0:2] = origin[:, :2] + xy_noise * (2 * torch.rand(n, 2, device=dev, generator=g) - 1)
+        new_qpos[:, 2] = origin[:, 2] + self.init_height
+        new_qpos[:, 3:7] = torch.tensor([1.0, 0.0, 0.0, 0.0], device=dev)
+        lo, hi = self.init_state["joint_pos_scale_range"]
+        scale = lo + (hi - lo) * torch.rand(n, self.num_joints, device=dev, generator=g)
+        new_qpos[:, self._qpos_idx] = self.default_joint_pos * scale  # multiplicative, as legged_gym
+        new_qvel = torch.zeros_like(qvel)
+        v = float(self.init_state["base_vel_range"])
+        new_qvel[:, 0:6] = v * (2 * torch.rand(n, 6, device=dev, generator=g) - 1)
+        qpos.copy_(torch.where(mask.unsqueeze(1), new_qpos, qpos))
+        qvel.copy_(torch.where(mask.unsqueeze(1), new_qvel, qvel))
+        self.sim.ctrl.copy_(torch.where(mask.unsqueeze(1), new_qpos[:, self._qpos_idx], self.sim.ctrl))
+
+    def _randomize_physical_parameters(self) -> None:
+        """Per-world friction (and optional base mass), drawn once, as in legged_gym."""
+        dr, n, dev, g = self.domain_rand, self.num_envs, self.device, self.generator
+        if dr.get("randomize_friction", True):
+            lo, hi = dr["friction_range"]
+            friction = lo + (hi - lo) * torch.rand(n, 1, device=dev, generator=g)
+            geoms = torch.as_tensor(self.info.robot_geom_ids, device=dev)
+            self.sim.geom_friction[:, geoms, 0] = friction
+        added = dr.get("added_mass_range")
+        if added:
+            lo, hi = added
+            self.sim.body_mass[:, self.info.base_body_id] += lo + (hi - lo) * torch.rand(n, device=dev, generator=g)
+
+    def _push_robots(self) -> None:
+        """Every push_interval_s of each robot's episode, overwrite its base xy velocity."""
+        if not self.domain_rand.get("push_robots", False):
+            return
+        push = (self.episode_length % self.push_interval) == 0
+        v = float(self.domain_rand["max_push_vel_xy"])
+        kick = v * (2 * torch.rand(self.num_envs, 2, device=self.device, generator=self.generator) - 1)
+        self.sim.qvel[:, 0:2] = torch.where(push.unsqueeze(1), kick, self.sim.qvel[:, 0:2])
+
+    # =========================================================================== height scan
+    def _setup_height_scan(self, cfg: Mapping[str, Any] | None) -> None:
+        self.has_height_scan = bool(cfg) and bool(cfg.get("enabled", False))
+        self.num_height_points = 0
+        if not self.has_height_scan:
+            return
+        from leggedrl.envs.terrain import height_scan_points
+
+        pts = height_scan_points(tuple(cfg["x_range"]), tuple(cfg["y_range"]), float(cfg["step"]))
+        self.height_points = torch.as_tensor(pts, dtype=torch.float32, device=self.device)
+        self.num_height_points = self.height_points.shape[0]
+
+    def _measure_heights(self) -> None:
+        from leggedrl.envs.terrain import scan_points_world
+
+        world = scan_points_world(self.height_points, self.base_pos, self.base_quat)
+        self.measured_heights = self.ground.heights(world)
+
+    # =========================================================================== logging
+    def pop_episode_stats(self) -> dict[str, float]:
+        """Means over the episodes that ended since the last call (one host sync)."""
+        stats = self._stats.pop(self.episode_length_s)
+        stats.update({k: float(v) for k, v in self.ground.stats().items()})
+        return stats
+
+
+class _EpisodeStats:
+    """Device-side accumulators of finished episodes, read once per iteration."""
+
+    def __init__(self, term_names: list[str], device: torch.device):
+        self.term_names = term_names
+        self.term_sums = torch.zeros(len(term_names), device=device)
+        self.scalars = torch.zeros(5, device=device)  # episodes, return, length, unstable, overflow
+
+    def record(self, mask: torch.Tensor, env: LeggedEnv) -> None:
+        m = mask.float()
+        self.term_sums += (env.reward_fn.episode_sums * m.unsqueeze(1)).sum(0)
+        self.scalars[0] += m.sum()
+        self.scalars[1] += (env.episode_return * m).sum()
+        self.scalars[2] += (env.episode_length.float() * m).sum()
+
+    def count_unstable(self, unstable: torch.Tensor, overflow: torch.Tensor) -> None:
+        self.scalars[3] += unstable.sum()
+        self.scalars[4] += overflow.sum()
+
+    def pop(self, episode_length_s: float) -> dict[str, float]:
+        values = torch.cat([self.term_sums, self.scalars]).tolist()
+        terms, (count, ret, length, unstable, overflow) = values[: len(self.term_names)], values[-5:]
+        out = {"unstable_worlds": unstable, "overflow_worlds": overflow, "finished_episodes": count}
+        if count > 0:
+            # legged_gym's per-second rate: episode sum / episode duration limit
+            out.update({f"rew_{k}": v / count / episode_length_s for k, v in zip(self.term_names, terms)})
+            out["mean_return"] = ret / count
+            out["mean_episode_length"] = length / count
+        self.term_sums.zero_()
+        self.scalars.zero_()
+        return out
+
+
+def _xyz_index(adr: np.ndarray, device) -> torch.Tensor:
+    """(K, 3) sensordata indices of K 3-d force sensors."""
+    return torch.as_tensor(adr, device=device).unsqueeze(1) + torch.arange(3, device=device)
+
+
+def _soft_limits(limits: np.ndarray, soft: float, f32: dict) -> torch.Tensor:
+    """legged_gym: midpoint +- soft * half-range."""
+    lim = torch.tensor(limits, **f32)
+    mid, half = lim.mean(dim=1), (lim[:, 1] - lim[:, 0]) / 2
+    return torch.stack([mid - soft * half, mid + soft * half], dim=1)

@@ -1,0 +1,175 @@
+"""Build the MuJoCo model of one world: the robot's MJCF + ground + contact sensors + gains.
+
+A robot is one MJCF file (leggedrl/envs/robots/) plus one YAML (conf/robot/); this module joins
+them: PD gains and torque limits from the YAML overwrite the MJCF servos, and one net-force contact
+sensor per geom named in the YAML's foot / penalized / termination lists gives the contact forces
+the rewards and terminations need.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import mujoco
+import numpy as np
+
+ROBOTS_DIR = Path(__file__).parent / "robots"
+
+# Robot geoms collide with the ground only (contype 2 / conaffinity 1 in every robot MJCF).
+GROUND_CONTYPE, GROUND_CONAFFINITY = 1, 2
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    """Indices the env needs to read the model's torch views."""
+
+    joint_names: list[str]
+    default_joint_pos: np.ndarray  # (J,)
+    kp: np.ndarray  # (J,)
+    kd: np.ndarray  # (J,)
+    torque_limits: np.ndarray  # (J,)
+    joint_limits: np.ndarray  # (J, 2)
+    foot_sensor_adr: np.ndarray  # (F,) sensordata address of each foot's 3-d net force
+    penalized_sensor_adr: np.ndarray  # (P,)
+    termination_sensor_adr: np.ndarray  # (T,)
+    robot_geom_ids: np.ndarray  # geoms whose friction is randomised
+    base_body_id: int
+
+
+def available_robots() -> list[str]:
+    return sorted(p.stem for p in ROBOTS_DIR.glob("*.xml"))
+
+
+def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) -> tuple[mujoco.MjModel, SceneInfo]:
+    """Compile robot + ground into one MjModel and return it with the indices the env needs.
+
+    `ground(spec)` adds the terrain geoms (plane or heightfield) to the spec's worldbody.
+    """
+    path = ROBOTS_DIR / robot["mjcf"]
+    if not path.exists():
+        raise ValueError(f"robot MJCF {robot['mjcf']!r} not found; available: {available_robots()}")
+    spec = mujoco.MjSpec.from_file(str(path))
+    _set_physics_options(spec, physics)
+    for geom in spec.geoms:
+        # The robot's friction wins over the ground's, so the per-world randomised value is the
+        # contact's coefficient (MuJoCo would otherwise take the max of the two geoms).
+        geom.priority = 1
+    ground(spec)
+    sensor_names = {}
+    for group in ("foot_geoms", "penalized_geoms", "termination_geoms"):
+        sensor_names[group] = [_add_net_force_sensor(spec, g) for g in robot[group]]
+
+    model = spec.compile()
+    joints = list(robot["default_joint_angles"].keys())
+    _check_names(model, mujoco.mjtObj.mjOBJ_JOINT, joints, model.njnt, "joint")
+    jnt_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints])
+    act_jnt = model.actuator_trnid[:, 0]
+    if model.nu != len(joints) or not np.array_equal(act_jnt, jnt_ids):
+        raise ValueError(
+            f"robot {robot['name']!r}: the MJCF must have one actuator per joint in the YAML's "
+            f"default_joint_angles order {joints}"
+        )
+    kp = _match_gains(joints, robot["stiffness"], "stiffness")
+    kd = _match_gains(joints, robot["damping"], "damping")
+    # MuJoCo position servo: force = kp * (ctrl - q) - kd * qdot, limited by the joint's
+    # actuatorfrcrange: legged_gym's PD with torque clipping, evaluated every substep.
+    model.actuator_gainprm[:, 0] = kp
+    model.actuator_biasprm[:, :3] = np.stack([np.zeros_like(kp), -kp, -kd], axis=1)
+    torque_limits = model.jnt_actfrcrange[jnt_ids, 1].copy()
+    if np.any(torque_limits <= 0):
+        raise ValueError(f"robot {robot['name']!r}: every joint needs actuatorfrcrange (torque limit)")
+
+    robot_geoms = [
+        i for i in range(model.ngeom) if model.geom_bodyid[i] != 0  # everything not on the world body
+    ]
+    base_body = robot.get("base_body", "base")
+    _check_names(model, mujoco.mjtObj.mjOBJ_BODY, [base_body], model.nbody, "body")
+    info = SceneInfo(
+        joint_names=joints,
+        default_joint_pos=np.array([robot["default_joint_angles"][j] for j in joints], dtype=np.float64),
+        kp=kp,
+        kd=kd,
+        torque_limits=torque_limits,
+        joint_limits=model.jnt_range[jnt_ids].copy(),
+        foot_sensor_adr=_sensor_adr(model, sensor_names["foot_geoms"]),
+        penalized_sensor_adr=_sensor_adr(model, sensor_names["penalized_geoms"]),
+        termination_sensor_adr=_sensor_adr(model, sensor_names["termination_geoms"]),
+        robot_geom_ids=np.array(robot_geoms, dtype=np.int64),
+        base_body_id=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_body),
+    )
+    return model, info
+
+
+def plane_ground(spec: mujoco.MjSpec) -> None:
+    """An infinite plane at z = 0 with unit friction (legged_gym's 'plane' terrain)."""
+    spec.worldbody.add_geom(
+        name="ground",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0, 0, 1],
+        friction=[1.0, 0.005, 0.0001],
+        contype=GROUND_CONTYPE,
+        conaffinity=GROUND_CONAFFINITY,
+    )
+
+
+def _set_physics_options(spec: mujoco.MjSpec, physics: Mapping[str, Any]) -> None:
+    opt = spec.option
+    opt.timestep = float(physics["dt"])
+    if opt.timestep <= 0:
+        raise ValueError(f"env.physics.dt must be > 0, got {opt.timestep}")
+    integrators = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
+    cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+    opt.integrator = _choose(integrators, physics["integrator"], "env.physics.integrator")
+    opt.cone = _choose(cones, physics["cone"], "env.physics.cone")
+    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    opt.iterations = int(physics["iterations"])
+    opt.ls_iterations = int(physics["ls_iterations"])
+    # Energy / contact sensors of other kinds are not needed; warmstart kept on (default).
+
+
+def _choose(options: dict, value: str, field: str):
+    if value not in options:
+        raise ValueError(f"{field}={value!r} is not one of {sorted(options)}")
+    return options[value]
+
+
+def _add_net_force_sensor(spec: mujoco.MjSpec, geom: str) -> str:
+    """A contact sensor that reports the net contact force on `geom` (world frame, 3 values)."""
+    name = f"contact_{geom}"
+    sensor = spec.add_sensor(
+        name=name,
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_GEOM,
+        objname=geom,
+    )
+    sensor.intprm[0] = 2  # data = "force"
+    sensor.intprm[1] = 3  # reduce = "netforce": all matching contacts summed in the world frame
+    sensor.intprm[2] = 1  # one synthetic contact
+    return name
+
+
+def _sensor_adr(model: mujoco.MjModel, names: list[str]) -> np.ndarray:
+    return np.array(
+        [model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, n)] for n in names],
+        dtype=np.int64,
+    )
+
+
+def _check_names(model, objtype, names, count, kind) -> None:
+    valid = [mujoco.mj_id2name(model, objtype, i) for i in range(count)]
+    for n in names:
+        if n not in valid:
+            raise ValueError(f"unknown {kind} {n!r}; the model has: {[v for v in valid if v]}")
+
+
+def _match_gains(joints: list[str], gains: Mapping[str, float], field: str) -> np.ndarray:
+    """legged_gym's rule: a joint takes the gain of the first key that is a substring of its name."""
+    out = []
+    for j in joints:
+        match = [float(v) for k, v in gains.items() if k in j]
+        if not match:
+            raise ValueError(f"robot.{field}: no key matches joint {j!r}; keys are {list(gains)}")
+        out.append(match[0])
+    return np.array(out, dtype=np.float64)

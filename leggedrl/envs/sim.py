@@ -1,0 +1,181 @@
+"""MuJoCo Warp simulation: one model, `num_envs` worlds, zero-copy torch views.
+
+This is the only module that talks to MuJoCo Warp. Everything above it sees torch tensors that
+alias the MJWarp arrays (`wp.to_torch` shares memory), so reading `qpos` or writing `ctrl`
+costs no copy and no host round trip.
+
+On CUDA the `decimation` physics substeps of one policy step are captured once into a CUDA graph
+and replayed; the masked reset + forward kinematics are captured too. On the CPU (tests) the same
+calls run eagerly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import torch
+import warp as wp
+
+import mujoco_warp as mjw
+
+# Overflow bits that mean "this world's result is wrong" (iteration limits only mean "not fully
+# converged" and are expected with few solver iterations).
+_FATAL_OVERFLOW = int(
+    mjw.OverflowType.NEFC
+    | mjw.OverflowType.NJMAX_NNZ
+    | mjw.OverflowType.BROADPHASE
+    | mjw.OverflowType.NARROWPHASE
+    | mjw.OverflowType.CCD
+    | mjw.OverflowType.HFIELD
+    | mjw.OverflowType.EPA_HORIZON
+)
+
+
+@dataclass(frozen=True)
+class BufferSizes:
+    """Per-world contact and constraint capacity (MJWarp allocates these once)."""
+
+    nconmax: int  # contacts per world, on average over a pool shared by all worlds
+    njmax: int  # constraint rows per world, a hard cap
+
+
+def wp_device(device: torch.device) -> str:
+    """The Warp device name for a torch device."""
+    if device.type == "cuda":
+        return f"cuda:{device.index if device.index is not None else torch.cuda.current_device()}"
+    return "cpu"
+
+
+class Simulation:
+    """Batched MJWarp `Model` + `Data` with torch views and graph-captured stepping."""
+
+    def __init__(
+        self,
+        mj_model: mujoco.MjModel,
+        num_envs: int,
+        device: torch.device,
+        decimation: int,
+        buffers: BufferSizes,
+        batched_fields: tuple[str, ...] = ("geom_friction", "body_mass"),
+    ):
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if decimation < 1:
+            raise ValueError(f"decimation must be >= 1, got {decimation}")
+        self.mj_model = mj_model
+        self.num_envs = num_envs
+        self.decimation = decimation
+        self.device = device
+        self.wp_device = wp_device(device)
+        with wp.ScopedDevice(self.wp_device):
+            self.model = mjw.put_model(mj_model, batch_sizes={f: num_envs for f in batched_fields})
+            # Overflows are counted and handled by the env; MJWarp's per-kernel printing would flood.
+            self.model.opt.warn_overflow = 0
+            self.data = mjw.make_data(
+                mj_model, nworld=num_envs, nconmax=buffers.nconmax, njmax=buffers.njmax
+            )
+        self._bind_views()
+        self._reset_mask_wp = wp.from_torch(self.reset_mask)
+        self._step_graph = None
+        self._reset_graph = None
+        self._forward_graph = None
+
+    # ----------------------------------------------------------------------------- views
+    def _bind_views(self) -> None:
+        """Torch tensors that alias MJWarp memory (no copies; writes go straight to the sim)."""
+        d, m = self.data, self.model
+        t = wp.to_torch
+        self.qpos = t(d.qpos)  # (N, nq)
+        self.qvel = t(d.qvel)  # (N, nv); free joint: linear vel in world frame, angular in body frame
+        self.ctrl = t(d.ctrl)  # (N, nu) position targets of the servos
+        self.actuator_force = t(d.actuator_force)  # (N, nu) of the last substep
+        self.xpos = t(d.xpos)  # (N, nbody, 3)
+        self.sensordata = t(d.sensordata)  # (N, nsensordata)
+        self.overflow = t(d.overflow)  # (N,) bitmask, accumulated by MJWarp
+        self.geom_friction = t(m.geom_friction)  # (N, ngeom, 3) batched per world
+        self.body_mass = t(m.body_mass)  # (N, nbody) batched per world
+        self.qfrc_applied = t(d.qfrc_applied)
+        self.reset_mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+
+    # ----------------------------------------------------------------------------- stepping
+    def _substeps(self) -> None:
+        for _ in range(self.decimation):
+            mjw.step(self.model, self.data)
+
+    def _masked_reset(self) -> None:
+        mjw.reset_data(self.model, self.data, reset=self._reset_mask_wp)
+
+    def _run(self, fn, graph_attr: str) -> None:
+        """Run `fn` eagerly on CPU; on CUDA capture it on first use and replay the graph."""
+        with wp.ScopedDevice(self.wp_device), wp.ScopedStream(self._stream()):
+            if self.device.type != "cuda":
+                fn()
+                return
+            graph = getattr(self, graph_attr)
+            if graph is None:
+                fn()  # compiles every kernel outside the capture (compiling inside breaks it)
+                with wp.ScopedCapture() as capture:
+                    fn()
+                graph = capture.graph
+                setattr(self, graph_attr, graph)
+            wp.capture_launch(graph)
+
+    def _stream(self):
+        if self.device.type == "cuda":
+            return wp.stream_from_torch(torch.cuda.current_stream(self.device))
+        return None
+
+    def step(self) -> None:
+        """Advance every world by `decimation` physics substeps (one policy step)."""
+        self._run(self._substeps, "_step_graph")
+
+    def reset_worlds(self, mask: torch.Tensor) -> None:
+        """Restore `qpos0`, zero velocities etc. for the masked worlds only (others untouched).
+
+        The caller then writes its randomised initial state and calls `forward`.
+        """
+        self.reset_mask.copy_(mask)
+        self._run(self._masked_reset, "_reset_graph")
+
+    def forward(self) -> None:
+        """Recompute kinematics, contacts and sensors from the current qpos/qvel (all worlds)."""
+        self._run(lambda: mjw.forward(self.model, self.data), "_forward_graph")
+
+    def take_fatal_overflow(self) -> torch.Tensor:
+        """Worlds whose buffers overflowed since the last call (bool (N,)); clears the flags."""
+        bad = (self.overflow & _FATAL_OVERFLOW) != 0
+        self.overflow.zero_()
+        return bad
+
+    # ----------------------------------------------------------------------------- names
+    def joint_qpos_index(self, joint_names: list[str]) -> torch.Tensor:
+        return self._index(joint_names, mujoco.mjtObj.mjOBJ_JOINT, self.mj_model.jnt_qposadr)
+
+    def joint_qvel_index(self, joint_names: list[str]) -> torch.Tensor:
+        return self._index(joint_names, mujoco.mjtObj.mjOBJ_JOINT, self.mj_model.jnt_dofadr)
+
+    def _index(self, names, objtype, table) -> torch.Tensor:
+        ids = [self.object_id(objtype, n) for n in names]
+        return torch.tensor([int(table[i]) for i in ids], dtype=torch.long, device=self.device)
+
+    def object_id(self, objtype, name: str) -> int:
+        i = mujoco.mj_name2id(self.mj_model, objtype, name)
+        if i < 0:
+            kind = mujoco.mjtObj(objtype).name.removeprefix("mjOBJ_").lower()
+            valid = [
+                mujoco.mj_id2name(self.mj_model, objtype, k)
+                for k in range(_count(self.mj_model, objtype))
+            ]
+            raise ValueError(f"unknown {kind} {name!r}; the model has: {valid}")
+        return i
+
+
+def _count(m: mujoco.MjModel, objtype) -> int:
+    return {
+        mujoco.mjtObj.mjOBJ_JOINT: m.njnt,
+        mujoco.mjtObj.mjOBJ_BODY: m.nbody,
+        mujoco.mjtObj.mjOBJ_GEOM: m.ngeom,
+        mujoco.mjtObj.mjOBJ_ACTUATOR: m.nu,
+        mujoco.mjtObj.mjOBJ_SENSOR: m.nsensor,
+    }[objtype]
