@@ -17,7 +17,9 @@ import mujoco
 import torch
 import warp as wp
 
-import mujoco_warp as mjw
+wp.config.quiet = True  # no banner / per-module load messages (set before mujoco_warp initialises warp)
+
+import mujoco_warp as mjw  # noqa: E402
 
 # Overflow bits that mean "this world's result is wrong" (iteration limits only mean "not fully
 # converged" and are expected with few solver iterations).

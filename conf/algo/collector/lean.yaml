@@ -1,0 +1,3 @@
+# leggedrl's preallocated rollout loop (leggedrl/collect.py).
+_target_: leggedrl.collect.LeanCollector
+_partial_: true

@@ -1,0 +1,57 @@
+# rsl_rl v1.0.2 PPO as used by legged_gym (legged_gym_facts.md section 7). Every part of the
+# training graph is a `_target_`: swap one from the command line, e.g.
+#   algo.optimizer._target_=torch.optim.AdamW   algo/collector=torchrl   algo.value_estimator.timeout_bootstrap=rsl_rl
+defaults:
+  - collector: lean
+  - _self_
+
+actor:
+  _target_: leggedrl.models.make_actor
+  _partial_: true               # obs_dim / action_dim come from the env
+  hidden_dims: [512, 256, 128]
+  activation: elu
+  init_std: 1.0
+  std_parameterization: raw     # raw (rsl_rl: the parameter is the std) | log
+
+critic:
+  _target_: leggedrl.models.make_critic
+  _partial_: true
+  hidden_dims: [512, 256, 128]
+  activation: elu
+
+value_estimator:
+  _target_: leggedrl.objectives.TimeoutAwareGAE
+  _partial_: true               # critic comes from above
+  gamma: 0.99
+  lmbda: 0.95
+  timeout_bootstrap: exact      # exact (V(s_final)) | rsl_rl (V(s_t) approximation) | none
+  average_gae: true             # advantages normalised over the whole batch, as rsl_rl
+
+loss:
+  _target_: leggedrl.objectives.RslClipPPOLoss
+  _partial_: true
+  clip_epsilon: 0.2
+  clip_value: 0.2               # clipped value loss, same clip as the surrogate
+  loss_critic_type: l2
+  critic_coeff: 1.0
+  entropy_coeff: 0.01
+  normalize_advantage: false    # already normalised over the batch by the value estimator
+
+optimizer:
+  _target_: torch.optim.Adam
+  _partial_: true
+  lr: 1.0e-3
+
+lr_scheduler:                   # null for a fixed learning rate
+  _target_: torchrl.objectives.KLAdaptiveLR
+  _partial_: true
+  target_kl: 0.01
+  factor: 1.5
+  min_lr: 1.0e-5
+  max_lr: 1.0e-2
+
+update:
+  num_epochs: 5
+  num_minibatches: 4
+  max_grad_norm: 1.0
+  reshuffle_each_epoch: false   # rsl_rl reuses one permutation for all epochs

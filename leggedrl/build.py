@@ -1,0 +1,92 @@
+"""Turn the composed Hydra config into the parts of the training graph.
+
+Each part is a `_target_` in conf/: this module only fills in what a part needs from the others
+(the env's observation size for the models, the critic for the value estimator, ...).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.envs.transforms import Compose, Transform
+
+from leggedrl.envs import LeggedEnv
+from leggedrl.envs.observations import per_element
+from leggedrl.objectives import PPOUpdate
+from leggedrl.transforms import UniformObservationNoise
+
+ROBOT_GROUP, TERRAIN_GROUP = "robot", "terrain"
+
+
+def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True) -> TransformedEnv:
+    """The leggedrl env wrapped in its TorchRL transforms (observation noise, ...)."""
+    overrides = {"device": device}
+    if num_envs is not None:
+        overrides["num_envs"] = num_envs
+    base: LeggedEnv = instantiate(cfg.env, _convert_="all", **overrides)
+    transforms: list[Transform] = []
+    if noise and cfg.noise.enabled:
+        scales = {k: v for k, v in cfg.noise.scales.items() if k in base.obs_layout}
+        transforms.append(UniformObservationNoise(per_element(base.obs_layout, scales), generator=base.generator))
+    return TransformedEnv(base, Compose(*transforms)).to(device)
+
+
+@dataclass
+class TrainingGraph:
+    actor: torch.nn.Module
+    critic: torch.nn.Module
+    value_estimator: torch.nn.Module
+    loss: torch.nn.Module
+    optimizer: torch.optim.Optimizer
+    lr_scheduler: Any
+    update: PPOUpdate
+
+
+def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device) -> TrainingGraph:
+    algo = cfg.algo
+    obs_dim = env.observation_spec["observation"].shape[-1]
+    action_dim = env.action_spec.shape[-1]
+    actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim).to(device)
+    critic = _complete(algo.critic, obs_dim=obs_dim).to(device)
+    value_estimator = _complete(algo.value_estimator, critic=critic)
+    loss = _complete(algo.loss, actor_network=actor, critic_network=critic).to(device)
+    optimizer = _complete(algo.optimizer, params=list(loss.parameters()))
+    lr_scheduler = _complete(algo.lr_scheduler, optimizer=optimizer) if algo.lr_scheduler else None
+    generator = torch.Generator(device=device)
+    generator.manual_seed(int(cfg.seed))
+    update = PPOUpdate(loss, optimizer, lr_scheduler, generator=generator, **OmegaConf.to_container(algo["update"]))
+    return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
+
+
+def make_collector(cfg: DictConfig, env: EnvBase, policy: torch.nn.Module, device: torch.device):
+    frames = int(cfg.num_steps_per_env) * env.batch_size.numel()
+    kwargs = {"frames_per_batch": frames}
+    if cfg.algo.collector._target_.endswith(".Collector"):  # torchrl's: keep everything on the env device
+        kwargs.update(device=device, storing_device=device)
+    return _complete(cfg.algo.collector, create_env_fn=env, policy=policy, **kwargs)
+
+
+def _complete(node: DictConfig, **parts):
+    """Instantiate a `_partial_` config node and call it with the parts only the run knows."""
+    return instantiate(node, _convert_="all")(**parts)
+
+
+def validate(cfg: DictConfig) -> None:
+    """Fail early, naming the field, on numbers that cannot work."""
+    checks = {
+        "num_envs": (cfg.num_envs, lambda v: v >= 1, ">= 1"),
+        "max_iterations": (cfg.max_iterations, lambda v: v >= 1, ">= 1"),
+        "num_steps_per_env": (cfg.num_steps_per_env, lambda v: v >= 1, ">= 1"),
+        "save_interval": (cfg.save_interval, lambda v: v >= 1, ">= 1"),
+        "env.physics.dt": (cfg.env.physics.dt, lambda v: v > 0, "> 0"),
+        "env.decimation": (cfg.env.decimation, lambda v: v >= 1, ">= 1"),
+        "env.episode_length_s": (cfg.env.episode_length_s, lambda v: v > 0, "> 0"),
+    }
+    for field, (value, ok, rule) in checks.items():
+        if not isinstance(value, (int, float)) or not ok(value):
+            raise ValueError(f"{field}={value!r} is invalid: it must be {rule}")

@@ -1,0 +1,68 @@
+"""Actor and critic: rsl_rl's ActorCritic as TorchRL modules.
+
+Actor: MLP (512-256-128, ELU) -> mean; a state-independent std parameter (initialised at 1.0);
+Normal(mean, std) per joint, no squashing. Critic: the same MLP shape -> V(s).
+Unlike rsl_rl, the std is clamped at a small positive floor, so it can never turn negative or NaN
+(rsl_rl issues #33, #124).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import torch
+from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
+from torch import nn
+from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor, ValueOperator
+
+ACTIVATIONS = {"elu": nn.ELU, "relu": nn.ReLU, "tanh": nn.Tanh, "selu": nn.SELU, "silu": nn.SiLU}
+
+
+def _activation(name: str) -> type[nn.Module]:
+    if name not in ACTIVATIONS:
+        raise ValueError(f"activation {name!r} is not one of {sorted(ACTIVATIONS)}")
+    return ACTIVATIONS[name]
+
+
+def make_actor(
+    obs_dim: int,
+    action_dim: int,
+    hidden_dims: Sequence[int] = (512, 256, 128),
+    activation: str = "elu",
+    init_std: float = 1.0,
+    std_parameterization: str = "raw",
+    obs_key: str = "observation",
+) -> ProbabilisticActor:
+    """Gaussian policy writing `loc`, `scale`, `action` and `action_log_prob`.
+
+    std_parameterization: "raw" (rsl_rl: the parameter is the std) or "log" (parameter = log std).
+    """
+    if init_std <= 0:
+        raise ValueError(f"init_std must be > 0, got {init_std}")
+    mappings = {"raw": ("none", float(init_std)), "log": ("exp", float(torch.log(torch.tensor(init_std))))}
+    if std_parameterization not in mappings:
+        raise ValueError(f"std_parameterization {std_parameterization!r} is not one of {sorted(mappings)}")
+    scale_mapping, init_value = mappings[std_parameterization]
+    net = nn.Sequential(
+        MLP(in_features=obs_dim, out_features=action_dim, num_cells=list(hidden_dims),
+            activation_class=_activation(activation)),
+        AddStateIndependentNormalScale(action_dim, scale_mapping=scale_mapping, init_value=init_value),
+    )
+    module = TensorDictModule(net, in_keys=[obs_key], out_keys=["loc", "scale"])
+    return ProbabilisticActor(
+        module,
+        in_keys=["loc", "scale"],
+        distribution_class=IndependentNormal,
+        return_log_prob=True,
+    )
+
+
+def make_critic(
+    obs_dim: int,
+    hidden_dims: Sequence[int] = (512, 256, 128),
+    activation: str = "elu",
+    obs_key: str = "observation",
+) -> ValueOperator:
+    """V(s) written to `state_value`."""
+    net = MLP(in_features=obs_dim, out_features=1, num_cells=list(hidden_dims), activation_class=_activation(activation))
+    return ValueOperator(net, in_keys=[obs_key])

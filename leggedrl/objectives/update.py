@@ -1,0 +1,62 @@
+"""One PPO update over a collected batch: epochs x minibatches, adaptive LR, grad clipping.
+
+The order is rsl_rl's: per minibatch, loss -> LR from this minibatch's KL -> backward -> clip ->
+step. rsl_rl draws one permutation per update and reuses it for every epoch
+(`reshuffle_each_epoch=False`).
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+
+LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
+
+
+class PPOUpdate:
+    def __init__(self, loss_module: nn.Module, optimizer: torch.optim.Optimizer, lr_scheduler=None,
+                 num_epochs: int = 5, num_minibatches: int = 4, max_grad_norm: float = 1.0,
+                 reshuffle_each_epoch: bool = False, generator: torch.Generator | None = None):
+        if num_epochs < 1 or num_minibatches < 1:
+            raise ValueError(f"num_epochs and num_minibatches must be >= 1, got {num_epochs}, {num_minibatches}")
+        self.loss_module = loss_module
+        self.optimizer = optimizer
+        self.lr_scheduler = lr_scheduler
+        self.num_epochs = num_epochs
+        self.num_minibatches = num_minibatches
+        self.max_grad_norm = max_grad_norm
+        self.reshuffle_each_epoch = reshuffle_each_epoch
+        self.generator = generator
+        self.params = [p for g in optimizer.param_groups for p in g["params"]]
+
+    def __call__(self, batch: TensorDictBase) -> dict[str, float]:
+        """`batch` is flat ([num_samples]); returns the mean of each loss term over all updates."""
+        n = batch.shape[0]
+        size = n // self.num_minibatches
+        if size < 1:
+            raise ValueError(f"{n} samples cannot fill {self.num_minibatches} minibatches")
+        totals = torch.zeros(len(LOSS_KEYS) + 2, device=batch.device)  # + kl, clip_fraction
+        perm = self._permutation(n, batch.device)
+        for _ in range(self.num_epochs):
+            if self.reshuffle_each_epoch:
+                perm = self._permutation(n, batch.device)
+            for k in range(self.num_minibatches):
+                mb = batch[perm[k * size:(k + 1) * size]]
+                out = self.loss_module(mb)
+                kl = out.get("kl_approx").mean()
+                if self.lr_scheduler is not None:
+                    self.lr_scheduler.step(kl)  # one host sync per minibatch, as rsl_rl
+                loss = sum(out.get(key) for key in LOSS_KEYS)
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
+                self.optimizer.step()
+                totals += torch.stack([*(out.get(key).detach() for key in LOSS_KEYS), kl.detach(),
+                                       out.get("clip_fraction").detach().mean()])
+        means = (totals / (self.num_epochs * self.num_minibatches)).tolist()
+        names = [*LOSS_KEYS, "kl", "clip_fraction"]
+        return dict(zip(names, means))
+
+    def _permutation(self, n: int, device) -> torch.Tensor:
+        return torch.randperm(n, device=device, generator=self.generator)

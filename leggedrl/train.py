@@ -1,0 +1,151 @@
+"""Train a legged-robot locomotion policy with PPO: `python -m leggedrl.train robot=a1 terrain=flat`.
+
+The story of a run, in order:
+  1. compose the config (Hydra) and pick the device;
+  2. build the env (MuJoCo Warp worlds + TorchRL transforms);
+  3. build the training graph (actor, critic, value estimator, PPO loss, optimizer, LR schedule);
+  4. optionally resume from a checkpoint;
+  5. loop: collect a rollout -> advantages -> PPO update -> log -> checkpoint.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import hydra
+import torch
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from leggedrl import checkpoint as ckpt
+from leggedrl.build import make_collector, make_env, make_training_graph, validate
+from leggedrl.run_logger import RunLogger
+from leggedrl.utils import resolve_device, seed_everything
+
+
+def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
+    """Run `cfg.max_iterations` PPO iterations; returns the last iteration's metrics."""
+    validate(cfg)
+    device = resolve_device(cfg.device)
+    seed_everything(int(cfg.seed))
+
+    env = make_env(cfg, device)
+    graph = make_training_graph(cfg, env, device)
+    start_iteration = 0
+    if cfg.resume:
+        start_iteration = restore(ckpt.load(cfg.resume, map_location=device), graph, env)
+    collector = make_collector(cfg, env, graph.actor, device)
+    logger = RunLogger(cfg.logger, run_dir, OmegaConf.to_container(cfg, resolve=True),
+                       int(cfg.max_iterations), start_iteration)
+
+    frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs)
+    metrics: dict[str, float] = {}
+    batches = iter(collector)
+    try:
+        for iteration in range(start_iteration, int(cfg.max_iterations)):
+            t0 = _now(device)
+            batch = next(batches)
+            t1 = _now(device)
+            graph.value_estimator(batch)
+            losses = graph.update(batch.reshape(-1))
+            collector.update_policy_weights_()
+            t2 = _now(device)
+
+            metrics = iteration_metrics(env, graph, losses, t1 - t0, t2 - t1, frames_per_iteration, iteration)
+            if iteration % int(cfg.log_interval) == 0 or iteration == int(cfg.max_iterations) - 1:
+                logger.log(iteration, metrics)
+            last = iteration == int(cfg.max_iterations) - 1
+            if (iteration + 1) % int(cfg.save_interval) == 0 or last:
+                save(run_dir / f"model_{iteration + 1}.pt", graph, env, cfg, iteration + 1)
+    finally:
+        logger.close()
+        collector.shutdown()
+    return metrics
+
+
+def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration) -> dict[str, float]:
+    stats = env.base_env.pop_episode_stats()
+    metrics = {
+        "perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
+        "perf/collection_fps": frames / max(collect_s, 1e-9),
+        "perf/collection_time": collect_s,
+        "perf/learning_time": learn_s,
+        "perf/iteration_time": collect_s + learn_s,
+        "perf/total_timesteps": frames * (iteration + 1),
+        "loss/surrogate": losses["loss_objective"],
+        "loss/value_function": losses["loss_critic"],
+        "loss/entropy": losses["loss_entropy"],
+        "policy/kl": losses["kl"],
+        "policy/clip_fraction": losses["clip_fraction"],
+        "policy/learning_rate": graph.optimizer.param_groups[0]["lr"],
+        "policy/mean_std": float(_action_std(graph.actor).mean()),
+        "sim/unstable_worlds": stats.pop("unstable_worlds"),
+        "sim/overflow_worlds": stats.pop("overflow_worlds"),
+        "train/finished_episodes": stats.pop("finished_episodes"),
+    }
+    if "mean_return" in stats:
+        metrics["train/mean_reward"] = stats.pop("mean_return")
+        metrics["train/mean_episode_length"] = stats.pop("mean_episode_length")
+    metrics.update({f"episode/{k}": v for k, v in stats.items()})
+    return metrics
+
+
+def _action_std(actor) -> torch.Tensor:
+    for name, p in actor.named_parameters():
+        if name.endswith("state_independent_scale"):
+            return p.detach()
+    raise AttributeError("actor has no state-independent scale parameter")
+
+
+def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
+    ckpt.save_atomic(
+        {
+            "iteration": iteration,
+            "actor": graph.actor.state_dict(),
+            "critic": graph.critic.state_dict(),
+            "optimizer": graph.optimizer.state_dict(),
+            "lr_scheduler": graph.lr_scheduler.state_dict() if graph.lr_scheduler else None,
+            "update_generator": graph.update.generator.get_state(),
+            "env_generator": env.base_env.generator.get_state(),
+            "rng": ckpt.rng_state(),
+            "config": OmegaConf.to_container(cfg, resolve=True),
+        },
+        path,
+    )
+
+
+def restore(state: dict, graph, env) -> int:
+    """Load a checkpoint into the training graph; returns the iteration to continue from.
+
+    The learning rate lives in the optimizer's state, so it resumes where it was (rsl_rl v1.0.2
+    snapped it back to the initial value, rsl_rl #221).
+    """
+    graph.actor.load_state_dict(state["actor"])
+    graph.critic.load_state_dict(state["critic"])
+    graph.optimizer.load_state_dict(state["optimizer"])
+    if graph.lr_scheduler is not None and state.get("lr_scheduler"):
+        graph.lr_scheduler.load_state_dict(state["lr_scheduler"])
+    graph.update.generator.set_state(state["update_generator"])
+    env.base_env.generator.set_state(state["env_generator"])
+    ckpt.set_rng_state(state["rng"])
+    return int(state["iteration"])
+
+
+def _now(device: torch.device) -> float:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+    return time.perf_counter()
+
+
+@hydra.main(config_path="../conf", config_name="train", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    metrics = train(cfg, run_dir)
+    # The return value lets Hydra sweepers (e.g. Optuna) optimise the final reward.
+    return metrics.get("train/mean_reward", -math.inf)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,5 @@
+"""Reusable TorchRL transforms (they know TorchRL, not MuJoCo, and work on any TorchRL env)."""
+
+from leggedrl.transforms.noise import UniformObservationNoise
+
+__all__ = ["UniformObservationNoise"]
