@@ -1,0 +1,21 @@
+# @package terrain
+# Single-type preset: pyramid hills (tan 0 ... 0.36) with +-0.05 m uniform noise on a 0.2 m grid.
+# Rows are levels (difficulty = row / num_rows); see rough.yaml for the meaning of every key.
+kind: heightfield
+tile_length: 8.0
+num_rows: 10
+num_cols: 20
+horizontal_scale: 0.1
+vertical_scale: 0.005
+border_size: 25.0
+curriculum: true
+max_init_level: 5
+level_range: [0, 9]
+types:
+  rough_slope: {fn: rough_slope, proportion: 1.0, sign: 1, slope_per_difficulty: 0.4, noise_amplitude_m: 0.05}
+name: rough_slopes
+height_scan:
+  enabled: true              # 17 x 11 = 187 points over 1.6 m x 1.0 m (legged_gym measured_points)
+  x_range: [-0.8, 0.8]       # [m] base frame, yaw-aligned
+  y_range: [-0.5, 0.5]
+  step: 0.1
