@@ -17,7 +17,7 @@ import mujoco
 import torch
 import warp as wp
 
-wp.config.quiet = True  # no banner / per-module load messages (set before mujoco_warp initialises warp)
+wp.config.log_level = wp.LOG_WARNING  # no banner / per-module load messages
 
 import mujoco_warp as mjw  # noqa: E402
 

@@ -1,0 +1,132 @@
+"""Throughput of each layer of the stack, against raw MuJoCo Warp of the same model.
+
+    python benchmarks/throughput.py --num-envs 1024 4096 8192 [robot=a1 terrain=flat ...]
+
+For each num_envs it prints (policy steps/s = env transitions per second, decimation substeps each):
+  raw       MJWarp alone: `decimation` graph-captured substeps, nothing else (the ceiling)
+  env       LeggedEnv.step_and_maybe_reset with zero actions (obs, rewards, resets, transforms)
+  collect   the collector with the policy (what training collects)
+  update    one PPO update of num_envs x 24 samples (5 epochs x 4 minibatches), in ms
+  train     end-to-end training iterations (collect + GAE + update), steps/s
+Each rate also as a ratio to raw. Benchmarks print figures; they never assert.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_dir
+from tensordict import TensorDict
+
+from leggedrl.build import make_collector, make_env, make_training_graph
+from leggedrl.utils import resolve_device, seed_everything
+
+CONF = str(Path(__file__).resolve().parents[1] / "conf")
+
+
+def sync(device):
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def timed(fn, reps: int, device) -> float:
+    """Seconds per call (after one warm-up call)."""
+    fn()
+    sync(device)
+    t = time.perf_counter()
+    for _ in range(reps):
+        fn()
+    sync(device)
+    return (time.perf_counter() - t) / reps
+
+
+def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, float]:
+    env = make_env(cfg, device, num_envs=num_envs)
+    base = env.base_env
+    n = num_envs
+    row: dict[str, float] = {"num_envs": n}
+
+    # raw physics: the env's own Simulation, substeps only
+    base.reset()
+    raw_s = timed(base.sim.step, steps, device)
+    row["raw"] = n / raw_s
+    row["raw_physics_steps_per_s"] = n * base.decimation / raw_s
+
+    # env step with zero actions
+    td = env.reset()
+    zero = torch.zeros(n, base.num_joints, device=device)
+
+    def env_step():
+        nonlocal td
+        td["action"] = zero
+        _, td = env.step_and_maybe_reset(td)
+
+    row["env"] = n / timed(env_step, steps, device)
+
+    graph = make_training_graph(cfg, env, device)
+    collector = make_collector(cfg, env, graph.actor, device)
+    batches = iter(collector)
+    T = int(cfg.num_steps_per_env)
+    collect_s = timed(lambda: next(batches), max(2, steps // T), device)
+    row["collect"] = n * T / collect_s
+
+    batch = next(batches)
+    graph.value_estimator(batch)
+    flat = batch.reshape(-1).clone()
+    update_s = timed(lambda: graph.update(flat), 3, device)
+    row["update_ms"] = update_s * 1e3
+
+    def iteration():
+        b = next(batches)
+        graph.value_estimator(b)
+        graph.update(b.reshape(-1))
+
+    row["train"] = n * T / timed(iteration, iterations, device)
+    if device.type == "cuda":
+        row["gpu_mem_gib"] = torch.cuda.max_memory_allocated(device) / 2**30
+    collector.shutdown()
+    for k in ("env", "collect", "train"):
+        row[f"{k}/raw"] = row[k] / row["raw"]
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--num-envs", type=int, nargs="+", default=[1024, 4096, 8192])
+    parser.add_argument("--steps", type=int, default=200, help="timed env steps per measurement")
+    parser.add_argument("--iterations", type=int, default=3, help="timed training iterations")
+    parser.add_argument("--json", type=str, default=None, help="also write the rows to this file")
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. robot=a1 terrain=flat")
+    args = parser.parse_args()
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("train", overrides=args.overrides)
+    device = resolve_device(cfg.device)
+    seed_everything(int(cfg.seed))
+    card = torch.cuda.get_device_name(device) if device.type == "cuda" else "cpu"
+    print(f"# device: {card}; robot={cfg.robot.name} terrain={cfg.terrain.name} "
+          f"decimation={cfg.env.decimation} dt={cfg.env.physics.dt} collector={cfg.algo.collector._target_}")
+    rows = []
+    for n in args.num_envs:
+        rows.append(bench(cfg, n, device, args.steps, args.iterations))
+        r = rows[-1]
+        print(f"num_envs={n}: raw {r['raw']:,.0f}  env {r['env']:,.0f} ({r['env/raw']:.2f})  "
+              f"collect {r['collect']:,.0f} ({r['collect/raw']:.2f})  update {r['update_ms']:.1f} ms  "
+              f"train {r['train']:,.0f} ({r['train/raw']:.2f})", flush=True)
+        torch.cuda.empty_cache() if device.type == "cuda" else None
+    header = "| num_envs | raw MJWarp steps/s | env step steps/s (÷raw) | collect steps/s (÷raw) | PPO update ms | train steps/s (÷raw) |"
+    print("\n" + header + "\n|" + "---|" * 6)
+    for r in rows:
+        print(f"| {r['num_envs']} | {r['raw']:,.0f} | {r['env']:,.0f} ({r['env/raw']:.2f}) | "
+              f"{r['collect']:,.0f} ({r['collect/raw']:.2f}) | {r['update_ms']:.1f} | {r['train']:,.0f} ({r['train/raw']:.2f}) |")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"device": card, "rows": rows}, indent=1))
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("WANDB_MODE", "disabled")
+    main()
