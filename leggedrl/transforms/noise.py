@@ -3,8 +3,10 @@
     obs <- obs + scale * U(-1, 1)
 
 `scale` is a float or a vector broadcastable to the observation's last dimension (legged_gym builds
-one noise scale per observation element). The noise is applied to step *and* reset outputs, only in
-training mode: `env.eval()` turns it off for evaluation and deployment checks.
+one noise scale per observation element). The noise is applied to step *and* reset outputs while
+`enabled` is true. It deliberately ignores nn.Module train/eval mode: `TransformedEnv` puts every
+transform in eval mode when it is attached, so a noise keyed on `self.training` would be silently
+off in training. Turn it off explicitly (`set_enabled(False)`) for evaluation.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ class UniformObservationNoise(Transform):
         scale: float | Sequence[float] | torch.Tensor,
         in_keys: Sequence = ("observation",),
         generator: torch.Generator | None = None,
+        enabled: bool = True,
     ):
         super().__init__(in_keys=list(in_keys), out_keys=list(in_keys))
         scale = torch.as_tensor(scale, dtype=torch.float32)
@@ -30,9 +33,14 @@ class UniformObservationNoise(Transform):
         # a buffer so that env.to(device) moves it with the transform
         self.register_buffer("scale", scale)
         self.generator = generator
+        self.enabled = enabled
+
+    def set_enabled(self, enabled: bool) -> "UniformObservationNoise":
+        self.enabled = bool(enabled)
+        return self
 
     def _apply_transform(self, obs: torch.Tensor) -> torch.Tensor:
-        if not self.training:
+        if not self.enabled:
             return obs
         if self.scale.numel() > 1 and self.scale.shape[-1] != obs.shape[-1]:
             raise ValueError(

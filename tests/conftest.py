@@ -1,0 +1,40 @@
+"""Shared fixtures: a small CPU env (Warp's CPU backend) built once per session."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+os.environ.setdefault("WANDB_MODE", "disabled")
+CONF = str(Path(__file__).resolve().parents[1] / "conf")
+
+
+def compose_cfg(*overrides: str):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return compose("train", overrides=list(overrides))
+
+
+@pytest.fixture(scope="session")
+def cfg():
+    return compose_cfg("device=cpu", "num_envs=4")
+
+
+@pytest.fixture(scope="session")
+def env(cfg):
+    """A bare LeggedEnv (no transforms) with 4 worlds; tests reset it as they need."""
+    from leggedrl.build import make_env
+
+    return make_env(cfg, torch.device("cpu"), noise=False).base_env
+
+
+def pytest_collection_modifyitems(config, items):
+    if torch.cuda.is_available():
+        return
+    skip = pytest.mark.skip(reason="needs a CUDA device")
+    for item in items:
+        if "gpu" in item.keywords:
+            item.add_marker(skip)

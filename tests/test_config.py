@@ -1,0 +1,63 @@
+"""Config composition, validation errors, device selection."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from hydra.errors import MissingConfigException
+from omegaconf import OmegaConf
+
+from conftest import compose_cfg
+from leggedrl.build import validate
+from leggedrl.utils import resolve_device
+
+
+def test_default_config_composes_with_the_paper_settings():
+    cfg = compose_cfg()
+    assert cfg.robot.name == "a1" and cfg.terrain.name == "flat"
+    assert cfg.num_envs == 4096 and cfg.num_steps_per_env == 24
+    algo = cfg.algo
+    assert algo.loss.clip_epsilon == 0.2 and algo.loss.entropy_coeff == 0.01
+    assert algo.value_estimator.gamma == 0.99 and algo.value_estimator.lmbda == 0.95
+    assert algo["update"].num_epochs == 5 and algo["update"].num_minibatches == 4
+    assert algo.lr_scheduler.target_kl == 0.01 and algo.optimizer.lr == 1e-3
+    # robot overrides merge into the task's reward scales
+    assert cfg.env.rewards.scales.torques == -0.0002 and cfg.env.rewards.scales.tracking_lin_vel == 1.0
+    validate(cfg)
+
+
+def test_rough_terrain_adds_the_height_scan():
+    cfg = compose_cfg("terrain=rough")
+    assert cfg.env.height_scan.enabled and cfg.terrain.kind == "heightfield"
+
+
+@pytest.mark.parametrize("group", ["robot", "terrain", "algo/collector"])
+def test_unknown_group_option_lists_the_available_ones(group):
+    with pytest.raises(MissingConfigException) as err:
+        compose_cfg(f"{group}=does_not_exist")
+    assert "Available options" in str(err.value)
+
+
+@pytest.mark.parametrize("override, field", [("num_envs=0", "num_envs"), ("env.physics.dt=-0.005", "env.physics.dt"),
+                                             ("max_iterations=0", "max_iterations")])
+def test_invalid_numbers_name_the_field(override, field):
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        validate(compose_cfg(override))
+
+
+def test_swapping_a_graph_part_from_the_command_line():
+    cfg = compose_cfg("algo/collector=torchrl", "algo.optimizer._target_=torch.optim.AdamW",
+                      "algo.value_estimator.timeout_bootstrap=rsl_rl")
+    assert cfg.algo.collector._target_ == "torchrl.collectors.Collector"
+    assert cfg.algo.optimizer._target_ == "torch.optim.AdamW"
+
+
+def test_device_selection():
+    assert resolve_device("cpu") == torch.device("cpu")
+    with pytest.raises(ValueError, match="auto"):
+        resolve_device("tpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(RuntimeError, match="CUDA is not available"):
+            resolve_device("cuda")
+        with pytest.warns(UserWarning, match="CPU"):
+            assert resolve_device("auto") == torch.device("cpu")

@@ -1,0 +1,153 @@
+"""GAE time-out handling against a hand reference, the analytic KL, the adaptive LR rule, the update."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+from torch.distributions import Normal, kl_divergence
+from torchrl.objectives import KLAdaptiveLR
+
+from leggedrl.models import make_actor, make_critic
+from leggedrl.objectives import PPOUpdate, RslClipPPOLoss, TimeoutAwareGAE, gaussian_kl
+
+GAMMA, LAM = 0.99, 0.95
+
+
+def rollout():
+    """3 envs x 6 steps: env 0 terminates at t=2, env 1 times out at t=2, env 2 does neither."""
+    g = torch.Generator().manual_seed(0)
+    n, t, d = 3, 6, 4
+    obs = torch.randn(n, t, d, generator=g)
+    next_obs = torch.cat([obs[:, 1:], torch.randn(n, 1, d, generator=g)], dim=1)
+    next_obs[:, 2] = torch.randn(n, d, generator=g)  # the true final observations differ from the reset ones
+    term = torch.zeros(n, t, 1, dtype=torch.bool)
+    trunc = torch.zeros(n, t, 1, dtype=torch.bool)
+    term[0, 2], trunc[1, 2] = True, True
+    return TensorDict({
+        "observation": obs,
+        "next": {"observation": next_obs, "reward": torch.randn(n, t, 1, generator=g),
+                 "terminated": term, "truncated": trunc, "done": term | trunc},
+    }, batch_size=[n, t])
+
+
+def reference(td, value, mode):
+    v, v_next = value(td["observation"]), value(td["next", "observation"])
+    r = td["next", "reward"].clone()
+    term, trunc, done = (td["next", k].float() for k in ("terminated", "truncated", "done"))
+    if mode == "rsl_rl":
+        r = r + GAMMA * v * trunc
+        term = done
+    elif mode == "none":
+        term = done
+    adv = torch.zeros_like(r)
+    last = torch.zeros_like(r[:, 0])
+    for t in reversed(range(r.shape[1])):
+        delta = r[:, t] + GAMMA * (1 - term[:, t]) * v_next[:, t] - v[:, t]
+        last = delta + GAMMA * LAM * (1 - done[:, t]) * last
+        adv[:, t] = last
+    return adv
+
+
+@pytest.mark.parametrize("mode", ["exact", "rsl_rl", "none"])
+def test_gae_time_out_modes_match_hand_reference(mode):
+    lin = torch.nn.Linear(4, 1)
+    critic = TensorDictModule(lin, in_keys=["observation"], out_keys=["state_value"])
+    td = rollout()
+    TimeoutAwareGAE(critic, GAMMA, LAM, timeout_bootstrap=mode, average_gae=False)(td)
+    with torch.no_grad():
+        expected = reference(rollout(), lin, mode)
+    torch.testing.assert_close(td["advantage"], expected, atol=1e-5, rtol=1e-5)
+
+
+def test_exact_mode_bootstraps_time_out_with_final_value():
+    lin = torch.nn.Linear(4, 1)
+    critic = TensorDictModule(lin, in_keys=["observation"], out_keys=["state_value"])
+    td = rollout()
+    TimeoutAwareGAE(critic, GAMMA, LAM, "exact", average_gae=False)(td)
+    with torch.no_grad():
+        v_final = lin(td["next", "observation"][1, 2])
+        v_t = lin(td["observation"][1, 2])
+    expected = td["next", "reward"][1, 2] + GAMMA * v_final - v_t
+    torch.testing.assert_close(td["advantage"][1, 2], expected, atol=1e-5, rtol=1e-5)
+    # a termination never bootstraps
+    expected0 = td["next", "reward"][0, 2] - lin(td["observation"][0, 2]).detach()
+    torch.testing.assert_close(td["advantage"][0, 2], expected0, atol=1e-5, rtol=1e-5)
+
+
+def test_unknown_timeout_mode_is_rejected():
+    with pytest.raises(ValueError, match="exact"):
+        TimeoutAwareGAE(make_critic(4), timeout_bootstrap="bootstrap")
+
+
+def test_analytic_kl_matches_torch():
+    g = torch.Generator().manual_seed(1)
+    mu0, mu1 = torch.randn(16, 12, generator=g), torch.randn(16, 12, generator=g)
+    s0, s1 = torch.rand(16, 12, generator=g) + 0.2, torch.rand(16, 12, generator=g) + 0.2
+    ref = kl_divergence(Normal(mu0, s0), Normal(mu1, s1)).sum(-1)
+    torch.testing.assert_close(gaussian_kl(mu0, s0, mu1, s1), ref, rtol=1e-5, atol=1e-6)
+
+
+def test_kl_adaptive_lr_rule():
+    opt = torch.optim.Adam([torch.nn.Parameter(torch.zeros(1))], lr=1e-3)
+    sched = KLAdaptiveLR(opt, target_kl=0.01, factor=1.5, min_lr=1e-5, max_lr=1e-2)
+    trace = []
+    for kl in (0.05, 0.05, 0.001, 0.012, 0.0, 0.004):
+        sched.step(kl)
+        trace.append(opt.param_groups[0]["lr"])
+    expected = [1e-3 / 1.5, 1e-3 / 1.5**2, 1e-3 / 1.5, 1e-3 / 1.5, 1e-3 / 1.5, 1e-3]
+    assert trace == pytest.approx(expected)
+    for _ in range(40):
+        sched.step(1.0)
+    assert opt.param_groups[0]["lr"] == pytest.approx(1e-5)
+    for _ in range(40):
+        sched.step(1e-6)
+    assert opt.param_groups[0]["lr"] == pytest.approx(1e-2)
+
+
+def _ppo_batch(actor, n=64):
+    g = torch.Generator().manual_seed(2)
+    td = TensorDict({"observation": torch.randn(n, 8, generator=g)}, [n])
+    with torch.no_grad():
+        actor(td)
+    td["advantage"] = torch.randn(n, 1, generator=g)
+    td["value_target"] = torch.randn(n, 1, generator=g)
+    td["state_value"] = torch.randn(n, 1, generator=g)
+    return td
+
+
+def test_loss_reports_analytic_kl_of_the_behaviour_policy():
+    actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
+    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
+                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    td = _ppo_batch(actor)
+    old_loc, old_scale = td["loc"].clone(), td["scale"].clone()
+    with torch.no_grad():
+        actor.module[0].module[0][0].bias.add_(0.3)  # move the policy
+    out = loss(td.clone())
+    new = actor(td.clone())
+    expected = gaussian_kl(old_loc, old_scale, new["loc"], new["scale"]).mean()
+    torch.testing.assert_close(out["kl_approx"].mean(), expected, rtol=1e-4, atol=1e-6)
+    assert out["kl_approx"].mean() > 0
+
+
+def test_ppo_update_changes_parameters_and_adapts_lr():
+    actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
+    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
+                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    opt = torch.optim.Adam(loss.parameters(), lr=1e-3)
+    upd = PPOUpdate(loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=2, num_minibatches=4,
+                    generator=torch.Generator().manual_seed(0))
+    before = [p.clone() for p in loss.parameters()]
+    metrics = upd(_ppo_batch(actor))
+    assert set(metrics) == {"loss_objective", "loss_critic", "loss_entropy", "kl", "clip_fraction"}
+    assert any(not torch.equal(b, p) for b, p in zip(before, loss.parameters()))
+    assert opt.param_groups[0]["lr"] != 1e-3  # the tiny first updates raise it (KL < target / 2)
+
+
+def test_actor_std_is_raw_parameter_initialised_at_one():
+    actor = make_actor(8, 3, (16,), init_std=1.0)
+    td = actor(TensorDict({"observation": torch.randn(5, 8)}, [5]))
+    torch.testing.assert_close(td["scale"], torch.ones(5, 3))
+    assert td["action"].shape == (5, 3) and "action_log_prob" in td.keys()
