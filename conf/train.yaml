@@ -35,8 +35,8 @@ env:
     iterations: 4
     ls_iterations: 8
   buffers:                         # MJWarp per-world capacity; overflow is detected and counted
-    nconmax: 16
-    njmax: 64
+    nconmax: ${oc.select:terrain.nconmax,16}   # contacts per world (pooled over worlds)
+    njmax: ${oc.select:terrain.njmax,64}       # constraint rows per world (hard cap)
   commands:
     resampling_time_s: 10.0
     heading_command: true

@@ -1,0 +1,58 @@
+"""LeggedEnv on a small procedural heightfield: 235-d observation, height scan, curriculum at reset."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from tensordict import TensorDict
+
+from conftest import compose_cfg
+from leggedrl.envs.terrain import scan_points_world
+
+SMALL = ("device=cpu", "num_envs=4", "terrain=rough", "terrain.num_rows=3", "terrain.num_cols=5",
+         "terrain.border_size=2.0", "terrain.level_range=[0,2]", "terrain.max_init_level=1")
+
+
+@pytest.fixture(scope="module")
+def rough_env():
+    from leggedrl.build import make_env
+
+    return make_env(compose_cfg(*SMALL), torch.device("cpu"), noise=False).base_env
+
+
+def test_observation_has_the_187_point_height_scan(rough_env):
+    env = rough_env
+    td = env.reset()
+    assert td["observation"].shape == (4, 235)
+    assert env.obs_layout["height_scan"] == slice(48, 235)
+    world = scan_points_world(env.height_points, env.base_pos, env.base_quat)
+    direct = env.ground.sampler.sample(world)
+    expected = (env.base_pos[:, 2:3] - 0.5 - direct).clamp(-1, 1) * 5.0
+    torch.testing.assert_close(td["observation"][:, 48:], expected)
+
+
+def test_robots_spawn_on_their_tiles_above_the_surface(rough_env):
+    env = rough_env
+    env.reset()
+    origins = env.ground.tile_origins[env.ground.levels, env.ground.cols]
+    assert torch.all((env.base_pos[:, :2] - origins[:, :2]).abs() <= 1.0 + 1e-5)
+    height = env.base_pos[:, 2] - env.ground.heights(env.base_pos[:, :2])
+    assert torch.all(height > 0.3), height
+    assert set(env.ground.levels.tolist()) <= {0, 1}
+
+
+def test_curriculum_promotes_robots_that_walked_far_and_demotes_idle_ones(rough_env):
+    env = rough_env
+    env.reset()
+    levels = env.ground.levels.clone()
+    origins = env.ground.origins.clone()
+    env.commands.values[:, :2] = torch.tensor([1.0, 0.0])  # asked for 20 m: walking < 10 m is "too little"
+    env.sim.qpos[0, :2] = origins[0, :2] + torch.tensor([5.0, 0.0])  # walked 5 m > 4 m: promote
+    env.sim.qpos[1, :2] = origins[1, :2]  # stayed: demote (clipped at 0)
+    mask = torch.tensor([[True], [True], [False], [False]])
+    env.reset(TensorDict({"_reset": mask}, batch_size=[4]))
+    new = env.ground.levels
+    assert new[0] == min(levels[0] + 1, 2) or (levels[0] == 2 and 0 <= new[0] <= 2)
+    assert new[1] == max(levels[1] - 1, 0)
+    assert torch.equal(new[2:], levels[2:])
+    assert "terrain_level" in env.pop_episode_stats()
