@@ -37,7 +37,7 @@ class RunLogger:
                 mode=mode, config=config, reinit="finish_previous",
             )
         self.bar = tqdm(total=total_iterations, initial=start_iteration, desc="training", unit="it",
-                        dynamic_ncols=True, disable=not enabled, file=sys.stderr)
+                        dynamic_ncols=True, disable=None if enabled else True, file=sys.stderr)  # None: off when not a TTY
         self.start_time = time.perf_counter()
         self.start_iteration = start_iteration
 

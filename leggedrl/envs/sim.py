@@ -34,6 +34,9 @@ _FATAL_OVERFLOW = int(
 )
 
 
+_WARMED_UP = object()  # marks a graph slot whose kernels are compiled but not yet captured
+
+
 @dataclass(frozen=True)
 class BufferSizes:
     """Per-world contact and constraint capacity (MJWarp allocates these once)."""
@@ -77,6 +80,13 @@ class Simulation:
             self.data = mjw.make_data(
                 mj_model, nworld=num_envs, nconmax=buffers.nconmax, njmax=buffers.njmax
             )
+        self._wp_stream = None
+        if device.type == "cuda":
+            # One stream for Warp and torch: kernels of both stay ordered without syncs, and graph
+            # capture needs a stream other than the legacy default stream torch starts on.
+            torch.cuda.synchronize(device)
+            self._wp_stream = wp.get_stream(self.wp_device)
+            torch.cuda.set_stream(wp.stream_to_torch(self._wp_stream))
         self._bind_views()
         self._reset_mask_wp = wp.from_torch(self.reset_mask)
         self._step_graph = None
@@ -109,24 +119,24 @@ class Simulation:
         mjw.reset_data(self.model, self.data, reset=self._reset_mask_wp)
 
     def _run(self, fn, graph_attr: str) -> None:
-        """Run `fn` eagerly on CPU; on CUDA capture it on first use and replay the graph."""
-        with wp.ScopedDevice(self.wp_device), wp.ScopedStream(self._stream()):
+        """Run `fn` eagerly on CPU. On CUDA: the first call runs eagerly (compiling every kernel,
+        which must not happen during a capture), the second captures a graph, later calls replay it.
+        """
+        with wp.ScopedDevice(self.wp_device):
             if self.device.type != "cuda":
                 fn()
                 return
             graph = getattr(self, graph_attr)
             if graph is None:
-                fn()  # compiles every kernel outside the capture (compiling inside breaks it)
-                with wp.ScopedCapture() as capture:
+                setattr(self, graph_attr, _WARMED_UP)
+                fn()
+                return
+            if graph is _WARMED_UP:
+                with wp.ScopedCapture(stream=self._wp_stream) as capture:
                     fn()
                 graph = capture.graph
                 setattr(self, graph_attr, graph)
-            wp.capture_launch(graph)
-
-    def _stream(self):
-        if self.device.type == "cuda":
-            return wp.stream_from_torch(torch.cuda.current_stream(self.device))
-        return None
+            wp.capture_launch(graph, stream=self._wp_stream)
 
     def step(self) -> None:
         """Advance every world by `decimation` physics substeps (one policy step)."""
