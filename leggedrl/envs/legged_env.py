@@ -87,6 +87,8 @@ class LeggedEnv(EnvBase):
         self._foot_idx = _xyz_index(info.foot_sensor_adr, device)
         self._penalized_idx = _xyz_index(info.penalized_sensor_adr, device)
         self._termination_idx = _xyz_index(info.termination_sensor_adr, device)
+        self.joint_targets = torch.zeros(num_envs, self.num_joints, **f32)
+        self.actuator_net = self._make_actuator_net(robot)
         self.clip_actions = float(clip_actions)
         self.clip_observations = float(clip_observations)
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32).expand(num_envs, 3)
@@ -142,7 +144,9 @@ class LeggedEnv(EnvBase):
         actions = tensordict.get("action").clamp(-self.clip_actions, self.clip_actions)
         self.last_actions.copy_(self.actions)
         self.actions.copy_(actions)
-        self.sim.ctrl.copy_(self.default_joint_pos + self.action_scale * actions)
+        self.joint_targets.copy_(self.default_joint_pos + self.action_scale * actions)
+        if self.actuator_net is None:
+            self.sim.ctrl.copy_(self.joint_targets)  # PD servos track the targets
         self.sim.step()
 
         self.episode_length += 1
@@ -270,7 +274,31 @@ class LeggedEnv(EnvBase):
         new_qvel[:, 0:6] = v * (2 * torch.rand(n, 6, device=dev, generator=g) - 1)
         qpos.copy_(torch.where(mask.unsqueeze(1), new_qpos, qpos))
         qvel.copy_(torch.where(mask.unsqueeze(1), new_qvel, qvel))
-        self.sim.ctrl.copy_(torch.where(mask.unsqueeze(1), new_qpos[:, self._qpos_idx], self.sim.ctrl))
+        targets = torch.where(mask.unsqueeze(1), new_qpos[:, self._qpos_idx], self.joint_targets)
+        self.joint_targets.copy_(targets)
+        if self.actuator_net is None:
+            self.sim.ctrl.copy_(targets)
+        else:
+            self.actuator_net.reset(mask)
+
+    def _make_actuator_net(self, robot: Mapping[str, Any]):
+        """legged_gym's actuator network: torque = net(target - q, qdot) at every physics substep."""
+        if robot.get("actuator", "pd") != "lstm":
+            return None
+        from leggedrl.envs.actuators import load_lstm_actuator
+        from leggedrl.envs.scene import ROBOTS_DIR
+
+        net = load_lstm_actuator(self.num_envs, self.num_joints, ROBOTS_DIR / robot["actuator_net"], self.device)
+        net.requires_grad_(False)
+        qpos, qvel, ctrl = self.sim.qpos, self.sim.qvel, self.sim.ctrl
+        qpos_idx, qvel_idx, targets = self._qpos_idx, self._qvel_idx, self.joint_targets
+
+        def drive() -> None:
+            with torch.no_grad():
+                ctrl.copy_(net.torque(targets - qpos[:, qpos_idx], qvel[:, qvel_idx]))
+
+        self.sim.before_substep = drive
+        return net
 
     def _randomize_physical_parameters(self) -> None:
         """Per-world friction (and optional base mass), drawn once, as in legged_gym."""

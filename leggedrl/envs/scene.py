@@ -42,11 +42,19 @@ def available_robots() -> list[str]:
     return sorted(p.stem for p in ROBOTS_DIR.glob("*.xml"))
 
 
+ACTUATORS = ("pd", "lstm")
+
+
 def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) -> tuple[mujoco.MjModel, SceneInfo]:
     """Compile robot + ground into one MjModel and return it with the indices the env needs.
 
     `ground(spec)` adds the terrain geoms (plane or heightfield) to the spec's worldbody.
+    With `robot.actuator: pd` the servos are PD position actuators; with `lstm` they become plain
+    torque motors (ctrl = torque) driven by the actuator network every substep.
     """
+    actuator = robot.get("actuator", "pd")
+    if actuator not in ACTUATORS:
+        raise ValueError(f"robot.actuator={actuator!r} is not one of {ACTUATORS}")
     path = ROBOTS_DIR / robot["mjcf"]
     if not path.exists():
         raise ValueError(f"robot MJCF {robot['mjcf']!r} not found; available: {available_robots()}")
@@ -75,8 +83,12 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     kd = _match_gains(joints, robot["damping"], "damping")
     # MuJoCo position servo: force = kp * (ctrl - q) - kd * qdot, limited by the joint's
     # actuatorfrcrange: legged_gym's PD with torque clipping, evaluated every substep.
-    model.actuator_gainprm[:, 0] = kp
-    model.actuator_biasprm[:, :3] = np.stack([np.zeros_like(kp), -kp, -kd], axis=1)
+    if actuator == "pd":
+        model.actuator_gainprm[:, 0] = kp
+        model.actuator_biasprm[:, :3] = np.stack([np.zeros_like(kp), -kp, -kd], axis=1)
+    else:  # torque motors; the joint's actuatorfrcrange still bounds the net's output
+        model.actuator_gainprm[:, 0] = 1.0
+        model.actuator_biasprm[:, :3] = 0.0
     torque_limits = model.jnt_actfrcrange[jnt_ids, 1].copy()
     if np.any(torque_limits <= 0):
         raise ValueError(f"robot {robot['name']!r}: every joint needs actuatorfrcrange (torque limit)")

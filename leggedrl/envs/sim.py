@@ -92,6 +92,9 @@ class Simulation:
         self._step_graph = None
         self._reset_graph = None
         self._forward_graph = None
+        # Optional torch work before every substep (an actuator network writing `ctrl`); with it,
+        # the substeps are captured by torch's graph API so its kernels and Warp's share one graph.
+        self.before_substep = None
 
     # ----------------------------------------------------------------------------- views
     def _bind_views(self) -> None:
@@ -113,6 +116,8 @@ class Simulation:
     # ----------------------------------------------------------------------------- stepping
     def _substeps(self) -> None:
         for _ in range(self.decimation):
+            if self.before_substep is not None:
+                self.before_substep()
             mjw.step(self.model, self.data)
 
     def _masked_reset(self) -> None:
@@ -132,11 +137,24 @@ class Simulation:
                 fn()
                 return
             if graph is _WARMED_UP:
-                with wp.ScopedCapture(stream=self._wp_stream) as capture:
-                    fn()
-                graph = capture.graph
+                graph = self._capture(fn, with_torch=self.before_substep is not None and graph_attr == "_step_graph")
                 setattr(self, graph_attr, graph)
-            wp.capture_launch(graph, stream=self._wp_stream)
+            if isinstance(graph, torch.cuda.CUDAGraph):
+                graph.replay()
+            else:
+                wp.capture_launch(graph, stream=self._wp_stream)
+
+    def _capture(self, fn, with_torch: bool):
+        """A CUDA graph of `fn`: Warp's capture, or torch's when `fn` also launches torch kernels."""
+        if not with_torch:
+            with wp.ScopedCapture(stream=self._wp_stream) as capture:
+                fn()
+            return capture.graph
+        graph = torch.cuda.CUDAGraph()
+        with torch.cuda.graph(graph, stream=wp.stream_to_torch(self._wp_stream)):
+            with wp.ScopedCapture(stream=self._wp_stream, external=True):
+                fn()
+        return graph
 
     def step(self) -> None:
         """Advance every world by `decimation` physics substeps (one policy step)."""
