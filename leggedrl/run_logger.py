@@ -7,6 +7,7 @@ directory and can be uploaded later with `wandb sync`. `logger.mode=disabled` tu
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
@@ -26,6 +27,8 @@ class RunLogger:
             raise ValueError(f"logger.mode={mode!r} is not one of {MODES}")
         self.enabled = enabled  # False on ranks other than 0
         self.run_dir = Path(run_dir)
+        if enabled:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
         self.wandb = None
         if enabled and mode != "disabled":
             import wandb
@@ -52,6 +55,13 @@ class RunLogger:
         self.bar.update(1)
         self.bar.set_postfix(reward=f"{metrics.get('train/mean_reward', float('nan')):.2f}",
                              fps=f"{metrics.get('perf/total_fps', 0):.0f}")
+
+    def append_jsonl(self, iteration: int, metrics: Mapping[str, float]) -> None:
+        """One JSON object per iteration in run_dir/metrics.jsonl (what the studies read)."""
+        if not self.enabled:
+            return
+        with open(self.run_dir / "metrics.jsonl", "a") as f:
+            f.write(json.dumps({"iteration": iteration, **metrics}) + "\n")
 
     def log_image(self, iteration: int, name: str, path: Path) -> None:
         if self.enabled and self.wandb is not None:

@@ -56,6 +56,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             metrics = iteration_metrics(env, graph, losses, t1 - t0, t2 - t1, frames_per_iteration, iteration)
             if iteration % int(cfg.log_interval) == 0 or iteration == int(cfg.max_iterations) - 1:
                 logger.log(iteration, metrics)
+            logger.append_jsonl(iteration, metrics)
             last = iteration == int(cfg.max_iterations) - 1
             if (iteration + 1) % int(cfg.save_interval) == 0 or last:
                 save(run_dir / f"model_{iteration + 1}.pt", graph, env, cfg, iteration + 1)

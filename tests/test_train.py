@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -24,6 +25,8 @@ def test_two_iterations_write_checkpoints_then_resume_continues(tmp_path, monkey
     assert (run / "model_1.pt").exists() and (run / "model_2.pt").exists()
     assert list(run.glob("wandb/offline-run-*")), "W&B offline run files"
     assert metrics["perf/total_fps"] > 0 and "loss/surrogate" in metrics
+    lines = (run / "metrics.jsonl").read_text().splitlines()
+    assert len(lines) == 2 and json.loads(lines[1])["iteration"] == 1
 
     state = ckpt.load(run / "model_2.pt")
     assert state["iteration"] == 2
