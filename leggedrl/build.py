@@ -23,11 +23,17 @@ from leggedrl.transforms import UniformObservationNoise
 ROBOT_GROUP, TERRAIN_GROUP = "robot", "terrain"
 
 
-def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True) -> TransformedEnv:
-    """The leggedrl env wrapped in its TorchRL transforms (observation noise, ...)."""
+def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True,
+             seed: int | None = None) -> TransformedEnv:
+    """The leggedrl env wrapped in its TorchRL transforms (observation noise, ...).
+
+    `seed` replaces `cfg.env.seed` (a data-parallel rank passes `cfg.seed + rank`).
+    """
     overrides = {"device": device}
     if num_envs is not None:
         overrides["num_envs"] = num_envs
+    if seed is not None:
+        overrides["seed"] = seed
     base: LeggedEnv = instantiate(cfg.env, _convert_="all", **overrides)
     transforms: list[Transform] = []
     if noise and cfg.noise.enabled:
@@ -47,7 +53,10 @@ class TrainingGraph:
     update: PPOUpdate
 
 
-def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device) -> TrainingGraph:
+def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device, seed: int | None = None,
+                        grad_sync=None, kl_sync=None) -> TrainingGraph:
+    """`seed` (default `cfg.seed`) seeds the update's minibatch generator; `grad_sync` / `kl_sync` are
+    PPOUpdate's data-parallel hooks (leggedrl/distributed.py), None for a single process."""
     algo = cfg.algo
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
@@ -58,8 +67,9 @@ def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device) -> 
     optimizer = _complete(algo.optimizer, params=list(loss.parameters()))
     lr_scheduler = _complete(algo.lr_scheduler, optimizer=optimizer) if algo.lr_scheduler else None
     generator = torch.Generator(device=device)
-    generator.manual_seed(int(cfg.seed))
-    update = PPOUpdate(loss, optimizer, lr_scheduler, generator=generator, **OmegaConf.to_container(algo["update"]))
+    generator.manual_seed(int(cfg.seed if seed is None else seed))
+    update = PPOUpdate(loss, optimizer, lr_scheduler, generator=generator, grad_sync=grad_sync, kl_sync=kl_sync,
+                       **OmegaConf.to_container(algo["update"]))
     return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
 
 

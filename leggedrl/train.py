@@ -6,11 +6,17 @@ The story of a run, in order:
   3. build the training graph (actor, critic, value estimator, PPO loss, optimizer, LR schedule);
   4. optionally resume from a checkpoint;
   5. loop: collect a rollout -> advantages -> PPO update -> log -> checkpoint.
+
+Under torchrun (`torchrun --nproc_per_node=N -m leggedrl.train ...`) every rank runs this same story
+on its own device with its own `num_envs` robots and seed `seed + rank`; gradients and the KL are
+averaged over the ranks every minibatch (leggedrl/distributed.py), and rank 0 alone logs and saves.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import sys
 import time
 from pathlib import Path
 
@@ -20,27 +26,35 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from leggedrl import checkpoint as ckpt
+from leggedrl import distributed
 from leggedrl.build import make_collector, make_env, make_training_graph, validate
 from leggedrl.run_logger import RunLogger
-from leggedrl.utils import resolve_device, seed_everything
+from leggedrl.utils import seed_everything
 
 
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     """Run `cfg.max_iterations` PPO iterations; returns the last iteration's metrics."""
     validate(cfg)
-    device = resolve_device(cfg.device)
-    seed_everything(int(cfg.seed))
+    device = distributed.init(cfg.device)  # this rank's device; without torchrun: resolve_device
+    rank, main_rank = distributed.rank(), distributed.is_main()
+    seed = int(cfg.seed) + rank
+    seed_everything(seed)
 
-    env = make_env(cfg, device)
-    graph = make_training_graph(cfg, env, device)
+    env = make_env(cfg, device, seed=int(cfg.env.seed) + rank)
+    sync = dict(grad_sync=distributed.average_gradients, kl_sync=distributed.all_reduce_mean_) \
+        if distributed.active() else {}
+    graph = make_training_graph(cfg, env, device, seed=seed, **sync)
     start_iteration = 0
     if cfg.resume:
-        start_iteration = restore(ckpt.load(cfg.resume, map_location=device), graph, env)
+        start_iteration = restore(ckpt.load(cfg.resume, map_location=device), graph, env, restore_rng=main_rank)
+        if not main_rank:  # the checkpoint holds rank 0's random streams: draw fresh ones here
+            reseed(graph, env, seed + distributed.world_size() * start_iteration)
+    distributed.broadcast_parameters(graph.loss)  # every rank starts from rank 0's parameters
     collector = make_collector(cfg, env, graph.actor, device)
     logger = RunLogger(cfg.logger, run_dir, OmegaConf.to_container(cfg, resolve=True),
-                       int(cfg.max_iterations), start_iteration)
+                       int(cfg.max_iterations), start_iteration, enabled=main_rank)
 
-    frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs)
+    frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs) * distributed.world_size()
     metrics: dict[str, float] = {}
     batches = iter(collector)
     try:
@@ -58,16 +72,27 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 logger.log(iteration, metrics)
             logger.append_jsonl(iteration, metrics)
             last = iteration == int(cfg.max_iterations) - 1
-            if (iteration + 1) % int(cfg.save_interval) == 0 or last:
+            if main_rank and ((iteration + 1) % int(cfg.save_interval) == 0 or last):
                 save(run_dir / f"model_{iteration + 1}.pt", graph, env, cfg, iteration + 1)
     finally:
         logger.close()
         collector.shutdown()
+        distributed.shutdown()
     return metrics
 
 
+# How the per-rank episode statistics combine (distributed.reduce_stats; a single process keeps its own).
+SUMMED_STATS = ("unstable_worlds", "overflow_worlds", "finished_episodes")
+
+
+def _per_episode(key: str) -> bool:
+    return key.startswith("rew_") or key in ("mean_return", "mean_episode_length")
+
+
 def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration) -> dict[str, float]:
-    stats = env.base_env.pop_episode_stats()
+    stats = distributed.reduce_stats(env.base_env.pop_episode_stats(), sum_keys=SUMMED_STATS,
+                                     count_key="finished_episodes", counted=_per_episode)
+    losses = distributed.reduce_stats(losses)  # mean over the ranks
     metrics = {
         "perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
         "perf/collection_fps": frames / max(collect_s, 1e-9),
@@ -117,21 +142,30 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
     )
 
 
-def restore(state: dict, graph, env) -> int:
+def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
     """Load a checkpoint into the training graph; returns the iteration to continue from.
 
     The learning rate lives in the optimizer's state, so it resumes where it was (rsl_rl v1.0.2
-    snapped it back to the initial value, rsl_rl #221).
+    snapped it back to the initial value, rsl_rl #221). `restore_rng=False` leaves the random
+    generators alone (ranks other than 0, whose streams the checkpoint does not hold).
     """
     graph.actor.load_state_dict(state["actor"])
     graph.critic.load_state_dict(state["critic"])
     graph.optimizer.load_state_dict(state["optimizer"])
     if graph.lr_scheduler is not None and state.get("lr_scheduler"):
         graph.lr_scheduler.load_state_dict(state["lr_scheduler"])
-    graph.update.generator.set_state(state["update_generator"])
-    env.base_env.generator.set_state(state["env_generator"])
-    ckpt.set_rng_state(state["rng"])
+    if restore_rng:
+        graph.update.generator.set_state(state["update_generator"])
+        env.base_env.generator.set_state(state["env_generator"])
+        ckpt.set_rng_state(state["rng"])
     return int(state["iteration"])
+
+
+def reseed(graph, env, seed: int) -> None:
+    """Fresh random streams (global, env, update) from `seed`."""
+    seed_everything(seed)
+    env.base_env.generator.manual_seed(seed)
+    graph.update.generator.manual_seed(seed)
 
 
 def _now(device: torch.device) -> float:
@@ -149,4 +183,7 @@ def main(cfg: DictConfig) -> float:
 
 
 if __name__ == "__main__":
+    if int(os.environ.get("RANK", 0)) > 0:
+        # Ranks other than 0 write nothing: no run directory, no .hydra/ files, no log file of their own.
+        sys.argv += ["hydra.run.dir=.", "hydra.output_subdir=null", "hydra/job_logging=disabled"]
     main()

@@ -7,6 +7,7 @@ import torch
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
 from torch.distributions import Normal, kl_divergence
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import KLAdaptiveLR
 
 from leggedrl.models import make_actor, make_critic
@@ -109,7 +110,7 @@ def test_kl_adaptive_lr_rule():
 def _ppo_batch(actor, n=64):
     g = torch.Generator().manual_seed(2)
     td = TensorDict({"observation": torch.randn(n, 8, generator=g)}, [n])
-    with torch.no_grad():
+    with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):  # sampled, not the mean
         actor(td)
     td["advantage"] = torch.randn(n, 1, generator=g)
     td["value_target"] = torch.randn(n, 1, generator=g)

@@ -3,9 +3,16 @@
 The order is rsl_rl's: per minibatch, loss -> LR from this minibatch's KL -> backward -> clip ->
 step. rsl_rl draws one permutation per update and reuses it for every epoch
 (`reshuffle_each_epoch=False`).
+
+Data-parallel training plugs in through two optional callables, so this module needs no
+torch.distributed: `kl_sync(kl) -> kl` averages the minibatch KL over the ranks before the LR step
+(every rank then computes the same learning rate), `grad_sync(params)` averages the gradients after
+backward and before clipping (see leggedrl/distributed.py). Without them the update is single-process.
 """
 
 from __future__ import annotations
+
+from typing import Callable
 
 import torch
 from tensordict import TensorDictBase
@@ -17,7 +24,9 @@ LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
 class PPOUpdate:
     def __init__(self, loss_module: nn.Module, optimizer: torch.optim.Optimizer, lr_scheduler=None,
                  num_epochs: int = 5, num_minibatches: int = 4, max_grad_norm: float = 1.0,
-                 reshuffle_each_epoch: bool = False, generator: torch.Generator | None = None):
+                 reshuffle_each_epoch: bool = False, generator: torch.Generator | None = None,
+                 grad_sync: Callable[[list[nn.Parameter]], None] | None = None,
+                 kl_sync: Callable[[torch.Tensor], torch.Tensor] | None = None):
         if num_epochs < 1 or num_minibatches < 1:
             raise ValueError(f"num_epochs and num_minibatches must be >= 1, got {num_epochs}, {num_minibatches}")
         self.loss_module = loss_module
@@ -28,6 +37,8 @@ class PPOUpdate:
         self.max_grad_norm = max_grad_norm
         self.reshuffle_each_epoch = reshuffle_each_epoch
         self.generator = generator
+        self.grad_sync = grad_sync
+        self.kl_sync = kl_sync
         self.params = [p for g in optimizer.param_groups for p in g["params"]]
 
     def __call__(self, batch: TensorDictBase) -> dict[str, float]:
@@ -45,11 +56,15 @@ class PPOUpdate:
                 mb = batch[perm[k * size:(k + 1) * size]]
                 out = self.loss_module(mb)
                 kl = out.get("kl_approx").mean()
+                if self.kl_sync is not None:
+                    kl = self.kl_sync(kl.detach())
                 if self.lr_scheduler is not None:
                     self.lr_scheduler.step(kl)  # one host sync per minibatch, as rsl_rl
                 loss = sum(out.get(key) for key in LOSS_KEYS)
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
+                if self.grad_sync is not None:
+                    self.grad_sync(self.params)
                 nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
                 self.optimizer.step()
                 totals += torch.stack([*(out.get(key).detach() for key in LOSS_KEYS), kl.detach(),
