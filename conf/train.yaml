@@ -16,6 +16,7 @@ save_interval: 50       # iterations between checkpoints (one is always written 
 resume: null            # path to a checkpoint (or a run directory) to continue from
 run_name: ${robot.name}_${terrain.name}
 log_interval: 1
+curriculum_image_interval: 250   # iterations between pictures of the robots on the terrain (0: never)
 
 env:
   _target_: leggedrl.envs.LeggedEnv

@@ -72,6 +72,9 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 logger.log(iteration, metrics)
             logger.append_jsonl(iteration, metrics)
             last = iteration == int(cfg.max_iterations) - 1
+            if main_rank and cfg.curriculum_image_interval and (
+                    (iteration + 1) % int(cfg.curriculum_image_interval) == 0 or last):
+                save_curriculum_pictures(env, run_dir, iteration + 1, logger)
             if main_rank and ((iteration + 1) % int(cfg.save_interval) == 0 or last):
                 save(run_dir / f"model_{iteration + 1}.pt", graph, env, cfg, iteration + 1)
     finally:
@@ -166,6 +169,24 @@ def reseed(graph, env, seed: int) -> None:
     seed_everything(seed)
     env.base_env.generator.manual_seed(seed)
     graph.update.generator.manual_seed(seed)
+
+
+def save_curriculum_pictures(env, run_dir: Path, iteration: int, logger: RunLogger) -> None:
+    """Where the robots are on the terrain grid, and robots per (type, level) (the paper's figure)."""
+    ground = env.base_env.ground
+    if not hasattr(ground, "level_histogram"):
+        return  # flat ground: no levels
+    from leggedrl.render_terrain import render_level_distribution, render_terrain
+
+    out = run_dir / "curriculum"
+    out.mkdir(parents=True, exist_ok=True)
+    xy = env.base_env.base_pos[:, :2].cpu().numpy()
+    positions = render_terrain(ground.grid, out / f"robots_{iteration:05d}.png", robot_xy=xy,
+                               title=f"{len(xy)} robots after {iteration} iterations")
+    levels = render_level_distribution(ground.level_histogram(), ground.grid.type_names,
+                                       out / f"levels_{iteration:05d}.png", title=f"iteration {iteration}")
+    logger.log_image(iteration, "curriculum/robots", positions)
+    logger.log_image(iteration, "curriculum/levels", levels)
 
 
 def _now(device: torch.device) -> float:
