@@ -35,6 +35,7 @@ env:
     cone: pyramidal                # pyramidal | elliptic
     iterations: 4
     ls_iterations: 8
+    cuda_graphs: true              # capture the substeps (and masked reset) in CUDA graphs on GPU
   buffers:                         # MJWarp per-world capacity; overflow is detected and counted
     nconmax: ${oc.select:terrain.nconmax,16}   # contacts per world (pooled over worlds)
     njmax: ${oc.select:terrain.njmax,64}       # constraint rows per world (hard cap)

@@ -68,7 +68,8 @@ class LeggedEnv(EnvBase):
         mj_model, info = build_scene(robot, physics, self.ground.add_to_spec)
         self.decimation = int(decimation)
         self.dt = self.decimation * float(physics["dt"])
-        self.sim = Simulation(mj_model, num_envs, device, self.decimation, BufferSizes(**buffers))
+        self.sim = Simulation(mj_model, num_envs, device, self.decimation, BufferSizes(**buffers),
+                              cuda_graphs=bool(physics.get("cuda_graphs", True)))
         self.info = info
         self.max_episode_length = math.ceil(episode_length_s / self.dt)
         self.episode_length_s = float(episode_length_s)

@@ -63,6 +63,7 @@ class Simulation:
         decimation: int,
         buffers: BufferSizes,
         batched_fields: tuple[str, ...] = ("geom_friction", "body_mass"),
+        cuda_graphs: bool = True,
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -72,6 +73,7 @@ class Simulation:
         self.num_envs = num_envs
         self.decimation = decimation
         self.device = device
+        self.cuda_graphs = cuda_graphs and device.type == "cuda"
         self.wp_device = wp_device(device)
         with wp.ScopedDevice(self.wp_device):
             self.model = mjw.put_model(mj_model, batch_sizes={f: num_envs for f in batched_fields})
@@ -128,7 +130,7 @@ class Simulation:
         which must not happen during a capture), the second captures a graph, later calls replay it.
         """
         with wp.ScopedDevice(self.wp_device):
-            if self.device.type != "cuda":
+            if not self.cuda_graphs:
                 fn()
                 return
             graph = getattr(self, graph_attr)
