@@ -14,7 +14,8 @@ if [ "$mode" = flat ]; then
   timeout ${TRAIN_S:-330} python -m leggedrl.train robot=a1 terrain=flat num_envs=4096 max_iterations=${ITERS:-400} \
     save_interval=100 logger=none hydra.run.dir=/tmp/runs/a1_flat 2>&1 | grep -v "it/s\]" > "$OUT/train_flat.log"
   tail -40 "$OUT/train_flat.log"
-  cp /tmp/runs/a1_flat/model_*.pt "$OUT/" 2>/dev/null; ls -la "$OUT"
+  cp /tmp/runs/a1_flat/metrics.jsonl "$OUT/metrics_flat.jsonl" 2>/dev/null
+  timeout ${TEST_S:-90} python -m pytest -q tests/test_gpu.py 2>&1 | tail -5 | tee "$OUT/gpu_tests.log"
 else
   timeout ${BENCH_S:-150} python benchmarks/throughput.py --num-envs 4096 --steps 50 --iterations 2 \
     --json "$OUT/bench_rough.json" robot=a1 terrain=rough 2>&1 | tee "$OUT/bench_rough.log"
@@ -22,4 +23,7 @@ else
   timeout ${TRAIN_S:-400} python -m leggedrl.train robot=a1 terrain=rough num_envs=4096 max_iterations=${ITERS:-1500} \
     save_interval=50 logger=none resume=$resume hydra.run.dir=/tmp/runs/a1_rough 2>&1 | grep -v "it/s\]" > "$OUT/train_rough.log"
   tail -40 "$OUT/train_rough.log"
+  cp /tmp/runs/a1_rough/metrics.jsonl "$OUT/metrics_rough.jsonl" 2>/dev/null
+  cp $(ls /tmp/runs/a1_rough/curriculum/*.png 2>/dev/null | tail -2) "$OUT/" 2>/dev/null
 fi
+ls -la "$OUT"
