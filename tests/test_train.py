@@ -70,3 +70,9 @@ def test_resolve_checkpoint_picks_the_newest_of_a_run_dir(tmp_path):
     assert ckpt.resolve_checkpoint(tmp_path).name == "model_10.pt"
     with pytest.raises(FileNotFoundError):
         ckpt.resolve_checkpoint(tmp_path / "missing.pt")
+
+
+@pytest.mark.slow
+def test_one_iteration_with_torchrl_collector(tmp_path):
+    metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", "algo/collector=torchrl"), tmp_path)
+    assert metrics["perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
