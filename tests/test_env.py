@@ -146,13 +146,15 @@ def test_blow_up_is_detected_reset_and_counted(env):
     td = full_reset(env)
     env.pop_episode_stats()
     env.sim.qvel[3, 0] = float("nan")
+    env.sim.qvel[2, 6] = 5e3  # finite but exploding
     out, td = step(env, td)
-    assert out["next", "terminated"].squeeze(-1).tolist() == [False, False, False, True]
+    assert out["next", "terminated"].squeeze(-1).tolist() == [False, False, True, True]
     assert torch.isfinite(out["next", "observation"]).all()
-    assert torch.isfinite(out["next", "reward"]).all() and out["next", "reward"][3] == 0
-    assert torch.isfinite(env.sim.qvel).all()  # world 3 was reset by maybe_reset
+    assert torch.isfinite(out["next", "reward"]).all() and torch.all(out["next", "reward"][2:] == 0)
+    assert torch.isfinite(env.sim.qvel).all() and env.sim.qvel.abs().max() < 1e3  # both were reset
     stats = env.pop_episode_stats()
-    assert stats["unstable_worlds"] == 1.0
+    assert stats["unstable_worlds"] == 2.0
+    assert all(abs(v) < 1.0 for k, v in stats.items() if k.startswith("rew_"))  # no absurd term rates
 
 
 def test_friction_is_randomised_per_world(env, cfg):

@@ -76,10 +76,19 @@ def test_weighted_sum_scales_by_dt_clips_and_adds_termination_after_clip():
     fn = RewardFunction({"lin_vel_z": -1.0, "tracking_lin_vel": 0.0, "termination": -10.0}, dt=0.02,
                         only_positive=True, num_envs=2, device="cpu")
     assert fn.names == ["lin_vel_z"]  # zero scales are dropped
-    total = fn(env)
+    total = fn(env, valid=torch.tensor([True, True]))
     # -0.02 * v_z^2 clipped at 0, then -10 * 0.02 termination for world 1
     torch.testing.assert_close(total, torch.tensor([0.0, -0.2]))
     torch.testing.assert_close(fn.episode_sums, torch.tensor([[-0.0002, 0.0], [-0.0008, -0.2]]))
+
+
+def test_invalid_worlds_get_no_reward_and_leave_episode_sums_untouched():
+    env = fake_env()
+    env.base_lin_vel[1, 2] = 1e6  # a blown-up world: finite but absurd
+    fn = RewardFunction({"lin_vel_z": -1.0, "termination": -10.0}, 0.02, False, 2, "cpu")
+    total = fn(env, valid=torch.tensor([True, False]))
+    assert total[1] == 0 and torch.all(fn.episode_sums[1] == 0)
+    torch.testing.assert_close(total[0], torch.tensor(-0.0002))
 
 
 def test_unknown_reward_term_lists_the_valid_ones():

@@ -165,7 +165,7 @@ class LeggedEnv(EnvBase):
         self.terminated.copy_(terminated)
 
         self._update_feet_contact()
-        reward = torch.where(unstable, 0.0, self.reward_fn(self))
+        reward = self.reward_fn(self, valid=~unstable)
         self.feet_air_time *= ~self._filtered_contact
         self.episode_return += reward
 

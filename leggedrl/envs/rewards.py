@@ -146,16 +146,17 @@ class RewardFunction:
         self.all_names = self.names + (["termination"] if self.termination_scale else [])
         self.episode_sums = torch.zeros(num_envs, len(self.all_names), device=device)
 
-    def __call__(self, env: "LeggedEnv") -> torch.Tensor:
+    def __call__(self, env: "LeggedEnv", valid: torch.Tensor) -> torch.Tensor:
+        """Total reward per world; worlds not `valid` (blown up: reset and counted by the env) get
+        zero for every term, so their huge or non-finite values never reach the episode sums."""
         values = torch.stack([term(env) for term in self.terms], dim=1) * self.scales
-        # a blown-up world (reset and counted by the env) must not poison the episode sums
-        values = torch.nan_to_num(values, nan=0.0, posinf=0.0, neginf=0.0)
+        values = torch.where(valid.unsqueeze(1), torch.nan_to_num(values, nan=0.0, posinf=0.0, neginf=0.0), 0.0)
         total = values.sum(dim=1)
         if self.only_positive:
             # legged_gym: clip the sum at zero, then add the termination penalty after the clip
             total = total.clamp(min=0.0)
         if self.termination_scale:
-            term = termination(env) * self.termination_scale
+            term = termination(env) * self.termination_scale * valid
             total = total + term
             values = torch.cat([values, term.unsqueeze(1)], dim=1)
         self.episode_sums += values
