@@ -19,12 +19,17 @@ from tensordict import TensorDictBase
 from torch import nn
 
 LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
+# What the clipped PPO loss reads from a minibatch (the rest of a rollout, e.g. the next-step
+# observations used by GAE, need not be gathered 20 times per update).
+MINIBATCH_KEYS = ("observation", "action", "action_log_prob", "loc", "scale", "advantage", "value_target",
+                  "state_value")
 
 
 class PPOUpdate:
     def __init__(self, loss_module: nn.Module, optimizer: torch.optim.Optimizer, lr_scheduler=None,
                  num_epochs: int = 5, num_minibatches: int = 4, max_grad_norm: float = 1.0,
                  reshuffle_each_epoch: bool = False, generator: torch.Generator | None = None,
+                 minibatch_keys: tuple = MINIBATCH_KEYS,
                  grad_sync: Callable[[list[nn.Parameter]], None] | None = None,
                  kl_sync: Callable[[torch.Tensor], torch.Tensor] | None = None):
         if num_epochs < 1 or num_minibatches < 1:
@@ -40,9 +45,14 @@ class PPOUpdate:
         self.grad_sync = grad_sync
         self.kl_sync = kl_sync
         self.params = [p for g in optimizer.param_groups for p in g["params"]]
+        # plus whatever the actor and critic read (e.g. another observation key)
+        model_keys = [k for net in ("actor_network", "critic_network")
+                      for k in getattr(getattr(loss_module, net, None), "in_keys", [])]
+        self.minibatch_keys = tuple(dict.fromkeys([*minibatch_keys, *model_keys]))
 
     def __call__(self, batch: TensorDictBase) -> dict[str, float]:
         """`batch` is flat ([num_samples]); returns the mean of each loss term over all updates."""
+        batch = batch.select(*self.minibatch_keys, strict=False)
         n = batch.shape[0]
         size = n // self.num_minibatches
         if size < 1:
