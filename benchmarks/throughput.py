@@ -110,6 +110,17 @@ def main() -> None:
     card = torch.cuda.get_device_name(device) if device.type == "cuda" else "cpu"
     print(f"# device: {card}; robot={cfg.robot.name} terrain={cfg.terrain.name} "
           f"decimation={cfg.env.decimation} dt={cfg.env.physics.dt} collector={cfg.algo.collector._target_}")
+    # Compile every kernel once (MJWarp JIT: tens of seconds on a cold cache) so that it is reported
+    # as the cold-start cost and not hidden in the first row.
+    t = time.perf_counter()
+    warm = make_env(cfg, device, num_envs=16)
+    td = warm.reset()
+    for _ in range(3):
+        td["action"] = torch.zeros(16, warm.base_env.num_joints, device=device)
+        _, td = warm.step_and_maybe_reset(td)
+    sync(device)
+    print(f"# build + kernel compile + 3 steps: {time.perf_counter() - t:.1f} s", flush=True)
+    del warm, td
     rows = []
     for n in args.num_envs:
         rows.append(bench(cfg, n, device, args.steps, args.iterations))
