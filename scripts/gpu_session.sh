@@ -9,7 +9,7 @@ export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 WANDB_MODE=disabled
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee "$OUT/card.txt"
 runs=/tmp/runs
 
-timeout ${BENCH_FLAT_S:-150} python benchmarks/throughput.py --num-envs 4096 1024 8192 --steps 60 --iterations 2 \
+timeout ${BENCH_FLAT_S:-240} python benchmarks/throughput.py --num-envs 4096 1024 8192 --steps 60 --iterations 2 \
   --json "$OUT/bench_flat.json" robot=a1 terrain=flat 2>&1 | grep -v Warning | tee "$OUT/bench_flat.log"
 
 timeout ${TRAIN_FLAT_S:-200} python -m leggedrl.train robot=a1 terrain=flat num_envs=4096 max_iterations=${FLAT_ITERS:-300} \
