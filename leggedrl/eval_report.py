@@ -61,7 +61,7 @@ def plot_traversability(rows: Sequence[Mapping[str, Any]], path: Path, title: st
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(title, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_tracking(per_robot: Mapping[str, np.ndarray], rows: Sequence[Mapping[str, Any]], path: Path,
@@ -93,10 +93,11 @@ def plot_tracking(per_robot: Mapping[str, np.ndarray], rows: Sequence[Mapping[st
     right.grid(alpha=0.3, axis="y")
     right.legend(fontsize=8)
     fig.suptitle(title, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Write a matplotlib figure as PNG (creating its folder) and release it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -30,7 +30,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from leggedrl import checkpoint as ckpt  # noqa: E402
-from leggedrl.eval_report import markdown, write_table  # noqa: E402
+from leggedrl.eval_report import markdown, save_figure, write_table  # noqa: E402
 
 REWARD, ITERATION_TIME = "train/mean_reward", "perf/iteration_time"
 
@@ -121,7 +121,7 @@ def plot_parallelism(rows: Sequence[dict[str, Any]], path: Path, window: int) ->
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("massive parallelism: reward after a fixed number of updates, and the time it took", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------------------------------- time-outs
@@ -167,7 +167,7 @@ def plot_timeout_ablation(runs: Sequence[Run], path: Path) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("time-out bootstrapping: mean over seeds, band = min..max", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------------------------------- throughput
@@ -215,18 +215,10 @@ def plot_throughput(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     axes[0].set_yscale("log")
     axes[1].set_yscale("log")
     fig.suptitle("throughput and memory against the number of worlds", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------------------------------- command line
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def study(name: str, directory: Path, out: Path, window: int) -> list[dict[str, Any]]:
