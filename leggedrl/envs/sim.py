@@ -5,7 +5,7 @@ alias the MJWarp arrays (`wp.to_torch` shares memory), so reading `qpos` or writ
 costs no copy and no host round trip.
 
 On CUDA the `decimation` physics substeps of one policy step are captured once into a CUDA graph
-and replayed; the masked reset + forward kinematics are captured too. On the CPU (tests) the same
+and replayed; the masked reset is captured too. On the CPU (tests) the same
 calls run eagerly.
 """
 
@@ -93,7 +93,6 @@ class Simulation:
         self._reset_mask_wp = wp.from_torch(self.reset_mask)
         self._step_graph = None
         self._reset_graph = None
-        self._forward_graph = None
         # Optional torch work before every substep (an actuator network writing `ctrl`); with it,
         # the substeps are captured by torch's graph API so its kernels and Warp's share one graph.
         self.before_substep = None
@@ -105,14 +104,12 @@ class Simulation:
         t = wp.to_torch
         self.qpos = t(d.qpos)  # (N, nq)
         self.qvel = t(d.qvel)  # (N, nv); free joint: linear vel in world frame, angular in body frame
-        self.ctrl = t(d.ctrl)  # (N, nu) position targets of the servos
+        self.ctrl = t(d.ctrl)  # (N, nu) servo position targets, or torques with an actuator net
         self.actuator_force = t(d.actuator_force)  # (N, nu) of the last substep
-        self.xpos = t(d.xpos)  # (N, nbody, 3)
         self.sensordata = t(d.sensordata)  # (N, nsensordata)
         self.overflow = t(d.overflow)  # (N,) bitmask, accumulated by MJWarp
         self.geom_friction = t(m.geom_friction)  # (N, ngeom, 3) batched per world
         self.body_mass = t(m.body_mass)  # (N, nbody) batched per world
-        self.qfrc_applied = t(d.qfrc_applied)
         self.reset_mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
 
     # ----------------------------------------------------------------------------- stepping
@@ -165,14 +162,11 @@ class Simulation:
     def reset_worlds(self, mask: torch.Tensor) -> None:
         """Restore `qpos0`, zero velocities etc. for the masked worlds only (others untouched).
 
-        The caller then writes its randomised initial state and calls `forward`.
+        The caller then writes its randomised initial qpos/qvel; no forward pass is needed: the
+        env's observations are computed from qpos/qvel, and the next step recomputes the rest.
         """
         self.reset_mask.copy_(mask)
         self._run(self._masked_reset, "_reset_graph")
-
-    def forward(self) -> None:
-        """Recompute kinematics, contacts and sensors from the current qpos/qvel (all worlds)."""
-        self._run(lambda: mjw.forward(self.model, self.data), "_forward_graph")
 
     def take_fatal_overflow(self) -> torch.Tensor:
         """Worlds whose buffers overflowed since the last call (bool (N,)); clears the flags."""
