@@ -88,6 +88,16 @@ env:
     joint_pos_scale_range: [0.5, 1.5]
     base_vel_range: 0.5
 
+# TorchRL transforms around the env, in order. Each is a `_target_`: a Transform, or a factory
+# (`_partial_: true`) called with the base env that returns one (or null). Add one from the command
+# line, e.g. +env_transforms.clip='{_target_: torchrl.envs.transforms.ClipTransform, ...}'.
+env_transforms:
+  observation_noise:
+    _target_: leggedrl.build.observation_noise
+    _partial_: true
+    enabled: ${noise.enabled}
+    scales: ${noise.scales}
+
 # Observation noise, per observation component: uniform in [-scale, +scale] after scaling
 # (legged_gym noise_scales x obs_scales, noise_level 1). Applied by a TorchRL transform.
 noise:

@@ -20,13 +20,12 @@ from leggedrl.envs.observations import per_element
 from leggedrl.objectives import PPOUpdate
 from leggedrl.transforms import UniformObservationNoise
 
-ROBOT_GROUP, TERRAIN_GROUP = "robot", "terrain"
-
-
 def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True,
              seed: int | None = None) -> TransformedEnv:
-    """The leggedrl env wrapped in its TorchRL transforms (observation noise, ...).
+    """The leggedrl env wrapped in the TorchRL transforms of `cfg.env_transforms`, in order.
 
+    Each entry is a `_target_`: a Transform, or a factory (`_partial_: true`) called with the base env
+    that returns a Transform or None. `noise=False` leaves out `observation_noise` (evaluation).
     `seed` replaces `cfg.env.seed` (a data-parallel rank passes `cfg.seed + rank`).
     """
     overrides = {"device": device}
@@ -36,10 +35,22 @@ def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None,
         overrides["seed"] = seed
     base: LeggedEnv = instantiate(cfg.env, _convert_="all", **overrides)
     transforms: list[Transform] = []
-    if noise and cfg.noise.enabled:
-        scales = {k: v for k, v in cfg.noise.scales.items() if k in base.obs_layout}
-        transforms.append(UniformObservationNoise(per_element(base.obs_layout, scales), generator=base.generator))
+    for name, node in (cfg.get("env_transforms") or {}).items():
+        if name == "observation_noise" and not noise:
+            continue
+        made = instantiate(node, _convert_="all")
+        made = made if isinstance(made, Transform) else made(base)
+        if made is not None:
+            transforms.append(made)
     return TransformedEnv(base, Compose(*transforms)).to(device)
+
+
+def observation_noise(env: LeggedEnv, scales: dict[str, float], enabled: bool = True) -> Transform | None:
+    """legged_gym's uniform observation noise, one scale per observation component of the env's layout."""
+    if not enabled:
+        return None
+    scales = {k: v for k, v in scales.items() if k in env.obs_layout}
+    return UniformObservationNoise(per_element(env.obs_layout, scales), generator=env.generator)
 
 
 @dataclass

@@ -61,3 +61,17 @@ def test_device_selection():
             resolve_device("cuda")
         with pytest.warns(UserWarning, match="CPU"):
             assert resolve_device("auto") == torch.device("cpu")
+
+
+def test_env_transforms_are_composed_from_the_config():
+    from leggedrl.build import make_env
+    from leggedrl.transforms import UniformObservationNoise
+
+    env = make_env(compose_cfg("device=cpu", "num_envs=2"), torch.device("cpu"))
+    assert [type(t) for t in env.transform] == [UniformObservationNoise]
+    quiet = make_env(compose_cfg("device=cpu", "num_envs=2", "noise.enabled=false"), torch.device("cpu"))
+    assert len(quiet.transform) == 0
+    extra = make_env(compose_cfg("device=cpu", "num_envs=2",
+                                 "+env_transforms.reward_sum={_target_: torchrl.envs.transforms.RewardSum}"),
+                     torch.device("cpu"))
+    assert [type(t).__name__ for t in extra.transform] == ["UniformObservationNoise", "RewardSum"]
