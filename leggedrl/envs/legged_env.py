@@ -93,6 +93,7 @@ class LeggedEnv(EnvBase):
         self.clip_actions = float(clip_actions)
         self.clip_observations = float(clip_observations)
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32).expand(num_envs, 3)
+        self.identity_quat = torch.tensor([1.0, 0.0, 0.0, 0.0], **f32)  # on the device once, not per reset
 
         # ---- task
         self.commands = VelocityCommands(commands, num_envs, device, self.generator)
@@ -266,7 +267,7 @@ class LeggedEnv(EnvBase):
         xy_noise = self.ground.spawn_xy_noise
         new_qpos[:, 0:2] = origin[:, :2] + xy_noise * (2 * torch.rand(n, 2, device=dev, generator=g) - 1)
         new_qpos[:, 2] = origin[:, 2] + self.init_height
-        new_qpos[:, 3:7] = torch.tensor([1.0, 0.0, 0.0, 0.0], device=dev)
+        new_qpos[:, 3:7] = self.identity_quat
         lo, hi = self.init_state["joint_pos_scale_range"]
         scale = lo + (hi - lo) * torch.rand(n, self.num_joints, device=dev, generator=g)
         new_qpos[:, self._qpos_idx] = self.default_joint_pos * scale  # multiplicative, as legged_gym
