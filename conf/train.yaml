@@ -36,6 +36,8 @@ env:
     iterations: 4
     ls_iterations: 8
     cuda_graphs: true              # capture the substeps (and masked reset) in CUDA graphs on GPU
+    graph_env_step: false          # experimental: the whole env step (rewards, obs) in the same graph;
+                                   # random draws inside it then use torch's default CUDA generator
   buffers:                         # MJWarp per-world capacity; overflow is detected and counted
     nconmax: ${oc.select:terrain.nconmax,16}   # contacts per world (pooled over worlds)
     njmax: ${oc.select:terrain.njmax,64}       # constraint rows per world (hard cap)

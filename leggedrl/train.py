@@ -180,7 +180,7 @@ def save_curriculum_pictures(env, run_dir: Path, iteration: int, logger: RunLogg
 
     out = run_dir / "curriculum"
     out.mkdir(parents=True, exist_ok=True)
-    xy = env.base_env.base_pos[:, :2].cpu().numpy()
+    xy = env.base_env.sim.qpos[:, :2].cpu().numpy()  # the sim's own state (valid in every step mode)
     positions = render_terrain(ground.grid, out / f"robots_{iteration:05d}.png", robot_xy=xy,
                                title=f"{len(xy)} robots after {iteration} iterations")
     levels = render_level_distribution(ground.level_histogram(), ground.grid.type_names,

@@ -21,6 +21,7 @@ from torchrl.envs import EnvBase
 
 from leggedrl.envs import observations as obs_lib
 from leggedrl.envs.commands import VelocityCommands
+from leggedrl.envs.episode_stats import EpisodeStats
 from leggedrl.envs.ground import make_ground
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
 from leggedrl.envs.rewards import RewardFunction
@@ -62,6 +63,7 @@ class LeggedEnv(EnvBase):
         self.num_envs = num_envs
         self.generator = torch.Generator(device=device)
         self.generator.manual_seed(int(seed))
+        self._step_generator = self.generator  # draws inside the step (None: the graph-safe default)
 
         # ---- model + simulation
         self.ground = make_ground(terrain, num_envs, device, self.generator)
@@ -122,7 +124,12 @@ class LeggedEnv(EnvBase):
         self.terminated = torch.zeros(n, dtype=torch.bool, device=device)
         self.measured_heights = zeros(n, max(self.num_height_points, 1))
         self.obs_buf = zeros(n, obs_dim)
-        self._stats = _EpisodeStats(self.reward_fn.all_names, device)
+        self._action_in = zeros(n, j)
+        self._reward_out = zeros(n, 1)
+        flag = lambda: torch.zeros(n, 1, dtype=torch.bool, device=device)  # noqa: E731
+        self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
+        self._setup_graph_env_step(bool(physics.get("graph_env_step", False)))
+        self._stats = EpisodeStats(self.reward_fn.all_names, device)
         self._randomize_physical_parameters()
         self._make_specs(obs_dim)
 
@@ -143,14 +150,35 @@ class LeggedEnv(EnvBase):
         self.generator.manual_seed(int(seed) if seed is not None else 0)
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
-        actions = tensordict.get("action").clamp(-self.clip_actions, self.clip_actions)
+        self._action_in.copy_(tensordict.get("action"))
+        if self.graph_env_step:
+            self.sim.step()  # one CUDA graph: actions -> substeps -> everything below
+        else:
+            self._apply_actions()
+            self.sim.step()
+            self._post_physics()
+        return TensorDict(
+            {
+                "observation": self.obs_buf.clone(),
+                "reward": self._reward_out.clone(),
+                "done": self._done_out.clone(),
+                "terminated": self._terminated_out.clone(),
+                "truncated": self._truncated_out.clone(),
+            },
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    def _apply_actions(self) -> None:
+        actions = self._action_in.clamp(-self.clip_actions, self.clip_actions)
         self.last_actions.copy_(self.actions)
         self.actions.copy_(actions)
         self.joint_targets.copy_(self.default_joint_pos + self.action_scale * actions)
         if self.actuator_net is None:
             self.sim.ctrl.copy_(self.joint_targets)  # PD servos track the targets
-        self.sim.step()
 
+    def _post_physics(self) -> None:
+        """Everything after the substeps, written into fixed buffers (so it can live in a CUDA graph)."""
         self.episode_length += 1
         self._refresh_state()
         resample = (self.episode_length % self.resample_steps) == 0
@@ -170,21 +198,13 @@ class LeggedEnv(EnvBase):
         self.feet_air_time *= ~self._filtered_contact
         self.episode_return += reward
 
-        obs = obs_lib.write_observation(self, self.obs_buf).clone()
+        obs_lib.write_observation(self, self.obs_buf)
         self.last_joint_vel.copy_(self.joint_vel)
         self._push_robots()
-        done = terminated | truncated
-        return TensorDict(
-            {
-                "observation": obs,
-                "reward": reward.unsqueeze(-1),
-                "done": done.unsqueeze(-1),
-                "terminated": terminated.unsqueeze(-1),
-                "truncated": truncated.unsqueeze(-1),
-            },
-            batch_size=self.batch_size,
-            device=self.device,
-        )
+        self._reward_out.copy_(reward.unsqueeze(-1))
+        self._terminated_out.copy_(terminated.unsqueeze(-1))
+        self._truncated_out.copy_(truncated.unsqueeze(-1))
+        self._done_out.copy_((terminated | truncated).unsqueeze(-1))
 
     def _reset(self, tensordict: TensorDict | None = None, **kwargs) -> TensorDict:
         mask = None if tensordict is None else tensordict.get("_reset", None)
@@ -283,6 +303,20 @@ class LeggedEnv(EnvBase):
         else:
             self.actuator_net.reset(mask)
 
+    def _setup_graph_env_step(self, enabled: bool) -> None:
+        """Put the whole policy step (actions, substeps, rewards, observation) in one CUDA graph.
+
+        Only fixed buffers cross the graph's boundary. Random draws inside it (command resampling,
+        pushes) then use torch's default CUDA generator, which graphs support; resets stay eager.
+        """
+        self.graph_env_step = enabled and self.sim.cuda_graphs
+        if not self.graph_env_step:
+            return
+        self.commands.generator = None
+        self._step_generator = None
+        self.sim.before_substeps = self._apply_actions
+        self.sim.after_substeps = self._post_physics
+
     def _make_actuator_net(self, robot: Mapping[str, Any]):
         """legged_gym's actuator network: torque = net(target - q, qdot) at every physics substep."""
         if robot.get("actuator", "pd") != "lstm":
@@ -321,7 +355,7 @@ class LeggedEnv(EnvBase):
             return
         push = (self.episode_length % self.push_interval) == 0
         v = float(self.domain_rand["max_push_vel_xy"])
-        kick = v * (2 * torch.rand(self.num_envs, 2, device=self.device, generator=self.generator) - 1)
+        kick = v * (2 * torch.rand(self.num_envs, 2, device=self.device, generator=self._step_generator) - 1)
         self.sim.qvel[:, 0:2] = torch.where(push.unsqueeze(1), kick, self.sim.qvel[:, 0:2])
 
     # =========================================================================== height scan
@@ -348,39 +382,6 @@ class LeggedEnv(EnvBase):
         stats = self._stats.pop(self.episode_length_s)
         stats.update({k: float(v) for k, v in self.ground.stats().items()})
         return stats
-
-
-class _EpisodeStats:
-    """Device-side accumulators of finished episodes, read once per iteration."""
-
-    def __init__(self, term_names: list[str], device: torch.device):
-        self.term_names = term_names
-        self.term_sums = torch.zeros(len(term_names), device=device)
-        self.scalars = torch.zeros(5, device=device)  # episodes, return, length, unstable, overflow
-
-    def record(self, mask: torch.Tensor, env: LeggedEnv) -> None:
-        m = mask.float()
-        self.term_sums += (env.reward_fn.episode_sums * m.unsqueeze(1)).sum(0)
-        self.scalars[0] += m.sum()
-        self.scalars[1] += (env.episode_return * m).sum()
-        self.scalars[2] += (env.episode_length.float() * m).sum()
-
-    def count_unstable(self, unstable: torch.Tensor, overflow: torch.Tensor) -> None:
-        self.scalars[3] += unstable.sum()
-        self.scalars[4] += overflow.sum()
-
-    def pop(self, episode_length_s: float) -> dict[str, float]:
-        values = torch.cat([self.term_sums, self.scalars]).tolist()
-        terms, (count, ret, length, unstable, overflow) = values[: len(self.term_names)], values[-5:]
-        out = {"unstable_worlds": unstable, "overflow_worlds": overflow, "finished_episodes": count}
-        if count > 0:
-            # legged_gym's per-second rate: episode sum / episode duration limit
-            out.update({f"rew_{k}": v / count / episode_length_s for k, v in zip(self.term_names, terms)})
-            out["mean_return"] = ret / count
-            out["mean_episode_length"] = length / count
-        self.term_sums.zero_()
-        self.scalars.zero_()
-        return out
 
 
 def _xyz_index(adr: np.ndarray, device) -> torch.Tensor:

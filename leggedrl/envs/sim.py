@@ -93,9 +93,12 @@ class Simulation:
         self._reset_mask_wp = wp.from_torch(self.reset_mask)
         self._step_graph = None
         self._reset_graph = None
-        # Optional torch work before every substep (an actuator network writing `ctrl`); with it,
-        # the substeps are captured by torch's graph API so its kernels and Warp's share one graph.
+        # Optional torch work before every substep (an actuator network writing `ctrl`) and before /
+        # after all substeps (the env's own step); with any of them the step is captured by torch's
+        # graph API, so torch's kernels and Warp's share one graph.
         self.before_substep = None
+        self.before_substeps = None
+        self.after_substeps = None
 
     # ----------------------------------------------------------------------------- views
     def _bind_views(self) -> None:
@@ -114,10 +117,14 @@ class Simulation:
 
     # ----------------------------------------------------------------------------- stepping
     def _substeps(self) -> None:
+        if self.before_substeps is not None:
+            self.before_substeps()
         for _ in range(self.decimation):
             if self.before_substep is not None:
                 self.before_substep()
             mjw.step(self.model, self.data)
+        if self.after_substeps is not None:
+            self.after_substeps()
 
     def _masked_reset(self) -> None:
         mjw.reset_data(self.model, self.data, reset=self._reset_mask_wp)
@@ -136,7 +143,8 @@ class Simulation:
                 fn()
                 return
             if graph is _WARMED_UP:
-                graph = self._capture(fn, with_torch=self.before_substep is not None and graph_attr == "_step_graph")
+                torch_work = any(h is not None for h in (self.before_substep, self.before_substeps, self.after_substeps))
+                graph = self._capture(fn, with_torch=torch_work and graph_attr == "_step_graph")
                 setattr(self, graph_attr, graph)
             if isinstance(graph, torch.cuda.CUDAGraph):
                 graph.replay()
