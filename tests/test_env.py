@@ -188,3 +188,16 @@ def test_commands_zero_small_and_respect_ranges(env):
     keep = env.commands.values.clone()
     env.commands.resample(torch.tensor([True, False, False, False]))
     assert torch.equal(keep[1:], env.commands.values[1:])
+
+
+def test_state_attributes_are_fixed_buffers_updated_in_place(env):
+    """A reference to the env's state stays current across steps and resets (needed by graph mode)."""
+    td = full_reset(env)
+    held = env.base_lin_vel, env.joint_pos, env.foot_forces
+    for _ in range(2):
+        _, td = step(env, td, torch.randn(4, 12) * 0.3)
+    env.reset(TensorDict({"_reset": torch.tensor([[True], [False], [False], [False]])}, batch_size=[4]))
+    assert all(a is b for a, b in zip(held, (env.base_lin_vel, env.joint_pos, env.foot_forces)))
+    expected = quat_rotate_inverse(env.sim.qpos[:, 3:7], env.sim.qvel[:, 0:3])
+    torch.testing.assert_close(env.base_lin_vel, expected)
+    torch.testing.assert_close(env.joint_pos, env.sim.qpos[:, 7:])

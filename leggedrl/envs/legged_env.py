@@ -128,6 +128,7 @@ class LeggedEnv(EnvBase):
         self._reward_out = zeros(n, 1)
         flag = lambda: torch.zeros(n, 1, dtype=torch.bool, device=device)  # noqa: E731
         self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
+        self._bind_state()
         self._setup_graph_env_step(bool(physics.get("graph_env_step", False)))
         self._stats = EpisodeStats(self.reward_fn.all_names, device)
         self._randomize_physical_parameters()
@@ -241,22 +242,38 @@ class LeggedEnv(EnvBase):
 
     # =========================================================================== state
     def _refresh_state(self) -> None:
-        """Everything the rewards and the observation read, computed from qpos/qvel/sensors."""
-        qpos, qvel, sens = self.sim.qpos, self.sim.qvel, self.sim.sensordata
+        """Everything the rewards and the observation read, from qpos/qvel/sensors.
+
+        Written into fixed buffers (never rebound), so the attributes hold the latest state whether
+        the step ran eagerly or as a captured graph.
+        """
+        for name, value in self._derived_state().items():
+            getattr(self, name).copy_(value)
+
+    def _bind_state(self) -> None:
+        """Views of the sim's memory, and the buffers `_refresh_state` fills."""
+        qpos, qvel = self.sim.qpos, self.sim.qvel
         self.base_pos = qpos[:, 0:3]
         self.base_quat = qpos[:, 3:7]
-        # MuJoCo's free joint: linear velocity in the world frame, angular velocity in the body frame.
-        self.base_lin_vel = quat_rotate_inverse(self.base_quat, qvel[:, 0:3])
-        self.base_ang_vel = qvel[:, 3:6]
-        self.projected_gravity = quat_rotate_inverse(self.base_quat, self.gravity_dir)
-        self.joint_pos = qpos[:, self._qpos_idx]
-        self.joint_vel = qvel[:, self._qvel_idx]
+        self.base_ang_vel = qvel[:, 3:6]  # MuJoCo's free joint: angular velocity in the body frame
         self.torques = self.sim.actuator_force
-        self.foot_forces = sens[:, self._foot_idx]
-        self.penalized_forces = sens[:, self._penalized_idx]
-        self.termination_forces = sens[:, self._termination_idx]
+        for name, value in self._derived_state().items():
+            setattr(self, name, value.clone())
+
+    def _derived_state(self) -> dict[str, torch.Tensor]:
+        qvel, sens = self.sim.qvel, self.sim.sensordata
         ground_z = self.ground.heights(self.base_pos[:, :2]) if self.ground.has_heights else 0.0
-        self.base_height = self.base_pos[:, 2] - ground_z
+        return {
+            # the free joint's linear velocity is in the world frame
+            "base_lin_vel": quat_rotate_inverse(self.base_quat, qvel[:, 0:3]),
+            "projected_gravity": quat_rotate_inverse(self.base_quat, self.gravity_dir),
+            "joint_pos": self.sim.qpos[:, self._qpos_idx],
+            "joint_vel": qvel[:, self._qvel_idx],
+            "foot_forces": sens[:, self._foot_idx],
+            "penalized_forces": sens[:, self._penalized_idx],
+            "termination_forces": sens[:, self._termination_idx],
+            "base_height": self.base_pos[:, 2] - ground_z,
+        }
 
     def _update_feet_contact(self) -> None:
         """legged_gym's air-time bookkeeping; a one-step contact dropout in stance is ignored."""
@@ -374,7 +391,7 @@ class LeggedEnv(EnvBase):
         from leggedrl.envs.terrain import scan_points_world
 
         world = scan_points_world(self.height_points, self.base_pos, self.base_quat)
-        self.measured_heights = self.ground.heights(world)
+        self.measured_heights.copy_(self.ground.heights(world))
 
     # =========================================================================== logging
     def pop_episode_stats(self) -> dict[str, float]:
