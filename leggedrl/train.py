@@ -29,6 +29,7 @@ from leggedrl import checkpoint as ckpt
 from leggedrl import distributed
 from leggedrl.build import make_collector, make_env, make_training_graph, validate
 from leggedrl.run_logger import RunLogger
+from leggedrl.stop_signal import StopSignal
 from leggedrl.utils import seed_everything
 
 
@@ -57,30 +58,43 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs) * distributed.world_size()
     metrics: dict[str, float] = {}
     batches = iter(collector)
-    try:
-        for iteration in range(start_iteration, int(cfg.max_iterations)):
-            t0 = _now(device)
-            batch = next(batches)
-            t1 = _now(device)
-            graph.value_estimator(batch)
-            losses = graph.update(batch.reshape(-1))
-            collector.update_policy_weights_()
-            t2 = _now(device)
+    with StopSignal() as stop:
+        try:
+            for iteration in range(start_iteration, int(cfg.max_iterations)):
+                metrics = run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device,
+                                        frames_per_iteration, iteration)
+                last = iteration == int(cfg.max_iterations) - 1
+                stopping = not last and stop.requested(device)
+                if main_rank and ((iteration + 1) % int(cfg.save_interval) == 0 or last or stopping):
+                    save(run_dir / f"model_{iteration + 1}.pt", graph, env, cfg, iteration + 1)
+                if stopping:
+                    print(f"stop requested: checkpoint of iteration {iteration + 1} written, exiting", flush=True)
+                    break
+        finally:
+            logger.close()
+            collector.shutdown()
+            distributed.shutdown()
+    return metrics
 
-            metrics = iteration_metrics(env, graph, losses, t1 - t0, t2 - t1, frames_per_iteration, iteration)
-            if iteration % int(cfg.log_interval) == 0 or iteration == int(cfg.max_iterations) - 1:
-                logger.log(iteration, metrics)
-            logger.append_jsonl(iteration, metrics)
-            last = iteration == int(cfg.max_iterations) - 1
-            if main_rank and cfg.curriculum_image_interval and (
-                    (iteration + 1) % int(cfg.curriculum_image_interval) == 0 or last):
-                save_curriculum_pictures(env, run_dir, iteration + 1, logger)
-            if main_rank and ((iteration + 1) % int(cfg.save_interval) == 0 or last):
-                save(run_dir / f"model_{iteration + 1}.pt", graph, env, cfg, iteration + 1)
-    finally:
-        logger.close()
-        collector.shutdown()
-        distributed.shutdown()
+
+def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, frames, iteration):
+    """Collect a rollout -> advantages -> PPO update -> log; returns the iteration's metrics."""
+    t0 = _now(device)
+    batch = next(batches)
+    t1 = _now(device)
+    graph.value_estimator(batch)
+    losses = graph.update(batch.reshape(-1))
+    collector.update_policy_weights_()
+    t2 = _now(device)
+
+    metrics = iteration_metrics(env, graph, losses, t1 - t0, t2 - t1, frames, iteration)
+    last = iteration == int(cfg.max_iterations) - 1
+    if iteration % int(cfg.log_interval) == 0 or last:
+        logger.log(iteration, metrics)
+    logger.append_jsonl(iteration, metrics)
+    if distributed.is_main() and cfg.curriculum_image_interval and (
+            (iteration + 1) % int(cfg.curriculum_image_interval) == 0 or last):
+        save_curriculum_pictures(env, run_dir, iteration + 1, logger)
     return metrics
 
 

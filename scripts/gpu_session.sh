@@ -1,33 +1,64 @@
 #!/usr/bin/env bash
-# One GPU-host session of measurements, time-boxed to fit one 10-minute device call, most important
-# first: flat benchmark, A1 flat training, rough benchmark, A1 rough training, GPU tests.
-#   bash scripts/gpu_session.sh     (after the bundle is installed; results under $OUT or ./gpu_out)
-# Each piece's time box is an environment variable (seconds), e.g. TRAIN_FLAT_S=200.
-# The device tool brings back at most 8 files: flat.log, train_flat.log, metrics_flat.jsonl,
-# model_flat.pt (the last flat checkpoint), rough.log, train_rough.log, metrics_rough.jsonl, one picture.
+# GPU-host measurements, as named phases run in the order given, each in its own time box:
+#   bash scripts/gpu_session.sh tests bench_flat profile bench_rough train_rough
+# (after the bundle is installed; results under $OUT or ./gpu_out). Phases:
+#   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up)
+#   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ env.physics.graph_env_step)
+#   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
+#   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs
+#   train_rough  A1 rough 4096 envs up to ROUGH_ITERS (1500), resuming /tmp/runs/a1_rough, else
+#                $ROUGH_CKPT (a checkpoint carried from an earlier session); brings back the last
+#                checkpoint, its metrics and the curriculum pictures
+#   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
+# Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
+# SIGTERM, finishes its iteration and writes a checkpoint (leggedrl/stop_signal.py).
+# The device tool brings back at most 8 files: session.log, bench_*.json, train_rough.log,
+# metrics_rough.jsonl, model_rough.pt, and the curriculum pictures.
 set -uo pipefail
 OUT=${OUT:-gpu_out}; mkdir -p "$OUT"
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 WANDB_MODE=disabled
-runs=/tmp/runs
-nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee "$OUT/flat.log"
+runs=/tmp/runs; log="$OUT/session.log"
+# SESSION_S: the whole call's budget; no phase's box reaches past it (minus a margin to copy files back).
+deadline=$((SECONDS + ${SESSION_S:-560}))
+box() { local s=$1 left=$((deadline - SECONDS - 15)); shift; [ "$left" -lt "$s" ] && s=$left
+        [ "$s" -lt 10 ] && { echo "(skipped: no time left)"; return 0; }; timeout -k 10 "$s" "$@"; }
+nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee -a "$log"
 
-timeout ${BENCH_FLAT_S:-240} python benchmarks/throughput.py --num-envs 4096 1024 8192 --steps 60 --iterations 2 \
-  robot=a1 terrain=flat 2>&1 | grep -v Warning | tee -a "$OUT/flat.log"
-
-timeout ${TRAIN_FLAT_S:-200} python -m leggedrl.train robot=a1 terrain=flat num_envs=4096 max_iterations=${FLAT_ITERS:-300} \
-  save_interval=100 logger=none hydra.run.dir=$runs/a1_flat > "$OUT/train_flat.log" 2>&1
-tail -32 "$OUT/train_flat.log"; cp $runs/a1_flat/metrics.jsonl "$OUT/metrics_flat.jsonl" 2>/dev/null
-last=$(ls $runs/a1_flat/model_*.pt 2>/dev/null | sort -t_ -k3 -n | tail -1); [ -n "$last" ] && cp "$last" "$OUT/model_flat.pt"
-
-timeout ${BENCH_ROUGH_S:-100} python benchmarks/throughput.py --num-envs 4096 --steps 30 --iterations 1 \
-  robot=a1 terrain=rough 2>&1 | grep -v Warning | tee "$OUT/rough.log"
-
-resume=null; ls $runs/a1_rough/model_*.pt >/dev/null 2>&1 && resume=$runs/a1_rough
-timeout ${TRAIN_ROUGH_S:-120} python -m leggedrl.train robot=a1 terrain=rough num_envs=4096 max_iterations=${ROUGH_ITERS:-1500} \
-  save_interval=50 curriculum_image_interval=50 logger=none resume=$resume hydra.run.dir=$runs/a1_rough \
-  > "$OUT/train_rough.log" 2>&1
-tail -32 "$OUT/train_rough.log"; cp $runs/a1_rough/metrics.jsonl "$OUT/metrics_rough.jsonl" 2>/dev/null
-cp $(ls $runs/a1_rough/curriculum/robots_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null
-
-timeout ${TEST_S:-60} python -m pytest -q tests/test_gpu.py 2>&1 | tail -4 | tee -a "$OUT/rough.log"
+for phase in "$@"; do
+  echo "=== $phase $(date +%T)" | tee -a "$log"; t0=$SECONDS
+  case $phase in
+  tests)
+    box ${TESTS_S:-180} python -m pytest -q tests/test_gpu.py 2>&1 | tail -6 | tee -a "$log" ;;
+  bench_flat)
+    box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs 1024 4096 8192 --steps 100 --iterations 3 \
+      --json "$OUT/bench_flat.json" robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
+    box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
+      robot=a1 terrain=flat env.physics.graph_env_step=true 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;
+  profile)
+    box ${PROFILE_S:-90} python benchmarks/profile_iteration.py --num-envs 4096 robot=a1 terrain=flat 2>&1 \
+      | grep -v -e Warn -e USDT >> "$log" ;;
+  bench_rough)
+    box ${BENCH_ROUGH_S:-150} python benchmarks/throughput.py --num-envs 4096 --steps 60 --iterations 2 \
+      --json "$OUT/bench_rough.json" robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log" ;;
+  train_rough)
+    resume=null
+    if ls $runs/a1_rough/model_*.pt >/dev/null 2>&1; then resume=$runs/a1_rough
+    elif [ -n "${ROUGH_CKPT:-}" ]; then resume=$ROUGH_CKPT; fi
+    echo "resume=$resume" | tee -a "$log"
+    box ${TRAIN_ROUGH_S:-300} python -m leggedrl.train robot=a1 terrain=rough num_envs=4096 \
+      max_iterations=${ROUGH_ITERS:-1500} save_interval=100 curriculum_image_interval=100 logger=none \
+      resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
+    tail -5 "$OUT/train_rough.log" | tee -a "$log"
+    cp $runs/a1_rough/metrics.jsonl "$OUT/metrics_rough.jsonl" 2>/dev/null
+    last=$(ls $runs/a1_rough/model_*.pt 2>/dev/null | sort -t_ -k3 -n | tail -1); [ -n "$last" ] && cp "$last" "$OUT/model_rough.pt"
+    cp $(ls $runs/a1_rough/curriculum/robots_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null
+    cp $(ls $runs/a1_rough/curriculum/levels_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null ;;
+  train_flat)
+    box ${TRAIN_FLAT_S:-240} python -m leggedrl.train robot=a1 terrain=flat num_envs=4096 max_iterations=${FLAT_ITERS:-300} \
+      save_interval=100 logger=none hydra.run.dir=$runs/a1_flat > "$OUT/train_flat.log" 2>&1
+    tail -5 "$OUT/train_flat.log" | tee -a "$log" ;;
+  *) echo "unknown phase '$phase' (tests bench_flat profile bench_rough train_rough train_flat)" | tee -a "$log" ;;
+  esac
+  echo "=== $phase done in $((SECONDS - t0)) s" | tee -a "$log"
+done
 ls -la "$OUT"

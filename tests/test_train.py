@@ -76,3 +76,40 @@ def test_resolve_checkpoint_picks_the_newest_of_a_run_dir(tmp_path):
 def test_one_iteration_with_torchrl_collector(tmp_path):
     metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", "algo/collector=torchrl"), tmp_path)
     assert metrics["perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
+
+
+@pytest.mark.slow
+def test_sigterm_finishes_the_iteration_writes_a_checkpoint_and_stops(tmp_path, monkeypatch):
+    """What a scheduler's (or `timeout`'s) SIGTERM does to a run: nothing since the last save is lost."""
+    import os
+    import signal
+
+    from leggedrl.run_logger import RunLogger
+
+    append = RunLogger.append_jsonl
+
+    def append_then_signal(self, iteration, metrics):
+        append(self, iteration, metrics)
+        if iteration == 0:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(RunLogger, "append_jsonl", append_then_signal)
+    run = tmp_path / "run"
+    train(compose_cfg(*TINY, "max_iterations=50", "save_interval=100", "logger=none"), run)
+    assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_1.pt"]
+    assert len((run / "metrics.jsonl").read_text().splitlines()) == 1
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is removed afterwards
+
+
+def test_stop_signal_flag_and_second_sigint():
+    import os
+    import signal
+
+    from leggedrl.stop_signal import StopSignal
+
+    with StopSignal() as stop:
+        assert not stop.requested(torch.device("cpu"))
+        os.kill(os.getpid(), signal.SIGINT)
+        assert stop.requested(torch.device("cpu"))
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)

@@ -1,0 +1,83 @@
+"""Where the time of one training iteration goes: torch.profiler over a rollout and a PPO update.
+
+    python benchmarks/profile_iteration.py [--num-envs 4096] [robot=a1 terrain=flat ...]
+
+For the rollout (one collector batch) and the update (epochs x minibatches) separately it prints the
+wall time, the GPU busy time (sum of kernel times; Warp's graph launches show as one entry), the
+ratio of the two (well below 1: the GPU waits for Python), and the top operators by self CPU and by
+self device time. A script that prints figures; it asserts nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_dir
+from torch.profiler import ProfilerActivity, profile
+
+from leggedrl.build import make_collector, make_env, make_training_graph
+from leggedrl.utils import resolve_device, seed_everything
+
+CONF = str(Path(__file__).resolve().parents[1] / "conf")
+
+
+def sync(device):
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def profiled(name: str, fn, device, rows: int) -> None:
+    activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device.type == "cuda" else [])
+    sync(device)
+    with profile(activities=activities) as prof:
+        t = time.perf_counter()
+        fn()
+        sync(device)
+        wall = time.perf_counter() - t
+    events = prof.key_averages()
+    device_us = sum(e.self_device_time_total for e in events) if device.type == "cuda" else 0.0
+    print(f"\n## {name}: wall {wall * 1e3:.1f} ms (under the profiler), device busy {device_us / 1e3:.1f} ms "
+          f"({device_us / 1e6 / wall:.0%} of wall)")
+    print(events.table(sort_by="self_cpu_time_total", row_limit=rows, max_name_column_width=60))
+    if device.type == "cuda":
+        print(events.table(sort_by="self_device_time_total", row_limit=rows, max_name_column_width=60))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--num-envs", type=int, default=4096)
+    parser.add_argument("--warmup", type=int, default=3, help="training iterations before profiling")
+    parser.add_argument("--rows", type=int, default=20)
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. robot=a1 terrain=flat")
+    args = parser.parse_args()
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("train", overrides=[f"num_envs={args.num_envs}", *args.overrides])
+    device = resolve_device(cfg.device)
+    seed_everything(int(cfg.seed))
+    env = make_env(cfg, device)
+    graph = make_training_graph(cfg, env, device)
+    collector = make_collector(cfg, env, graph.actor, device)
+    batches = iter(collector)
+    for _ in range(args.warmup):  # compile kernels, capture graphs, warm the allocator
+        batch = next(batches)
+        graph.value_estimator(batch)
+        graph.update(batch.reshape(-1))
+    sync(device)
+    print(f"# {torch.cuda.get_device_name(device) if device.type == 'cuda' else 'cpu'}; "
+          f"robot={cfg.robot.name} terrain={cfg.terrain.name} num_envs={args.num_envs}")
+
+    holder = {}
+    profiled("rollout (collector batch)", lambda: holder.update(batch=next(batches)), device, args.rows)
+    profiled("GAE", lambda: graph.value_estimator(holder["batch"]), device, args.rows)
+    flat = holder["batch"].reshape(-1)
+    profiled("PPO update", lambda: graph.update(flat), device, args.rows)
+    collector.shutdown()
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("WANDB_MODE", "disabled")
+    main()
