@@ -28,6 +28,9 @@ class VelocityCommands:
         self.generator = generator
         # columns: vx, vy, yaw rate (what the policy sees), heading target
         self.values = torch.zeros(num_envs, 4, device=device)
+        bounds = torch.tensor([self.ranges[k] for k in ("lin_vel_x", "lin_vel_y", "ang_vel_yaw", "heading")],
+                              device=device)
+        self._low, self._span = bounds[:, 0], bounds[:, 1] - bounds[:, 0]
 
     @property
     def velocity(self) -> torch.Tensor:
@@ -36,11 +39,9 @@ class VelocityCommands:
 
     def resample(self, mask: torch.Tensor) -> None:
         """Draw new commands for the worlds in `mask` (bool (N,)); others keep theirs."""
-        n = self.values.shape[0]
-        fresh = torch.empty_like(self.values)
-        for col, key in enumerate(("lin_vel_x", "lin_vel_y", "ang_vel_yaw", "heading")):
-            lo, hi = self.ranges[key]
-            fresh[:, col] = lo + (hi - lo) * torch.rand(n, device=self.values.device, generator=self.generator)
+        # one draw for all four columns: this runs every policy step, so few kernels matter
+        fresh = torch.rand(self.values.shape, device=self.values.device, generator=self.generator)
+        fresh = torch.addcmul(self._low, fresh, self._span)
         small = torch.linalg.vector_norm(fresh[:, :2], dim=1) <= self.zero_threshold
         fresh[:, :2] *= (~small).unsqueeze(1)
         self.values.copy_(torch.where(mask.unsqueeze(1), fresh, self.values))
