@@ -41,6 +41,7 @@ optimizer:
   _target_: torch.optim.Adam
   _partial_: true
   lr: 1.0e-3
+  fused: true                   # one kernel for all parameters instead of a dozen per step (same maths)
 
 lr_scheduler:                   # null for a fixed learning rate
   _target_: torchrl.objectives.KLAdaptiveLR
