@@ -1,0 +1,49 @@
+"""Rows of a run's metrics.jsonl every N iterations, and its totals: what a closing note reports.
+
+    python scripts/summarize_run.py RUN/metrics.jsonl [--every 100]
+
+Prints a Markdown table (iteration, mean reward, episode length, tracking terms, terrain level,
+iteration time, steps/s, unstable worlds) and the total and median iteration time. A run resumed
+across several calls appends to one file; a repeated iteration keeps its last record.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+
+COLUMNS = [("train/mean_reward", "mean reward", "{:.2f}"), ("train/mean_episode_length", "ep. length", "{:.0f}"),
+           ("episode/rew_tracking_lin_vel", "tracking_lin_vel /s", "{:.3f}"),
+           ("episode/rew_tracking_ang_vel", "tracking_ang_vel /s", "{:.3f}"),
+           ("episode/terrain_level", "terrain level", "{:.2f}"), ("perf/iteration_time", "s/iteration", "{:.3f}"),
+           ("perf/total_fps", "steps/s", "{:,.0f}"), ("sim/unstable_worlds", "unstable", "{:.0f}")]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("metrics")
+    parser.add_argument("--every", type=int, default=100)
+    args = parser.parse_args()
+    records = {}
+    with open(args.metrics) as f:
+        for line in f:
+            if line.strip():
+                r = json.loads(line)
+                records[r["iteration"]] = r
+    its = sorted(records)
+    present = [c for c in COLUMNS if any(c[0] in records[i] for i in its)]
+    print("| iteration | " + " | ".join(c[1] for c in present) + " |")
+    print("|---|" + "---|" * len(present))
+    for i in its:
+        if i % args.every == 0 or i == its[-1]:
+            cells = [fmt.format(records[i][k]) if k in records[i] else "" for k, _, fmt in present]
+            print(f"| {i + 1} | " + " | ".join(cells) + " |")
+    times = [records[i]["perf/iteration_time"] for i in its]
+    print(f"\n{len(its)} iterations ({its[0] + 1}..{its[-1] + 1}); sum of iteration times {sum(times):.1f} s, "
+          f"median {statistics.median(times):.3f} s/iteration (first: {times[0]:.1f} s); "
+          f"unstable worlds in total {sum(records[i].get('sim/unstable_worlds', 0) for i in its):.0f}")
+
+
+if __name__ == "__main__":
+    main()
