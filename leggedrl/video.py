@@ -114,7 +114,8 @@ def _decorated_ground(spec: mujoco.MjSpec, ground) -> None:
                      width=256, height=256)
     material = spec.add_material(name="checker", texrepeat=[1.0, 1.0], texuniform=True)
     material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "checker"
-    spec.geom("ground").material = "checker"
+    for geom in spec.worldbody.geoms:  # the ground: a plane or the terrain's heightfield chunks
+        geom.material = "checker"
     spec.worldbody.add_light(name="sun", pos=[0.0, 0.0, 20.0], dir=[0.3, 0.3, -1.0],
                              type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=True,
                              diffuse=[0.7, 0.7, 0.7], ambient=[0.3, 0.3, 0.3])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
@@ -56,3 +57,36 @@ def test_curriculum_promotes_robots_that_walked_far_and_demotes_idle_ones(rough_
     assert new[1] == max(levels[1] - 1, 0)
     assert torch.equal(new[2:], levels[2:])
     assert "terrain_level" in env.pop_episode_stats()
+
+
+def test_a_foot_pressed_into_the_full_size_terrain_gets_a_shallow_contact_everywhere():
+    """MJWarp collides with each heightfield prism by float32 GJK/EPA in the field's frame. With the
+    whole 130 m x 210 m terrain as one field, a 2 cm foot sphere pressed 2.7 cm into flat ground
+    tens of metres from the field centre got contacts up to metres deep (those worlds blew up)."""
+    import mujoco
+    import mujoco_warp as mjw
+    import warp as wp
+
+    from leggedrl.envs.terrain_ground import HeightfieldGround
+
+    cfg = compose_cfg("terrain=rough").terrain  # the full-size terrain of the GPU runs
+    ground = HeightfieldGround(cfg, 1, torch.device("cpu"), torch.Generator())
+    spec = mujoco.MjSpec()
+    ground.add_to_spec(spec)
+    foot = spec.worldbody.add_body(name="foot")
+    foot.add_freejoint()
+    foot.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02, 0, 0], mass=0.1, contype=2, conaffinity=1)
+    model = spec.compile()
+    n = 64
+    xy = torch.rand(n, 2, generator=torch.Generator().manual_seed(0)) * 22.0 - 24.0  # in the flat border
+    xy[:, 1] += torch.arange(n) * 3.0  # ... spread along y: -24 ... 190 m
+    qpos = torch.zeros(n, 7)
+    qpos[:, :2], qpos[:, 2], qpos[:, 3] = xy, 0.02 - 0.027, 1.0
+    with wp.ScopedDevice("cpu"):
+        m, d = mjw.put_model(model), mjw.make_data(model, nworld=n, nconmax=8, njmax=32)
+        wp.to_torch(d.qpos).copy_(qpos)
+        mjw.kinematics(m, d)
+        mjw.collision(m, d)
+    dist = d.contact.dist.numpy()[: int(d.nacon.numpy()[0])]
+    assert len(dist) >= n
+    assert dist.min() > -0.03, f"contacts {np.sort(dist)[:5]} m deep for a 2.7 cm penetration"

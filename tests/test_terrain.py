@@ -367,6 +367,35 @@ def test_grid_to_mujoco_hfield_uses_world_coordinates():
         assert ray_height(model, data, x, y) == pytest.approx(grid.heights[a, b], abs=1.5e-3)
 
 
+def test_grid_splits_into_small_hfields_that_share_their_edges():
+    """Chunks of at most chunk_m a side put every sample of the grid at its world xy and height;
+    neighbouring chunks repeat their common edge, so the surface has no gap."""
+    cfg = {"types": {"obstacles": {"fn": "discrete_obstacles", "proportion": 1.0,
+                                   "min_size_m": 0.4, "max_size_m": 0.9, "platform_size_m": 0.0}},
+           "tile_length": 2.0, "num_rows": 2, "num_cols": 3, "border_size": 0.5}
+    grid = generate_terrain(cfg, seed=1)  # 50 x 70 samples
+    hfields = grid.to_mujoco_hfields(chunk_m=2.0)
+    assert len(hfields) == 3 * 4
+    seen = np.zeros(grid.heights.shape, dtype=int)
+    for hf in hfields:
+        assert max(hf.size[0], hf.size[1]) <= 1.0 + 1e-6
+        x = hf.pos[0] - hf.size[0] + np.arange(hf.ncol) * HS  # elevation is [row = y, col = x]
+        y = hf.pos[1] - hf.size[1] + np.arange(hf.nrow) * HS
+        a = np.rint((x + grid.border_size) / HS).astype(int)
+        b = np.rint((y + grid.border_size) / HS).astype(int)
+        np.testing.assert_allclose(hf.pos[2] + hf.elevation * hf.size[2], grid.heights[np.ix_(a, b)].T,
+                                   atol=1e-6)
+        seen[np.ix_(a, b)] += 1
+    assert seen.min() == 1 and seen[20, 5] == 2 and seen[20, 20] == 4  # edges and corners shared
+    spec = mujoco.MjSpec()
+    for i, hf in enumerate(hfields):
+        spec.add_hfield(name=f"h{i}", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size),
+                        userdata=hf.elevation.ravel().tolist())
+        spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"h{i}", pos=list(hf.pos))
+    model = spec.compile()
+    np.testing.assert_array_equal(model.hfield_data, np.concatenate([hf.elevation.ravel() for hf in hfields]))
+
+
 # ----------------------------------------------------------------------------- rendering
 
 def test_render_smoke(tmp_path):

@@ -14,6 +14,8 @@ num_cols: 20
 horizontal_scale: 0.1      # [m] per heightfield pixel
 vertical_scale: 0.005      # [m] per height unit (quantization)
 border_size: 25.0          # [m] flat border on every side
+hfield_chunk_m: 8.0        # [m] side of the MuJoCo heightfields the terrain is split into (MJWarp's
+                           # float32 prism collision gives metres-deep contacts on one 130 m field)
 curriculum: true           # rows are levels and the game-inspired level update runs
 max_init_level: 5          # initial level ~ U{0 ... max_init_level}
 level_range: [0, 9]        # rows robots may be placed on (inclusive)

@@ -24,6 +24,7 @@ from leggedrl.envs.terrain_types import TerrainGenerator, get_generator, metres_
 GENERATOR_ARGS = ("rng", "tile_px", "difficulty", "horizontal_scale", "vertical_scale")
 RANDOM_LAYOUT_DIFFICULTIES = (0.5, 0.75, 0.9)  # legged_gym's randomized (non-curriculum) layout
 ORIGIN_PATCH_M = 2.0  # the origin z is the max height over the central 2 m x 2 m of a tile
+HFIELD_CHUNK_M = 8.0  # side of the MuJoCo heightfields the terrain is split into (see to_mujoco_hfields)
 
 
 class TerrainType(NamedTuple):
@@ -108,6 +109,30 @@ class TerrainGrid:
         return heights_to_mujoco_hfield(self.heights, self.horizontal_scale,
                                         (-self.border_size, -self.border_size),
                                         self.vertical_scale, base_depth_m)
+
+    def to_mujoco_hfields(self, chunk_m: float = HFIELD_CHUNK_M,
+                          base_depth_m: float = 1.0) -> list[MujocoHfield]:
+        """The heights as a grid of MuJoCo heightfields of at most ``chunk_m`` a side.
+
+        MJWarp collides a geom with each heightfield prism by float32 GJK/EPA in the field's own
+        frame; across a 130 m x 210 m field that loses enough precision that a foot sphere pressed
+        below the surface gets contacts metres deep (and the world blows up). Small fields keep
+        those coordinates small. Neighbouring chunks share their edge samples: no seam.
+        """
+        rows = _chunk_ranges(self.heights.shape[0], metres_to_px(chunk_m, self.horizontal_scale))
+        cols = _chunk_ranges(self.heights.shape[1], metres_to_px(chunk_m, self.horizontal_scale))
+        return [heights_to_mujoco_hfield(self.heights[a0:a1 + 1, b0:b1 + 1], self.horizontal_scale,
+                                         (a0 * self.horizontal_scale - self.border_size,
+                                          b0 * self.horizontal_scale - self.border_size),
+                                         self.vertical_scale, base_depth_m)
+                for a0, a1 in rows for b0, b1 in cols]
+
+
+def _chunk_ranges(num_samples: int, chunk_px: int) -> list[tuple[int, int]]:
+    """(first, last) sample of consecutive chunks of ``chunk_px`` cells; each last is the next first."""
+    chunk_px = max(chunk_px, 1)
+    return [(first, min(first + chunk_px, num_samples - 1))
+            for first in range(0, max(num_samples - 1, 1), chunk_px)]
 
 
 def heights_to_mujoco_hfield(heights: np.ndarray, horizontal_scale: float,

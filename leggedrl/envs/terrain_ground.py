@@ -1,5 +1,5 @@
-"""The procedural terrain as the env's ground: one MuJoCo heightfield shared by all worlds, the
-robots' tiles and the game-inspired curriculum.
+"""The procedural terrain as the env's ground: one terrain shared by all worlds (a grid of MuJoCo
+heightfield chunks), the robots' tiles and the game-inspired curriculum.
 
 Every world has a terrain column (type) and row (level). Robots start at their tile's centre
 (+- 1 m, as legged_gym). At each reset a robot that walked farther than half a tile is promoted,
@@ -17,7 +17,7 @@ import torch
 
 from leggedrl.envs import curriculum
 from leggedrl.envs.scene import GROUND_CONAFFINITY, GROUND_CONTYPE
-from leggedrl.envs.terrain import HeightSampler, TerrainGrid, generate_terrain
+from leggedrl.envs.terrain import HFIELD_CHUNK_M, HeightSampler, TerrainGrid, generate_terrain
 
 
 class HeightfieldGround:
@@ -45,13 +45,16 @@ class HeightfieldGround:
                                          self.grid.tile_types[0], device=device)
 
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
-        hf = self.grid.to_mujoco_hfield()
-        spec.add_hfield(name="terrain", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size),
-                        userdata=hf.elevation.ravel().astype(np.float32).tolist())
-        spec.worldbody.add_geom(
-            name="ground", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=list(hf.pos),
-            friction=[1.0, 0.005, 0.0001], contype=GROUND_CONTYPE, conaffinity=GROUND_CONAFFINITY,
-        )
+        """One hfield geom per terrain chunk (small fields keep MJWarp's collision precise)."""
+        chunk_m = float(self.cfg.get("hfield_chunk_m", HFIELD_CHUNK_M))
+        for i, hf in enumerate(self.grid.to_mujoco_hfields(chunk_m)):
+            spec.add_hfield(name=f"terrain_{i}", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size),
+                            userdata=hf.elevation.ravel().astype(np.float32).tolist())
+            spec.worldbody.add_geom(
+                name=f"ground_{i}", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"terrain_{i}",
+                pos=list(hf.pos), friction=[1.0, 0.005, 0.0001], contype=GROUND_CONTYPE,
+                conaffinity=GROUND_CONAFFINITY,
+            )
 
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
         return self.sampler.sample(points_xy)
