@@ -6,6 +6,7 @@
 #   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ env.physics.graph_env_step)
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
 #   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs
+#   bench_rough_single  the same with the terrain as one heightfield instead of 8 m pieces
 #   train_rough  A1 rough 4096 envs up to ROUGH_ITERS (1500), resuming /tmp/runs/a1_rough, else
 #                $ROUGH_CKPT (a checkpoint carried from an earlier session); brings back the last
 #                checkpoint, its metrics and the curriculum pictures
@@ -40,6 +41,9 @@ for phase in "$@"; do
   bench_rough)
     box ${BENCH_ROUGH_S:-150} python benchmarks/throughput.py --num-envs 4096 --steps 60 --iterations 2 \
       --json "$OUT/bench_rough.json" robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log" ;;
+  bench_rough_single)  # the same terrain as one heightfield (MJWarp's precision problem: see terrain.py)
+    box ${BENCH_ROUGH_SINGLE_S:-80} python benchmarks/throughput.py --num-envs 4096 --steps 60 --iterations 2 \
+      robot=a1 terrain=rough terrain.hfield_chunk_m=1000 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;
   train_rough)
     resume=null
     if ls $runs/a1_rough/model_*.pt >/dev/null 2>&1; then resume=$runs/a1_rough
