@@ -17,7 +17,7 @@ from torchrl.envs.transforms import Compose, Transform
 
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import per_element
-from leggedrl.objectives import PPOUpdate
+from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
 from leggedrl.transforms import UniformObservationNoise
 
 def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True,
@@ -79,8 +79,10 @@ def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device, see
     lr_scheduler = _complete(algo.lr_scheduler, optimizer=optimizer) if algo.lr_scheduler else None
     generator = torch.Generator(device=device)
     generator.manual_seed(int(cfg.seed if seed is None else seed))
-    update = PPOUpdate(loss, optimizer, lr_scheduler, generator=generator, grad_sync=grad_sync, kl_sync=kl_sync,
-                       **OmegaConf.to_container(algo["update"]))
+    update_cfg = OmegaConf.to_container(algo["update"])
+    update_class = GraphedPPOUpdate if update_cfg.pop("cuda_graph", False) else PPOUpdate
+    update = update_class(loss, optimizer, lr_scheduler, generator=generator, grad_sync=grad_sync, kl_sync=kl_sync,
+                          **update_cfg)
     return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
 
 

@@ -122,7 +122,7 @@ def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration)
         "loss/entropy": losses["loss_entropy"],
         "policy/kl": losses["kl"],
         "policy/clip_fraction": losses["clip_fraction"],
-        "policy/learning_rate": graph.optimizer.param_groups[0]["lr"],
+        "policy/learning_rate": float(graph.optimizer.param_groups[0]["lr"]),  # a tensor with cuda_graph
         "policy/mean_std": float(_action_std(graph.actor).mean()),
         "sim/unstable_worlds": stats.pop("unstable_worlds"),
         "sim/overflow_worlds": stats.pop("overflow_worlds"),
@@ -148,7 +148,7 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
             "iteration": iteration,
             "actor": graph.actor.state_dict(),
             "critic": graph.critic.state_dict(),
-            "optimizer": graph.optimizer.state_dict(),
+            "optimizer": _plain_lr(graph.optimizer.state_dict()),
             "lr_scheduler": graph.lr_scheduler.state_dict() if graph.lr_scheduler else None,
             "update_generator": graph.update.generator.get_state(),
             "env_generator": env.base_env.generator.get_state(),
@@ -157,6 +157,15 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
         },
         path,
     )
+
+
+def _plain_lr(optimizer_state: dict) -> dict:
+    """The learning rate as a float and `capturable` off, also where the CUDA-graph update keeps the LR
+    on the device (algo.update.cuda_graph), so a checkpoint resumes under either update."""
+    for group in optimizer_state["param_groups"]:
+        group["lr"] = float(group["lr"])
+        group["capturable"] = False
+    return optimizer_state
 
 
 def restore(state: dict, graph, env, restore_rng: bool = True) -> int:

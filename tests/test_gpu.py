@@ -47,3 +47,50 @@ def test_whole_env_step_in_one_graph_matches_eager(robot):
     assert env.graph_env_step and isinstance(env.sim._step_graph, torch.cuda.CUDAGraph)
     torch.testing.assert_close(graphed, eager, atol=1e-3, rtol=1e-3)
     assert torch.isfinite(env.obs_buf).all()
+
+
+def _ppo_update_on_cuda(update_class, batches):
+    from torchrl.objectives import KLAdaptiveLR
+
+    from leggedrl.models import make_actor, make_critic
+    from leggedrl.objectives import RslClipPPOLoss
+
+    torch.manual_seed(0)
+    actor, critic = make_actor(48, 12).cuda(), make_critic(48).cuda()
+    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
+                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=True)
+    update = update_class(loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=5, num_minibatches=4,
+                          generator=torch.Generator("cuda").manual_seed(0))
+    logs = [update(b.clone()) for b in batches]
+    return loss, opt, logs, update
+
+
+def test_graph_captured_ppo_update_matches_eager():
+    """algo.update.cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate."""
+    from tensordict import TensorDict
+
+    from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
+
+    g = torch.Generator("cuda").manual_seed(1)
+    n = 4096
+    batches = []
+    for _ in range(3):
+        loc = 0.3 * torch.randn(n, 12, device="cuda", generator=g)
+        scale = torch.ones(n, 12, device="cuda")
+        action = loc + scale * torch.randn(n, 12, device="cuda", generator=g)
+        log_prob = torch.distributions.Normal(loc, scale).log_prob(action).sum(-1)
+        batches.append(TensorDict({"observation": torch.randn(n, 48, device="cuda", generator=g), "action": action,
+                                   "loc": loc, "scale": scale, "action_log_prob": log_prob,
+                                   "advantage": torch.randn(n, 1, device="cuda", generator=g),
+                                   "value_target": torch.randn(n, 1, device="cuda", generator=g),
+                                   "state_value": torch.randn(n, 1, device="cuda", generator=g)}, [n]))
+    eager_loss, eager_opt, eager_logs, _ = _ppo_update_on_cuda(PPOUpdate, batches)
+    graph_loss, graph_opt, graph_logs, graphed = _ppo_update_on_cuda(GraphedPPOUpdate, batches)
+    assert isinstance(graphed._graph, torch.cuda.CUDAGraph) and graph_opt.param_groups[0]["capturable"]
+    for e, c in zip(eager_logs, graph_logs):
+        for k in e:
+            assert c[k] == pytest.approx(e[k], rel=1e-3, abs=1e-5), k
+    assert float(graph_opt.param_groups[0]["lr"]) == pytest.approx(eager_opt.param_groups[0]["lr"], rel=1e-5)
+    for (name, pe), pc in zip(eager_loss.named_parameters(), graph_loss.parameters()):
+        torch.testing.assert_close(pc, pe, rtol=1e-3, atol=1e-4, msg=name)

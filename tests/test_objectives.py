@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import torch
 from tensordict import TensorDict
@@ -11,7 +13,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import KLAdaptiveLR
 
 from leggedrl.models import make_actor, make_critic
-from leggedrl.objectives import PPOUpdate, RslClipPPOLoss, TimeoutAwareGAE, gaussian_kl
+from leggedrl.objectives import PPOUpdate, RslClipPPOLoss, TimeoutAwareGAE, gaussian_kl, kl_adaptive_lr_
 
 GAMMA, LAM = 0.99, 0.95
 
@@ -152,3 +154,65 @@ def test_actor_std_is_raw_parameter_initialised_at_one():
     td = actor(TensorDict({"observation": torch.randn(5, 8)}, [5]))
     torch.testing.assert_close(td["scale"], torch.ones(5, 3))
     assert td["action"].shape == (5, 3) and "action_log_prob" in td.keys()
+
+
+def test_device_kl_adaptive_lr_rule_equals_torchrl_scheduler():
+    opt = torch.optim.SGD([torch.nn.Parameter(torch.zeros(1))], lr=1e-3)
+    sched = KLAdaptiveLR(opt, target_kl=0.01, factor=1.5, min_lr=1e-5, max_lr=1e-2)
+    lr = torch.tensor(1e-3)
+    for kl in [0.05, 0.05, 0.001, 0.0, 0.01, 0.004, 0.021, float("nan"), 1.0, 1.0, 1.0, 1e-4, 1e-4] + [1e-4] * 20:
+        if math.isfinite(kl):
+            sched.step(kl)
+        kl_adaptive_lr_(lr, torch.tensor(kl), 0.01, 1.5, 1e-5, 1e-2)  # NaN: unchanged (torchrl raises)
+        assert lr.item() == pytest.approx(opt.param_groups[0]["lr"], rel=1e-6)
+
+
+def _update_pair(update_class, seed=0):
+    torch.manual_seed(seed)
+    actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
+    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
+                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=True)
+    gen = torch.Generator().manual_seed(seed)
+    upd = update_class(loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=2, num_minibatches=4, max_grad_norm=1.0,
+                       generator=gen)
+    return actor, loss, opt, upd
+
+
+def test_graphed_update_is_the_eager_update_on_cpu():
+    """GraphedPPOUpdate's minibatch step (device-side LR, fixed buffers) equals PPOUpdate + KLAdaptiveLR."""
+    from leggedrl.objectives import GraphedPPOUpdate
+
+    actor_a, loss_a, opt_a, upd_a = _update_pair(PPOUpdate)
+    actor_b, loss_b, opt_b, upd_b = _update_pair(GraphedPPOUpdate)
+    for i in range(3):
+        batch = _ppo_batch(actor_a, n=64)
+        out_a, out_b = upd_a(batch.clone()), upd_b(batch.clone())
+        for k in out_a:
+            assert out_b[k] == pytest.approx(out_a[k], rel=1e-4, abs=1e-6), k
+        assert float(opt_b.param_groups[0]["lr"]) == pytest.approx(opt_a.param_groups[0]["lr"], rel=1e-6)
+        for (name, pa), pb in zip(loss_a.named_parameters(), loss_b.parameters()):
+            torch.testing.assert_close(pb, pa, rtol=1e-5, atol=1e-6, msg=name)
+
+
+def test_graphed_update_refuses_another_batch_shape_and_torchrun():
+    from leggedrl.objectives import GraphedPPOUpdate
+
+    actor, loss, opt, upd = _update_pair(GraphedPPOUpdate)
+    upd(_ppo_batch(actor, n=64))
+    with pytest.raises(ValueError, match="captured for a batch of \\(64,\\)"):
+        upd(_ppo_batch(actor, n=32))
+    with pytest.raises(ValueError, match="single-process only"):
+        GraphedPPOUpdate(loss, opt, None, grad_sync=lambda p: None)
+
+
+def test_loss_entropy_is_the_gaussian_closed_form():
+    actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
+    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
+                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    td = _ppo_batch(actor)
+    out = loss(td.clone())
+    scale = actor(td.clone())["scale"]
+    expected = (0.5 * math.log(2 * math.pi * math.e) + torch.log(scale)).sum(-1).mean()
+    torch.testing.assert_close(out["entropy"].mean(), expected, rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(out["loss_entropy"], -0.01 * expected, rtol=1e-5, atol=1e-7)

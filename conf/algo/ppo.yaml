@@ -56,3 +56,5 @@ update:
   num_minibatches: 4
   max_grad_norm: 1.0
   reshuffle_each_epoch: false   # rsl_rl reuses one permutation for all epochs
+  cuda_graph: false             # experimental: each minibatch step as one CUDA graph, the KL-adaptive LR
+                                # on the device (leggedrl/objectives/graphed_update.py); single GPU only

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import torch
 from tensordict import TensorDictBase
+from torch.distributions import Normal
 from torchrl.objectives import ClipPPOLoss
 
 
@@ -36,3 +37,12 @@ class RslClipPPOLoss(ClipPPOLoss):
             base = getattr(dist, "base_dist", dist)
             kl = gaussian_kl(old_loc, old_scale, base.loc, base.scale).unsqueeze(-1)
         return log_weight, dist, kl, log_is_weight
+
+    def _get_entropy(self, dist, adv_shape: torch.Size) -> torch.Tensor:
+        """The Gaussian's entropy in closed form, as rsl_rl. It is finite for any std > 0 (the actor's
+        std is clamped positive), so TorchRL's `entropy.isfinite().all()` check, a host read of the GPU
+        every minibatch that a CUDA graph cannot hold, is skipped for this policy."""
+        base = getattr(dist, "base_dist", dist)
+        if isinstance(base, Normal):
+            return dist.entropy().unsqueeze(-1)
+        return super()._get_entropy(dist, adv_shape)

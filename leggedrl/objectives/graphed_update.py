@@ -1,0 +1,142 @@
+"""The PPO update with each minibatch step replayed as one CUDA graph (`algo.update.cuda_graph=true`).
+
+Why: on the GPU the eager update is bound by the CPU issuing work, not by the GPU (profile of
+2026-12-13, results/2026-12-13b: ~207 kernel launches and ~6.5 ms of Python per minibatch, the GPU idle
+70 % of the time). Captured once, a minibatch step (gather, TorchRL's loss, KL -> learning rate,
+backward, gradient clipping, Adam) is one graph launch.
+
+What changes against `PPOUpdate`, and why it is the same algorithm:
+- the learning rate lives on the device: rsl_rl's rule (÷ factor above 2·target KL, × factor for a
+  KL in (0, target/2), clamped to [min_lr, max_lr]) is applied to a tensor from this minibatch's KL
+  before the step, as `torchrl.objectives.KLAdaptiveLR` does on the host; its settings are read from
+  that scheduler, so the config stays the same. No host read of the KL per minibatch.
+- Adam runs `capturable` with that tensor as its learning rate (fused, or foreach).
+- the rollout is copied once per update into fixed buffers, the permutation's slice into a fixed index
+  buffer per minibatch, so the captured graph always reads the same addresses.
+The first call runs eagerly (real updates through the same code: it warms up cuBLAS, autograd and the
+optimizer state, which capture needs); the second captures, then replays. On the CPU every call is
+eager, which is what the CPU tests check against `PPOUpdate`.
+Not with torchrun (the data-parallel hooks would need collectives inside the graph): refused.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import warnings
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+
+from leggedrl.objectives.update import LOSS_KEYS, PPOUpdate
+
+
+def kl_adaptive_lr_(lr: torch.Tensor, kl: torch.Tensor, target_kl: float, factor: float, min_lr: float,
+                    max_lr: float) -> torch.Tensor:
+    """rsl_rl's KL-adaptive learning-rate rule on device tensors, in place (a non-finite KL keeps the LR)."""
+    scale = torch.where(kl > 2.0 * target_kl, 1.0 / factor,
+                        torch.where((kl > 0.0) & (kl < 0.5 * target_kl), factor, 1.0))
+    return lr.copy_(torch.clamp(lr * scale, min_lr, max_lr))
+
+
+class GraphedPPOUpdate(PPOUpdate):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        if self.grad_sync is not None or self.kl_sync is not None:
+            raise ValueError("algo.update.cuda_graph=true is single-process only; under torchrun set it to false")
+        self._rollout: TensorDictBase | None = None
+        self._graph: torch.cuda.CUDAGraph | None = None
+        self._calls = 0
+
+    # ------------------------------------------------------------------------------------------ setup
+    def _setup(self, batch: TensorDictBase) -> None:
+        device = self.params[0].device
+        self._rollout = batch.clone()  # fixed buffers the graph reads; refilled in place every update
+        self._size = batch.shape[0] // self.num_minibatches
+        self._index = torch.zeros(self._size, dtype=torch.long, device=device)
+        self._totals = torch.zeros(len(LOSS_KEYS) + 2, device=device)
+        self._lr = None
+        if self.lr_scheduler is not None:
+            self._lr = torch.tensor(float(self.optimizer.param_groups[0]["lr"]), device=device)
+        for group in self.optimizer.param_groups:
+            group["capturable"] = device.type == "cuda"
+            if self._lr is not None:
+                group["lr"] = self._lr  # the groups share one device tensor (rsl_rl has one group)
+
+    def _check_batch(self, batch: TensorDictBase) -> None:
+        if batch.shape != self._rollout.shape or set(batch.keys(True, True)) != set(self._rollout.keys(True, True)):
+            raise ValueError(f"the CUDA-graph update was captured for a batch of {tuple(self._rollout.shape)} with keys "
+                             f"{sorted(self._rollout.keys(True, True))}; got {tuple(batch.shape)} with "
+                             f"{sorted(batch.keys(True, True))} (num_envs and num_steps_per_env must stay fixed)")
+
+    # ------------------------------------------------------------------------------- one minibatch
+    def _minibatch_step(self, zero_grad: bool) -> None:
+        out = self.loss_module(self._rollout[self._index])
+        kl = out.get("kl_approx").mean().detach()
+        if self._lr is not None:
+            s = self.lr_scheduler
+            kl_adaptive_lr_(self._lr, kl, s.target_kl, s.factor, s.min_lr, s.max_lr)
+        loss = sum(out.get(key) for key in LOSS_KEYS)
+        if zero_grad:
+            self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
+        self.optimizer.step()
+        self._totals += torch.stack([*(out.get(key).detach() for key in LOSS_KEYS), kl,
+                                     out.get("clip_fraction").detach().mean()])
+
+    def _capture(self) -> None:
+        torch.cuda.synchronize()
+        self.optimizer.zero_grad(set_to_none=True)  # the graph allocates the gradients it writes
+        graph = torch.cuda.CUDAGraph()
+        with torch.cuda.graph(graph):
+            self._minibatch_step(zero_grad=False)
+        self._graph = graph
+
+    # --------------------------------------------------------------------------------------- update
+    def __call__(self, batch: TensorDictBase) -> dict[str, float]:
+        batch = batch.select(*self.minibatch_keys, strict=False)
+        if batch.shape[0] // self.num_minibatches < 1:
+            raise ValueError(f"{batch.shape[0]} samples cannot fill {self.num_minibatches} minibatches")
+        if self._rollout is None:
+            self._setup(batch)
+        else:
+            self._check_batch(batch)
+            self._rollout.update_(batch)
+        self._calls += 1
+        device = self.params[0].device
+        graphed = device.type == "cuda" and self._calls >= 2
+        if graphed and self._graph is None:
+            self._capture()  # records only: nothing runs, nothing changes
+        with _warm_up_stream(device, active=not graphed):
+            self._run(batch.shape[0], device, graphed)
+        means = (self._totals / (self.num_epochs * self.num_minibatches)).tolist()
+        return dict(zip([*LOSS_KEYS, "kl", "clip_fraction"], means))
+
+    def _run(self, n: int, device: torch.device, graphed: bool) -> None:
+        self._totals.zero_()
+        size = self._size
+        perm = self._permutation(n, device)
+        for _ in range(self.num_epochs):
+            if self.reshuffle_each_epoch:
+                perm = self._permutation(n, device)
+            for k in range(self.num_minibatches):
+                self._index.copy_(perm[k * size:(k + 1) * size])
+                if graphed:
+                    self._graph.replay()
+                else:
+                    self._minibatch_step(zero_grad=True)
+
+
+@contextlib.contextmanager
+def _warm_up_stream(device: torch.device, active: bool):
+    """The eager calls before a capture run on a side stream, as torch's CUDA-graph recipe asks."""
+    if not (active and device.type == "cuda"):
+        yield
+        return
+    side = torch.cuda.Stream(device)
+    side.wait_stream(torch.cuda.current_stream(device))
+    with torch.cuda.stream(side), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*capturable=True.*")  # Adam: running uncaptured, once
+        yield
+    torch.cuda.current_stream(device).wait_stream(side)
