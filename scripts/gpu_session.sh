@@ -3,7 +3,8 @@
 #   bash scripts/gpu_session.sh tests bench_flat profile bench_rough train_rough
 # (after the bundle is installed; results under $OUT or ./gpu_out). Phases:
 #   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up)
-#   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ env.physics.graph_env_step)
+#   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ rows at 4096 with
+#                env.physics.graph_env_step, and with algo.update.cuda_graph)
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
 #   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs
 #   bench_rough_single  the same with the terrain as one heightfield instead of 8 m pieces
@@ -11,6 +12,7 @@
 #                $ROUGH_CKPT (a checkpoint carried from an earlier session); brings back the last
 #                checkpoint, its metrics and the curriculum pictures
 #   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
+# TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true).
 # Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
 # SIGTERM, finishes its iteration and writes a checkpoint (leggedrl/stop_signal.py).
 # The device tool brings back at most 8 files: session.log, bench_*.json, train_rough.log,
@@ -34,7 +36,9 @@ for phase in "$@"; do
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs 1024 4096 8192 --steps 100 --iterations 3 \
       --json "$OUT/bench_flat.json" robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
     box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
-      robot=a1 terrain=flat env.physics.graph_env_step=true 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;
+      robot=a1 terrain=flat env.physics.graph_env_step=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
+    box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
+      robot=a1 terrain=flat algo.update.cuda_graph=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log" ;;
   profile)
     box ${PROFILE_S:-90} python benchmarks/profile_iteration.py --num-envs 4096 robot=a1 terrain=flat 2>&1 \
       | grep -v -e Warn -e USDT >> "$log" ;;
@@ -51,7 +55,7 @@ for phase in "$@"; do
     echo "resume=$resume" | tee -a "$log"
     box ${TRAIN_ROUGH_S:-300} python -m leggedrl.train robot=a1 terrain=rough num_envs=4096 \
       max_iterations=${ROUGH_ITERS:-1500} save_interval=100 curriculum_image_interval=100 logger=none \
-      resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
+      ${TRAIN_EXTRA:-} resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
     tail -5 "$OUT/train_rough.log" | tee -a "$log"
     cp $runs/a1_rough/metrics.jsonl "$OUT/metrics_rough.jsonl" 2>/dev/null
     last=$(ls $runs/a1_rough/model_*.pt 2>/dev/null | sort -t_ -k3 -n | tail -1); [ -n "$last" ] && cp "$last" "$OUT/model_rough.pt"
