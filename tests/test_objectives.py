@@ -216,3 +216,18 @@ def test_loss_entropy_is_the_gaussian_closed_form():
     expected = (0.5 * math.log(2 * math.pi * math.e) + torch.log(scale)).sum(-1).mean()
     torch.testing.assert_close(out["entropy"].mean(), expected, rtol=1e-5, atol=1e-6)
     torch.testing.assert_close(out["loss_entropy"], -0.01 * expected, rtol=1e-5, atol=1e-7)
+
+
+def test_value_clipping_threshold_is_a_python_float_and_still_clips():
+    """No GPU read per call for `if self.clip_value:`; the clipped value loss is rsl_rl's."""
+    actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
+    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
+                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    assert isinstance(loss.clip_value, float) and loss.clip_value == pytest.approx(0.2)
+    td = _ppo_batch(actor)
+    out = loss(td.clone())
+    value = critic(td.clone())["state_value"]
+    old, target = td["state_value"], td["value_target"]
+    clipped = old + (value - old).clamp(-0.2, 0.2)
+    expected = torch.maximum((target - value) ** 2, (target - clipped) ** 2).mean()
+    torch.testing.assert_close(out["loss_critic"], expected, rtol=1e-5, atol=1e-6)

@@ -30,6 +30,15 @@ class RslClipPPOLoss(ClipPPOLoss):
     re-runs on the minibatch, because that re-run overwrites those keys.
     """
 
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # TorchRL keeps clip_value as a device buffer and tests it with `if self.clip_value:` twice per
+        # call: a host read of the GPU each time, and impossible inside a CUDA graph. A Python float
+        # gives the same clamp.
+        clip = self._buffers.pop("clip_value", None)
+        if clip is not None:
+            self.clip_value = float(clip)
+
     def _log_weight(self, tensordict: TensorDictBase, adv_shape: torch.Size):
         old_loc, old_scale = tensordict.get("loc"), tensordict.get("scale")
         log_weight, dist, _, log_is_weight = super()._log_weight(tensordict, adv_shape)
