@@ -1,10 +1,11 @@
 """Rows of a run's metrics.jsonl every N iterations, and its totals: what a closing note reports.
 
-    python scripts/summarize_run.py RUN/metrics.jsonl [--every 100]
+    python scripts/summarize_run.py RUN/metrics.jsonl [MORE.jsonl ...] [--every 100]
 
 Prints a Markdown table (iteration, mean reward, episode length, tracking terms, terrain level,
 iteration time, steps/s, unstable worlds) and the total and median iteration time. A run resumed
-across several calls appends to one file; a repeated iteration keeps its last record.
+across several calls appends to one file, or leaves one file per call: pass them in order; a repeated
+iteration keeps its last record.
 """
 
 from __future__ import annotations
@@ -22,15 +23,16 @@ COLUMNS = [("train/mean_reward", "mean reward", "{:.2f}"), ("train/mean_episode_
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("metrics")
+    parser.add_argument("metrics", nargs="+")
     parser.add_argument("--every", type=int, default=100)
     args = parser.parse_args()
     records = {}
-    with open(args.metrics) as f:
-        for line in f:
-            if line.strip():
-                r = json.loads(line)
-                records[r["iteration"]] = r
+    for path in args.metrics:
+        with open(path) as f:
+            for line in f:
+                if line.strip():
+                    r = json.loads(line)
+                    records[r["iteration"]] = r
     its = sorted(records)
     present = [c for c in COLUMNS if any(c[0] in records[i] for i in its)]
     print("| iteration | " + " | ".join(c[1] for c in present) + " |")
