@@ -20,6 +20,7 @@ from torchrl.objectives import KLAdaptiveLR
 from leggedrl import distributed
 from leggedrl.models import make_actor, make_critic
 from leggedrl.objectives import PPOUpdate, RslClipPPOLoss
+from leggedrl.stop_signal import StopSignal
 
 N_PER_RANK, OBS, ACT = 32, 8, 3
 EPOCHS, MINIBATCHES = 3, 2
@@ -104,7 +105,12 @@ def _worker(rank: int, world_size: int, port: int, out_dir: str) -> None:
         reduced = distributed.reduce_stats(stats, sum_keys=("finished_episodes", "unstable_worlds"),
                                            count_key="finished_episodes",
                                            counted=lambda k: k.startswith("rew_") or k == "mean_return")
-        torch.save({"initial": initial, "final": _params(loss), "lrs": sched.lrs, "synced_kls": sched.kls,
+        stop = StopSignal()  # one rank asked to stop (e.g. its SIGTERM came first): every rank stops
+        stop_seen = [stop.requested(device)]
+        if rank == 1:
+            stop.request()
+        stop_seen.append(stop.requested(device))
+        torch.save({"stop_seen": stop_seen, "initial": initial, "final": _params(loss), "lrs": sched.lrs, "synced_kls": sched.kls,
                     "local_kls": local_kls, "metrics": metrics, "reduced": reduced},
                    Path(out_dir) / f"rank{rank}.pt")
     finally:
@@ -126,6 +132,10 @@ def test_ranks_start_and_end_bit_identical(two_ranks):
     for a, b in zip(r0["final"], r1["final"]):
         assert torch.equal(a, b)  # averaged gradients: the same step everywhere
     assert r0["metrics"]["kl"] == r1["metrics"]["kl"]
+
+
+def test_a_stop_request_on_one_rank_stops_every_rank(two_ranks):
+    assert [r["stop_seen"] for r in two_ranks] == [[False, True], [False, True]]
 
 
 def test_learning_rate_stays_identical_across_ranks(two_ranks):
