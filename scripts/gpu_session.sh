@@ -12,15 +12,23 @@
 #                $ROUGH_CKPT (a checkpoint carried from an earlier session); brings back the last
 #                checkpoint, its metrics and the curriculum pictures
 #   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
+#   save_warp_cache  the compiled CUDA kernels as $OUT/cuda_kernels.tar.xz, for .warp-cache/ next time
 # TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true).
 # Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
 # SIGTERM, finishes its iteration and writes a checkpoint (leggedrl/stop_signal.py).
-# The device tool brings back at most 8 files: session.log, bench_*.json, train_rough.log,
-# metrics_rough.jsonl, model_rough.pt, and the curriculum pictures.
+# The device tool brings back at most 8 files: session.log (benchmark tables included), train_rough.log,
+# metrics_rough.jsonl, model_rough.pt, the two curriculum pictures and cuda_kernels.tar.xz.
 set -uo pipefail
 OUT=${OUT:-gpu_out}; mkdir -p "$OUT"
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 WANDB_MODE=disabled
 runs=/tmp/runs; log="$OUT/session.log"
+# MJWarp's CUDA kernels take minutes to compile on a fresh host. A session can bring them back
+# (phase save_warp_cache) and a later one carry them in .warp-cache/ (ignored; name it in `carry`).
+export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-cache}; mkdir -p "$WARP_CACHE_PATH"
+if [ -f .warp-cache/cuda_kernels.tar.xz ]; then
+  tar -C "$WARP_CACHE_PATH" -xJf .warp-cache/cuda_kernels.tar.xz
+  echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules restored from .warp-cache/" | tee -a "$log"
+fi
 # SESSION_S: the whole call's budget; no phase's box reaches past it (minus a margin to copy files back).
 deadline=$((SECONDS + ${SESSION_S:-560}))
 box() { local s=$1 left=$((deadline - SECONDS - 15)); shift; [ "$left" -lt "$s" ] && s=$left
@@ -34,7 +42,7 @@ for phase in "$@"; do
     box ${TESTS_S:-180} python -m pytest -q tests/test_gpu.py 2>&1 | tail -6 | tee -a "$log" ;;
   bench_flat)
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs 1024 4096 8192 --steps 100 --iterations 3 \
-      --json "$OUT/bench_flat.json" robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
+      robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
     box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
       robot=a1 terrain=flat env.physics.graph_env_step=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
     box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
@@ -44,7 +52,7 @@ for phase in "$@"; do
       | grep -v -e Warn -e USDT >> "$log" ;;
   bench_rough)
     box ${BENCH_ROUGH_S:-150} python benchmarks/throughput.py --num-envs 4096 --steps 60 --iterations 2 \
-      --json "$OUT/bench_rough.json" robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log" ;;
+      robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log" ;;
   bench_rough_single)  # the same terrain as one heightfield (MJWarp's precision problem: see terrain.py)
     box ${BENCH_ROUGH_SINGLE_S:-80} python benchmarks/throughput.py --num-envs 4096 --steps 60 --iterations 2 \
       robot=a1 terrain=rough terrain.hfield_chunk_m=1000 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;
@@ -65,7 +73,10 @@ for phase in "$@"; do
     box ${TRAIN_FLAT_S:-240} python -m leggedrl.train robot=a1 terrain=flat num_envs=4096 max_iterations=${FLAT_ITERS:-300} \
       save_interval=100 logger=none hydra.run.dir=$runs/a1_flat > "$OUT/train_flat.log" 2>&1
     tail -5 "$OUT/train_flat.log" | tee -a "$log" ;;
-  *) echo "unknown phase '$phase' (tests bench_flat profile bench_rough train_rough train_flat)" | tee -a "$log" ;;
+  save_warp_cache)  # the compiled CUDA modules (binaries + metadata; sources left out)
+    tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
+    echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
+  *) echo "unknown phase '$phase' (tests bench_flat profile bench_rough bench_rough_single train_rough train_flat save_warp_cache)" | tee -a "$log" ;;
   esac
   echo "=== $phase done in $((SECONDS - t0)) s" | tee -a "$log"
 done
