@@ -12,6 +12,8 @@
 #                $ROUGH_CKPT (a checkpoint carried from an earlier session); brings back the last
 #                checkpoint, its metrics and the curriculum pictures
 #   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
+#   robots_flat, robots_rough  ROBOTS (all but A1) side by side, ROBOT_ITERS (300) each, in one box
+#                (ROBOTS_S); per-robot tables into session.log, metrics + logs as one tar.gz
 #   save_warp_cache  the compiled CUDA kernels as $OUT/cuda_kernels.tar.xz, for .warp-cache/ next time
 # TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true).
 # Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
@@ -21,7 +23,7 @@
 set -uo pipefail
 OUT=${OUT:-gpu_out}; mkdir -p "$OUT"
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 WANDB_MODE=disabled
-runs=/tmp/runs; log="$OUT/session.log"
+runs=/tmp/runs; log="$OUT/session.log"; mkdir -p $runs
 # MJWarp's CUDA kernels take minutes to compile on a fresh host. A session can bring them back
 # (phase save_warp_cache) and a later one carry them in .warp-cache/ (ignored; name it in `carry`).
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-cache}; mkdir -p "$WARP_CACHE_PATH"
@@ -73,6 +75,22 @@ for phase in "$@"; do
     box ${TRAIN_FLAT_S:-240} python -m leggedrl.train robot=a1 terrain=flat num_envs=4096 max_iterations=${FLAT_ITERS:-300} \
       save_interval=100 logger=none hydra.run.dir=$runs/a1_flat > "$OUT/train_flat.log" 2>&1
     tail -5 "$OUT/train_flat.log" | tee -a "$log" ;;
+  robots_flat|robots_rough)  # several robots at once: each process is CPU-bound and leaves the GPU
+    # mostly idle (profile of 2026-12-13), so running them side by side finishes the set sooner; their
+    # wall-clock figures are then shared-GPU figures (say so), their learning results are unaffected.
+    terrain=${phase#robots_}; iters=${ROBOT_ITERS:-300}; pids=()
+    for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
+      box ${ROBOTS_S:-500} python -m leggedrl.train robot=$robot terrain=$terrain num_envs=${NUM_ENVS:-4096} max_iterations=$iters \
+        save_interval=100 curriculum_image_interval=0 logger=none hydra.run.dir=$runs/${robot}_$terrain \
+        > $runs/${robot}_$terrain.log 2>&1 & pids+=($!)
+    done
+    wait "${pids[@]}"
+    for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
+      echo "--- $robot $terrain" | tee -a "$log"
+      python scripts/summarize_run.py $runs/${robot}_$terrain/metrics.jsonl --every 100 2>&1 | tee -a "$log"
+    done
+    # metrics and logs only: five checkpoints would pass the tool's 16 MiB per file
+    (cd $runs && tar -czf "$OUT/robots_$terrain.tar.gz" $(ls -d *_$terrain/metrics.jsonl *_$terrain.log 2>/dev/null)) ;;
   save_warp_cache)  # the compiled CUDA modules (binaries + metadata; sources left out)
     tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
     echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
