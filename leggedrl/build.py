@@ -64,11 +64,18 @@ class TrainingGraph:
     update: PPOUpdate
 
 
+MATMUL_PRECISIONS = ("highest", "high", "medium")
+
+
 def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device, seed: int | None = None,
                         grad_sync=None, kl_sync=None) -> TrainingGraph:
     """`seed` (default `cfg.seed`) seeds the update's minibatch generator; `grad_sync` / `kl_sync` are
     PPOUpdate's data-parallel hooks (leggedrl/distributed.py), None for a single process."""
     algo = cfg.algo
+    precision = algo.get("matmul_precision", "highest")
+    if precision not in MATMUL_PRECISIONS:
+        raise ValueError(f"algo.matmul_precision={precision!r} is invalid: it must be one of {MATMUL_PRECISIONS}")
+    torch.set_float32_matmul_precision(precision)  # process-wide: the networks are the only fp32 GEMMs
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
     actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim).to(device)

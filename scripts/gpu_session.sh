@@ -4,7 +4,7 @@
 # (after the bundle is installed; results under $OUT or ./gpu_out). Phases:
 #   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up)
 #   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ rows at 4096 with
-#                env.physics.graph_env_step, and with algo.update.cuda_graph)
+#                env.physics.graph_env_step, with algo.update.cuda_graph, and with both + TF32)
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
 #   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs
 #   bench_rough_single  the same with the terrain as one heightfield instead of 8 m pieces
@@ -48,7 +48,10 @@ for phase in "$@"; do
     box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
       robot=a1 terrain=flat env.physics.graph_env_step=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
     box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
-      robot=a1 terrain=flat algo.update.cuda_graph=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log" ;;
+      robot=a1 terrain=flat algo.update.cuda_graph=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
+    box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
+      robot=a1 terrain=flat algo.update.cuda_graph=true algo.matmul_precision=high env.physics.graph_env_step=true \
+      2>&1 | grep -v Warn | tail -1 | tee -a "$log" ;;
   profile)
     box ${PROFILE_S:-90} python benchmarks/profile_iteration.py --num-envs 4096 robot=a1 terrain=flat 2>&1 \
       | grep -v -e Warn -e USDT >> "$log" ;;

@@ -75,3 +75,18 @@ def test_env_transforms_are_composed_from_the_config():
                                  "+env_transforms.reward_sum={_target_: torchrl.envs.transforms.RewardSum}"),
                      torch.device("cpu"))
     assert [type(t).__name__ for t in extra.transform] == ["UniformObservationNoise", "RewardSum"]
+
+
+def test_matmul_precision_is_applied_and_checked():
+    from leggedrl.build import make_env, make_training_graph
+
+    cfg = compose_cfg("device=cpu", "num_envs=2", "algo.matmul_precision=high")
+    env = make_env(cfg, torch.device("cpu"))
+    try:
+        make_training_graph(cfg, env, torch.device("cpu"))
+        assert torch.get_float32_matmul_precision() == "high"
+        with pytest.raises(ValueError, match="algo.matmul_precision='tf32' is invalid.*highest"):
+            make_training_graph(compose_cfg("device=cpu", "num_envs=2", "algo.matmul_precision=tf32"), env,
+                                torch.device("cpu"))
+    finally:
+        torch.set_float32_matmul_precision("highest")

@@ -5,6 +5,10 @@ defaults:
   - collector: lean
   - _self_
 
+# float32 matmuls of the actor, critic and their gradients: highest (exact fp32, torch's default) |
+# high (TF32 tensor cores on Ampere+ GPUs: ~3x faster GEMMs, 10-bit mantissa inputs) | medium
+matmul_precision: highest
+
 actor:
   _target_: leggedrl.models.make_actor
   _partial_: true               # obs_dim / action_dim come from the env
