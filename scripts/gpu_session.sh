@@ -45,13 +45,12 @@ for phase in "$@"; do
   bench_flat)
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs 1024 4096 8192 --steps 100 --iterations 3 \
       robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
-    box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
-      robot=a1 terrain=flat env.physics.graph_env_step=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
-    box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
-      robot=a1 terrain=flat algo.update.cuda_graph=true 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
-    box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
-      robot=a1 terrain=flat algo.update.cuda_graph=true algo.matmul_precision=high env.physics.graph_env_step=true \
-      2>&1 | grep -v Warn | tail -1 | tee -a "$log" ;;
+    for variant in env.physics.graph_env_step=true algo.update.cuda_graph=true \
+        "algo.update.cuda_graph=true algo.matmul_precision=high env.physics.graph_env_step=true"; do
+      echo "4096 envs with: $variant" | tee -a "$log"
+      box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
+        robot=a1 terrain=flat $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
+    done ;;
   profile)
     box ${PROFILE_S:-90} python benchmarks/profile_iteration.py --num-envs 4096 robot=a1 terrain=flat 2>&1 \
       | grep -v -e Warn -e USDT >> "$log" ;;
