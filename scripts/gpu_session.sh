@@ -14,6 +14,9 @@
 #   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
 #   robots_flat, robots_rough  ROBOTS (all but A1) side by side, ROBOT_ITERS (300) each, in one box
 #                (ROBOTS_S); per-robot tables into session.log, metrics + logs as one tar.gz
+#   evaluate_rough  leggedrl.evaluate on the A1 rough run (traversability + tracking), tables into the log
+#   ablation, parallelism  the paper's two studies as small Hydra sweeps on A1 flat (ABL_ITERS, PAR_ITERS)
+#   throughput_memory  benchmarks/throughput_memory.py on A1 rough at 1024/4096/16384 envs + its plot
 #   save_warp_cache  the compiled CUDA kernels as $OUT/cuda_kernels.tar.xz, for .warp-cache/ next time
 # TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true).
 # Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
@@ -93,6 +96,28 @@ for phase in "$@"; do
     done
     # metrics and logs only: five checkpoints would pass the tool's 16 MiB per file
     (cd $runs && tar -czf "$OUT/robots_$terrain.tar.gz" $(ls -d *_$terrain/metrics.jsonl *_$terrain.log 2>/dev/null)) ;;
+  evaluate_rough)  # the paper's traversability test and flat tracking of the last A1 rough checkpoint
+    box ${EVAL_S:-240} python -m leggedrl.evaluate checkpoint=$runs/a1_rough terrain=rough out=$runs/eval_rough ${EVAL_EXTRA:-} \
+      2>&1 | grep -v Warn | tail -30 | tee -a "$log"
+    cat $runs/eval_rough/*.md >> "$log" 2>/dev/null
+    (cd $runs && tar -czf "$OUT/eval_rough.tar.gz" eval_rough) ;;
+  ablation)  # time-out bootstrapping: exact / rsl_rl / none, one seed, A1 flat, ABL_ITERS iterations each
+    box ${ABLATION_S:-400} python -m leggedrl.train -m +sweep=timeout_ablation robot=a1 terrain=flat seed=1 \
+      num_envs=${NUM_ENVS:-4096} max_iterations=${ABL_ITERS:-200} ${ABL_EXTRA:-} hydra.sweep.dir=$runs/ablation > $runs/ablation.log 2>&1
+    python -m leggedrl.studies timeout_ablation $runs/ablation --out $runs/ablation_out 2>&1 | tail -8 | tee -a "$log"
+    (cd $runs && tar -czf "$OUT/ablation.tar.gz" ablation_out ablation.log) ;;
+  parallelism)  # num_envs at one batch size (98,304), A1 flat, PAR_ITERS updates each
+    box ${PARALLELISM_S:-400} python -m leggedrl.train -m +sweep=parallelism robot=a1 terrain=flat \
+      study.batch_size=98304 num_envs=${PAR_ENVS:-1024,2048,4096,8192} max_iterations=${PAR_ITERS:-100} \
+      hydra.sweep.dir=$runs/parallelism > $runs/parallelism.log 2>&1
+    python -m leggedrl.studies parallelism $runs/parallelism --out $runs/parallelism_out 2>&1 | tail -10 | tee -a "$log"
+    (cd $runs && tar -czf "$OUT/parallelism.tar.gz" parallelism_out parallelism.log) ;;
+  throughput_memory)  # time per part of the step and GPU memory against num_envs, A1 rough
+    mkdir -p $runs/tm
+    box ${TM_S:-200} python benchmarks/throughput_memory.py --num-envs 1024 4096 16384 --out $runs/tm/rough.json \
+      robot=a1 terrain=rough 2>&1 | grep -v Warn | tail -12 | tee -a "$log"
+    python -m leggedrl.studies throughput $runs/tm --out $runs/tm 2>&1 | tail -8 | tee -a "$log"
+    (cd $runs && tar -czf "$OUT/throughput_memory.tar.gz" tm) ;;
   save_warp_cache)  # the compiled CUDA modules (binaries + metadata; sources left out)
     tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
     echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
