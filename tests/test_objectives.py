@@ -204,6 +204,8 @@ def test_graphed_update_refuses_another_batch_shape_and_torchrun():
         upd(_ppo_batch(actor, n=32))
     with pytest.raises(ValueError, match="single-process only"):
         GraphedPPOUpdate(loss, opt, None, grad_sync=lambda p: None)
+    with pytest.raises(ValueError, match="KLAdaptiveLR or no scheduler, got StepLR"):
+        GraphedPPOUpdate(loss, opt, torch.optim.lr_scheduler.StepLR(opt, 10))
 
 
 def test_loss_entropy_is_the_gaussian_closed_form():

@@ -44,6 +44,10 @@ class GraphedPPOUpdate(PPOUpdate):
         super().__init__(*args, **kwargs)
         if self.grad_sync is not None or self.kl_sync is not None:
             raise ValueError("algo.update.cuda_graph=true is single-process only; under torchrun set it to false")
+        if self.lr_scheduler is not None and not all(
+                hasattr(self.lr_scheduler, k) for k in ("target_kl", "factor", "min_lr", "max_lr")):
+            raise ValueError(f"algo.update.cuda_graph=true runs the KL-adaptive rule on the device: it takes "
+                             f"torchrl.objectives.KLAdaptiveLR or no scheduler, got {type(self.lr_scheduler).__name__}")
         self._rollout: TensorDictBase | None = None
         self._graph: torch.cuda.CUDAGraph | None = None
         self._calls = 0
