@@ -19,6 +19,7 @@
 #   throughput_memory  benchmarks/throughput_memory.py on A1 rough at 1024/4096/16384 envs + its plot
 #   save_warp_cache  the compiled CUDA kernels as $OUT/cuda_kernels.tar.xz, for .warp-cache/ next time
 # TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true).
+# NUM_ENVS (4096), BENCH_ENVS, TM_ENVS: sizes, small for a dry run on a CPU.
 # Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
 # SIGTERM, finishes its iteration and writes a checkpoint (leggedrl/stop_signal.py).
 # The device tool brings back at most 8 files: session.log (benchmark tables included), train_rough.log,
@@ -46,29 +47,29 @@ for phase in "$@"; do
   tests)
     box ${TESTS_S:-180} python -m pytest -q tests/test_gpu.py 2>&1 | tail -6 | tee -a "$log" ;;
   bench_flat)
-    box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs 1024 4096 8192 --steps 100 --iterations 3 \
+    box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-1024 4096 8192} --steps 100 --iterations 3 \
       robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
     for variant in env.physics.graph_env_step=true algo.update.cuda_graph=true \
         "algo.update.cuda_graph=true algo.matmul_precision=high env.physics.graph_env_step=true"; do
-      echo "4096 envs with: $variant" | tee -a "$log"
-      box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs 4096 --steps 100 --iterations 3 \
+      echo "${NUM_ENVS:-4096} envs with: $variant" | tee -a "$log"
+      box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 100 --iterations 3 \
         robot=a1 terrain=flat $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
     done ;;
   profile)
-    box ${PROFILE_S:-90} python benchmarks/profile_iteration.py --num-envs 4096 robot=a1 terrain=flat 2>&1 \
+    box ${PROFILE_S:-90} python benchmarks/profile_iteration.py --num-envs ${NUM_ENVS:-4096} robot=a1 terrain=flat 2>&1 \
       | grep -v -e Warn -e USDT >> "$log" ;;
   bench_rough)
-    box ${BENCH_ROUGH_S:-150} python benchmarks/throughput.py --num-envs 4096 --steps 60 --iterations 2 \
+    box ${BENCH_ROUGH_S:-150} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
       robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log" ;;
   bench_rough_single)  # the same terrain as one heightfield (MJWarp's precision problem: see terrain.py)
-    box ${BENCH_ROUGH_SINGLE_S:-80} python benchmarks/throughput.py --num-envs 4096 --steps 60 --iterations 2 \
+    box ${BENCH_ROUGH_SINGLE_S:-80} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
       robot=a1 terrain=rough terrain.hfield_chunk_m=1000 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;
   train_rough)
     resume=null
     if ls $runs/a1_rough/model_*.pt >/dev/null 2>&1; then resume=$runs/a1_rough
     elif [ -n "${ROUGH_CKPT:-}" ]; then resume=$ROUGH_CKPT; fi
     echo "resume=$resume" | tee -a "$log"
-    box ${TRAIN_ROUGH_S:-300} python -m leggedrl.train robot=a1 terrain=rough num_envs=4096 \
+    box ${TRAIN_ROUGH_S:-300} python -m leggedrl.train robot=a1 terrain=rough num_envs=${NUM_ENVS:-4096} \
       max_iterations=${ROUGH_ITERS:-1500} save_interval=100 curriculum_image_interval=100 logger=none \
       ${TRAIN_EXTRA:-} resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
     tail -5 "$OUT/train_rough.log" | tee -a "$log"
@@ -77,7 +78,7 @@ for phase in "$@"; do
     cp $(ls $runs/a1_rough/curriculum/robots_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null
     cp $(ls $runs/a1_rough/curriculum/levels_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null ;;
   train_flat)
-    box ${TRAIN_FLAT_S:-240} python -m leggedrl.train robot=a1 terrain=flat num_envs=4096 max_iterations=${FLAT_ITERS:-300} \
+    box ${TRAIN_FLAT_S:-240} python -m leggedrl.train robot=a1 terrain=flat num_envs=${NUM_ENVS:-4096} max_iterations=${FLAT_ITERS:-300} \
       save_interval=100 logger=none hydra.run.dir=$runs/a1_flat > "$OUT/train_flat.log" 2>&1
     tail -5 "$OUT/train_flat.log" | tee -a "$log" ;;
   robots_flat|robots_rough)  # several robots at once: each process is CPU-bound and leaves the GPU
@@ -114,7 +115,7 @@ for phase in "$@"; do
     (cd $runs && tar -czf "$OUT/parallelism.tar.gz" parallelism_out parallelism.log) ;;
   throughput_memory)  # time per part of the step and GPU memory against num_envs, A1 rough
     mkdir -p $runs/tm
-    box ${TM_S:-200} python benchmarks/throughput_memory.py --num-envs 1024 4096 16384 --out $runs/tm/rough.json \
+    box ${TM_S:-200} python benchmarks/throughput_memory.py --num-envs ${TM_ENVS:-1024 4096 16384} --out $runs/tm/rough.json \
       robot=a1 terrain=rough 2>&1 | grep -v Warn | tail -12 | tee -a "$log"
     python -m leggedrl.studies throughput $runs/tm --out $runs/tm 2>&1 | tail -8 | tee -a "$log"
     (cd $runs && tar -czf "$OUT/throughput_memory.tar.gz" tm) ;;
