@@ -14,6 +14,7 @@
 #   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
 #   robots_flat, robots_rough  ROBOTS (all but A1) side by side, ROBOT_ITERS (300) each, in one box
 #                (ROBOTS_S); per-robot tables into session.log, metrics + logs as one tar.gz
+#   bench_robots  throughput.py for every robot (flat), and ANYmal C with PD: the actuator net's cost
 #   evaluate_rough  leggedrl.evaluate on the A1 rough run (traversability + tracking), tables into the log
 #   ablation, parallelism  the paper's two studies as small Hydra sweeps on A1 flat (ABL_ITERS, PAR_ITERS)
 #   throughput_memory  benchmarks/throughput_memory.py on A1 rough at 1024/4096/16384 envs + its plot
@@ -97,6 +98,14 @@ for phase in "$@"; do
     done
     # metrics and logs only: five checkpoints would pass the tool's 16 MiB per file
     (cd $runs && tar -czf "$OUT/robots_$terrain.tar.gz" $(ls -d *_$terrain/metrics.jsonl *_$terrain.log 2>/dev/null)) ;;
+  bench_robots)  # every robot at NUM_ENVS, flat (env step and end to end); ANYmal C with PD instead of
+    # its actuator network gives the network's cost per step
+    for variant in robot=a1 robot=go1 robot=anymal_b robot=anymal_c robot=anymal_c_arm robot=cassie \
+        "robot=anymal_c robot.actuator=pd"; do
+      echo "${NUM_ENVS:-4096} envs, flat, $variant" | tee -a "$log"
+      box ${BENCH_ROBOT_S:-70} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
+        terrain=flat $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
+    done ;;
   evaluate_rough)  # the paper's traversability test and flat tracking of the last A1 rough checkpoint
     box ${EVAL_S:-240} python -m leggedrl.evaluate checkpoint=$runs/a1_rough terrain=rough out=$runs/eval_rough ${EVAL_EXTRA:-} \
       2>&1 | grep -v Warn | tail -30 | tee -a "$log"
