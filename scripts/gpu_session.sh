@@ -14,6 +14,7 @@
 #   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
 #   robots_flat, robots_rough  ROBOTS (all but A1) side by side, ROBOT_ITERS (300) each, in one box
 #                (ROBOTS_S); per-robot tables into session.log, metrics + logs as one tar.gz
+#   bench_update  benchmarks/update_vs_rsl_rl.py (needs rsl_rl's wheels in .whl/, carried)
 #   bench_robots  throughput.py for every robot (flat), and ANYmal C with PD: the actuator net's cost
 #   evaluate_rough  leggedrl.evaluate on the A1 rough run (traversability + tracking), tables into the log
 #   ablation, parallelism  the paper's two studies as small Hydra sweeps on A1 flat (ABL_ITERS, PAR_ITERS)
@@ -98,6 +99,11 @@ for phase in "$@"; do
     done
     # metrics and logs only: five checkpoints would pass the tool's 16 MiB per file
     (cd $runs && tar -czf "$OUT/robots_$terrain.tar.gz" $(ls -d *_$terrain/metrics.jsonl *_$terrain.log 2>/dev/null)) ;;
+  bench_update)  # our PPO update vs rsl_rl's on the same batch (rsl_rl's wheels carried in .whl/)
+    python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/rsl_site .whl/*.whl \
+      2>&1 | grep -v WARN
+    PYTHONPATH=/tmp/rsl_site:$PYTHONPATH box ${BENCH_UPDATE_S:-120} python benchmarks/update_vs_rsl_rl.py \
+      --num-envs ${NUM_ENVS:-4096} 2>&1 | grep -e "^|" -e "^#" | tee -a "$log" ;;
   bench_robots)  # every robot at NUM_ENVS, flat (env step and end to end); ANYmal C with PD instead of
     # its actuator network gives the network's cost per step
     for variant in robot=a1 robot=go1 robot=anymal_b robot=anymal_c robot=anymal_c_arm robot=cassie \
