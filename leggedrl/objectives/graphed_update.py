@@ -26,7 +26,6 @@ import warnings
 
 import torch
 from tensordict import TensorDictBase
-from torch import nn
 
 from leggedrl.objectives.update import LOSS_KEYS, PPOUpdate
 
@@ -50,7 +49,6 @@ class GraphedPPOUpdate(PPOUpdate):
                              f"torchrl.objectives.KLAdaptiveLR or no scheduler, got {type(self.lr_scheduler).__name__}")
         self._rollout: TensorDictBase | None = None
         self._graph: torch.cuda.CUDAGraph | None = None
-        self._calls = 0
 
     # ------------------------------------------------------------------------------------------ setup
     def _setup(self, batch: TensorDictBase) -> None:
@@ -74,62 +72,42 @@ class GraphedPPOUpdate(PPOUpdate):
                              f"{sorted(batch.keys(True, True))} (num_envs and num_steps_per_env must stay fixed)")
 
     # ------------------------------------------------------------------------------- one minibatch
-    def _minibatch_step(self, zero_grad: bool) -> None:
-        out = self.loss_module(self._rollout[self._index])
-        kl = out.get("kl_approx").mean().detach()
+    def _adapt_lr(self, kl: torch.Tensor) -> None:
         if self._lr is not None:
             s = self.lr_scheduler
             kl_adaptive_lr_(self._lr, kl, s.target_kl, s.factor, s.min_lr, s.max_lr)
-        loss = sum(out.get(key) for key in LOSS_KEYS)
-        if zero_grad:
-            self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
-        self.optimizer.step()
-        self._totals += torch.stack([*(out.get(key).detach() for key in LOSS_KEYS), kl,
-                                     out.get("clip_fraction").detach().mean()])
 
     def _capture(self) -> None:
         torch.cuda.synchronize()
         self.optimizer.zero_grad(set_to_none=True)  # the graph allocates the gradients it writes
         graph = torch.cuda.CUDAGraph()
         with torch.cuda.graph(graph):
-            self._minibatch_step(zero_grad=False)
+            self._minibatch_step(self._rollout[self._index], self._totals, zero_grad=False)
         self._graph = graph
 
     # --------------------------------------------------------------------------------------- update
     def __call__(self, batch: TensorDictBase) -> dict[str, float]:
         batch = batch.select(*self.minibatch_keys, strict=False)
-        if batch.shape[0] // self.num_minibatches < 1:
-            raise ValueError(f"{batch.shape[0]} samples cannot fill {self.num_minibatches} minibatches")
-        if self._rollout is None:
+        self._check_size(batch.shape[0])
+        first = self._rollout is None
+        if first:
             self._setup(batch)
         else:
             self._check_batch(batch)
             self._rollout.update_(batch)
-        self._calls += 1
         device = self.params[0].device
-        graphed = device.type == "cuda" and self._calls >= 2
+        graphed = device.type == "cuda" and not first  # the first call warms up, the second captures
         if graphed and self._graph is None:
             self._capture()  # records only: nothing runs, nothing changes
-        with _warm_up_stream(device, active=not graphed):
-            self._run(batch.shape[0], device, graphed)
-        means = (self._totals / (self.num_epochs * self.num_minibatches)).tolist()
-        return dict(zip([*LOSS_KEYS, "kl", "clip_fraction"], means))
-
-    def _run(self, n: int, device: torch.device, graphed: bool) -> None:
         self._totals.zero_()
-        size = self._size
-        perm = self._permutation(n, device)
-        for _ in range(self.num_epochs):
-            if self.reshuffle_each_epoch:
-                perm = self._permutation(n, device)
-            for k in range(self.num_minibatches):
-                self._index.copy_(perm[k * size:(k + 1) * size])
+        with _warm_up_stream(device, active=not graphed):
+            for index in self._minibatch_indices(batch.shape[0], device):
+                self._index.copy_(index)
                 if graphed:
                     self._graph.replay()
                 else:
-                    self._minibatch_step(zero_grad=True)
+                    self._minibatch_step(self._rollout[self._index], self._totals)
+        return self._means(self._totals)
 
 
 @contextlib.contextmanager

@@ -12,7 +12,7 @@ backward and before clipping (see leggedrl/distributed.py). Without them the upd
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import torch
 from tensordict import TensorDictBase
@@ -53,35 +53,51 @@ class PPOUpdate:
     def __call__(self, batch: TensorDictBase) -> dict[str, float]:
         """`batch` is flat ([num_samples]); returns the mean of each loss term over all updates."""
         batch = batch.select(*self.minibatch_keys, strict=False)
-        n = batch.shape[0]
-        size = n // self.num_minibatches
-        if size < 1:
-            raise ValueError(f"{n} samples cannot fill {self.num_minibatches} minibatches")
+        self._check_size(batch.shape[0])
         totals = torch.zeros(len(LOSS_KEYS) + 2, device=batch.device)  # + kl, clip_fraction
-        perm = self._permutation(n, batch.device)
+        for index in self._minibatch_indices(batch.shape[0], batch.device):
+            self._minibatch_step(batch[index], totals)
+        return self._means(totals)
+
+    def _check_size(self, n: int) -> None:
+        if n // self.num_minibatches < 1:
+            raise ValueError(f"{n} samples cannot fill {self.num_minibatches} minibatches")
+
+    def _minibatch_indices(self, n: int, device):
+        """The sample indices of every minibatch of the update, epoch after epoch."""
+        size = n // self.num_minibatches
+        perm = self._permutation(n, device)
         for _ in range(self.num_epochs):
             if self.reshuffle_each_epoch:
-                perm = self._permutation(n, batch.device)
+                perm = self._permutation(n, device)
             for k in range(self.num_minibatches):
-                mb = batch[perm[k * size:(k + 1) * size]]
-                out = self.loss_module(mb)
-                kl = out.get("kl_approx").mean()
-                if self.kl_sync is not None:
-                    kl = self.kl_sync(kl.detach())
-                if self.lr_scheduler is not None:
-                    self.lr_scheduler.step(kl)  # one host sync per minibatch, as rsl_rl
-                loss = sum(out.get(key) for key in LOSS_KEYS)
-                self.optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                if self.grad_sync is not None:
-                    self.grad_sync(self.params)
-                nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
-                self.optimizer.step()
-                totals += torch.stack([*(out.get(key).detach() for key in LOSS_KEYS), kl.detach(),
-                                       out.get("clip_fraction").detach().mean()])
+                yield perm[k * size:(k + 1) * size]
+
+    def _minibatch_step(self, minibatch: TensorDictBase, totals: torch.Tensor, zero_grad: bool = True) -> None:
+        """Loss -> learning rate from this minibatch's KL -> backward -> clip -> step; adds to `totals`."""
+        out = self.loss_module(minibatch)
+        kl = out.get("kl_approx").mean().detach()
+        if self.kl_sync is not None:
+            kl = self.kl_sync(kl)
+        self._adapt_lr(kl)
+        loss = sum(out.get(key) for key in LOSS_KEYS)
+        if zero_grad:
+            self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.grad_sync is not None:
+            self.grad_sync(self.params)
+        nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
+        self.optimizer.step()
+        totals += torch.stack([*(out.get(key).detach() for key in LOSS_KEYS), kl,
+                               out.get("clip_fraction").detach().mean()])
+
+    def _adapt_lr(self, kl: torch.Tensor) -> None:
+        if self.lr_scheduler is not None:
+            self.lr_scheduler.step(kl)  # one host sync per minibatch, as rsl_rl
+
+    def _means(self, totals: torch.Tensor) -> dict[str, float]:
         means = (totals / (self.num_epochs * self.num_minibatches)).tolist()
-        names = [*LOSS_KEYS, "kl", "clip_fraction"]
-        return dict(zip(names, means))
+        return dict(zip([*LOSS_KEYS, "kl", "clip_fraction"], means))
 
     def _permutation(self, n: int, device) -> torch.Tensor:
         return torch.randperm(n, device=device, generator=self.generator)
