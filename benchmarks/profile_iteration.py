@@ -20,23 +20,18 @@ from hydra import compose, initialize_config_dir
 from torch.profiler import ProfilerActivity, profile
 
 from leggedrl.build import make_collector, make_env, make_training_graph
-from leggedrl.utils import resolve_device, seed_everything
+from leggedrl.utils import resolve_device, seed_everything, synchronize
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 
-def sync(device):
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
-
-
 def profiled(name: str, fn, device, rows: int) -> None:
     activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device.type == "cuda" else [])
-    sync(device)
+    synchronize(device)
     with profile(activities=activities) as prof:
         t = time.perf_counter()
         fn()
-        sync(device)
+        synchronize(device)
         wall = time.perf_counter() - t
     events = prof.key_averages()
     device_us = sum(e.self_device_time_total for e in events) if device.type == "cuda" else 0.0
@@ -66,7 +61,7 @@ def main() -> None:
         batch = next(batches)
         graph.value_estimator(batch)
         graph.update(batch.reshape(-1))
-    sync(device)
+    synchronize(device)
     print(f"# {torch.cuda.get_device_name(device) if device.type == 'cuda' else 'cpu'}; "
           f"robot={cfg.robot.name} terrain={cfg.terrain.name} num_envs={args.num_envs}")
 

@@ -21,28 +21,11 @@ from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_dir
-from tensordict import TensorDict
 
 from leggedrl.build import make_collector, make_env, make_training_graph
-from leggedrl.utils import resolve_device, seed_everything
+from leggedrl.utils import resolve_device, seconds_per_call, seed_everything, synchronize
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
-
-
-def sync(device):
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
-
-
-def timed(fn, reps: int, device) -> float:
-    """Seconds per call (after one warm-up call)."""
-    fn()
-    sync(device)
-    t = time.perf_counter()
-    for _ in range(reps):
-        fn()
-    sync(device)
-    return (time.perf_counter() - t) / reps
 
 
 def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, float]:
@@ -53,7 +36,7 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
 
     # raw physics: the env's own Simulation, substeps only
     base.reset()
-    raw_s = timed(base.sim.step, steps, device)
+    raw_s = seconds_per_call(base.sim.step, steps, device)
     row["raw"] = n / raw_s
     row["raw_physics_steps_per_s"] = n * base.decimation / raw_s
 
@@ -66,19 +49,19 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
         td["action"] = zero
         _, td = env.step_and_maybe_reset(td)
 
-    row["env"] = n / timed(env_step, steps, device)
+    row["env"] = n / seconds_per_call(env_step, steps, device)
 
     graph = make_training_graph(cfg, env, device)
     collector = make_collector(cfg, env, graph.actor, device)
     batches = iter(collector)
     T = int(cfg.num_steps_per_env)
-    collect_s = timed(lambda: next(batches), max(2, steps // T), device)
+    collect_s = seconds_per_call(lambda: next(batches), max(2, steps // T), device)
     row["collect"] = n * T / collect_s
 
     batch = next(batches)
     graph.value_estimator(batch)
     flat = batch.reshape(-1).clone()
-    update_s = timed(lambda: graph.update(flat), 3, device)
+    update_s = seconds_per_call(lambda: graph.update(flat), 3, device)
     row["update_ms"] = update_s * 1e3
 
     def iteration():
@@ -86,7 +69,7 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
         graph.value_estimator(b)
         graph.update(b.reshape(-1))
 
-    row["train"] = n * T / timed(iteration, iterations, device)
+    row["train"] = n * T / seconds_per_call(iteration, iterations, device)
     if device.type == "cuda":
         row["gpu_mem_gib"] = torch.cuda.max_memory_allocated(device) / 2**30
     collector.shutdown()
@@ -118,7 +101,7 @@ def main() -> None:
     for _ in range(3):
         td["action"] = torch.zeros(16, warm.base_env.num_joints, device=device)
         _, td = warm.step_and_maybe_reset(td)
-    sync(device)
+    synchronize(device)
     print(f"# build + kernel compile + 3 steps: {time.perf_counter() - t:.1f} s", flush=True)
     del warm, td
     rows = []

@@ -22,7 +22,6 @@ import argparse
 import gc
 import json
 import os
-import time
 from pathlib import Path
 from unittest import mock
 
@@ -31,27 +30,15 @@ import warp as wp
 from hydra import compose, initialize_config_dir
 
 from leggedrl.build import make_env, make_training_graph
-from leggedrl.utils import resolve_device, seed_everything
+from leggedrl.utils import resolve_device, seconds_per_call, seed_everything
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 GIB = 2**30
 
 
-def sync(device: torch.device) -> None:
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
-
-
 def ms_per_call(fn, reps: int, device: torch.device) -> float:
-    """Milliseconds per call, after one warm-up call (which also captures the CUDA graphs)."""
-    fn()
-    fn()
-    sync(device)
-    start = time.perf_counter()
-    for _ in range(reps):
-        fn()
-    sync(device)
-    return (time.perf_counter() - start) / reps * 1e3
+    """Milliseconds per call, after two warm-up calls (the sim steps eagerly once, then captures its graphs)."""
+    return seconds_per_call(fn, reps, device, warmup=2) * 1e3
 
 
 def measure(cfg, num_envs: int, device: torch.device, steps: int) -> dict[str, float]:

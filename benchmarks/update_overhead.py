@@ -9,7 +9,6 @@ how much the network adds. Prints milliseconds per minibatch step; never asserts
 from __future__ import annotations
 
 import argparse
-import time
 
 import torch
 from tensordict import TensorDict
@@ -18,6 +17,7 @@ from torchrl.objectives import KLAdaptiveLR
 
 from leggedrl.models import make_actor, make_critic
 from leggedrl.objectives import PPOUpdate, RslClipPPOLoss
+from leggedrl.utils import seconds_per_call
 
 
 def ms_per_minibatch(samples: int, hidden: tuple[int, ...], device: torch.device) -> float:
@@ -31,15 +31,8 @@ def ms_per_minibatch(samples: int, hidden: tuple[int, ...], device: torch.device
         actor(td)
     for key in ("advantage", "value_target", "state_value"):
         td[key] = torch.randn(samples, 1, device=device)
-    update(td)  # warm-up
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
-    t = time.perf_counter()
-    update(td)
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
     steps = update.num_epochs * update.num_minibatches
-    return (time.perf_counter() - t) / steps * 1e3
+    return seconds_per_call(lambda: update(td), 1, device) / steps * 1e3
 
 
 def main() -> None:

@@ -21,24 +21,9 @@ from torchrl.objectives import KLAdaptiveLR
 
 from leggedrl.models import make_actor, make_critic
 from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate, RslClipPPOLoss
+from leggedrl.utils import seconds_per_call, synchronize
 
 OBS, ACT, HIDDEN = 48, 12, [512, 256, 128]
-
-
-def sync(device):
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
-
-
-def timed(fn, reps: int, device) -> float:
-    fn()  # warm-up (and, for the CUDA-graph update, the capture on the second call)
-    fn()
-    sync(device)
-    t = time.perf_counter()
-    for _ in range(reps):
-        fn()
-    sync(device)
-    return (time.perf_counter() - t) / reps
 
 
 def rsl_rl_update(num_envs: int, steps: int, device: torch.device):
@@ -67,10 +52,10 @@ def rsl_rl_update(num_envs: int, steps: int, device: torch.device):
         total = 0.0
         for i in range(reps + 2):  # two warm-ups
             fill()
-            sync(device)
+            synchronize(device)
             t = time.perf_counter()
             ppo.update()
-            sync(device)
+            synchronize(device)
             total += (time.perf_counter() - t) if i >= 2 else 0.0
         return total / reps
 
@@ -122,7 +107,9 @@ def main() -> None:
     if device.type == "cuda":
         variants.append(("leggedrl GraphedPPOUpdate (cuda_graph)", GraphedPPOUpdate))
     for name, cls in variants:
-        rows.append((name, timed(our_update(cls, args.num_envs, args.steps, device), args.reps, device) * 1e3))
+        # two warm-ups: the CUDA-graph update captures on its second call
+        ms = seconds_per_call(our_update(cls, args.num_envs, args.steps, device), args.reps, device, warmup=2) * 1e3
+        rows.append((name, ms))
     print("\n| update | ms | ÷ rsl_rl |\n|---|---|---|")
     for name, ms in rows:
         print(f"| {name} | {ms:.1f} | {ms / rsl_ms:.2f} |")

@@ -30,7 +30,7 @@ from leggedrl import distributed
 from leggedrl.build import make_collector, make_env, make_training_graph, validate
 from leggedrl.run_logger import RunLogger
 from leggedrl.stop_signal import StopSignal
-from leggedrl.utils import seed_everything
+from leggedrl.utils import seed_everything, synchronize
 
 
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
@@ -213,8 +213,7 @@ def save_curriculum_pictures(env, run_dir: Path, iteration: int, logger: RunLogg
 
 
 def _now(device: torch.device) -> float:
-    if device.type == "cuda":
-        torch.cuda.synchronize(device)
+    synchronize(device)
     return time.perf_counter()
 
 
