@@ -90,3 +90,20 @@ def test_matmul_precision_is_applied_and_checked():
                                 torch.device("cpu"))
     finally:
         torch.set_float32_matmul_precision("highest")
+
+
+def test_seconds_per_call_times_only_the_calls_after_the_warm_up():
+    """The benchmarks' timer: warm-up calls (eager step, graph capture) are run but never timed."""
+    import time
+
+    from leggedrl.utils import seconds_per_call
+
+    durations = iter([0.05, 0.05, 0.0, 0.0, 0.0])  # two slow warm-ups, three fast timed calls
+    calls = []
+
+    def fn():
+        calls.append(1)
+        time.sleep(next(durations))
+
+    assert seconds_per_call(fn, 3, torch.device("cpu"), warmup=2) < 0.02
+    assert len(calls) == 5

@@ -1,0 +1,30 @@
+"""scripts/summarize_run.py: the table of a closing note from one run resumed over several files."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
+
+
+def _write(path: Path, iterations, time_s: float) -> None:
+    with path.open("w") as f:
+        for i in iterations:
+            f.write(json.dumps({"iteration": i, "train/mean_reward": float(i), "perf/iteration_time": time_s,
+                                "perf/total_fps": 1000.0, "sim/unstable_worlds": 1.0}) + "\n")
+
+
+def test_summary_merges_resumed_files_and_keeps_the_last_record(tmp_path):
+    first, second = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    _write(first, range(0, 4), 2.0)
+    _write(second, range(3, 6), 1.0)  # the resumed call repeats iteration 3
+    out = subprocess.run([sys.executable, str(SCRIPT), str(first), str(second), "--every", "2"],
+                         capture_output=True, text=True, check=True).stdout
+    rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [r.split(" | ")[0] for r in rows] == ["| 1", "| 3", "| 5", "| 6"]  # every 2nd, and the last
+    # 6 iterations: 0-2 at 2 s, 3-5 at 1 s (the second file's record of iteration 3 wins)
+    assert "6 iterations (1..6); sum of iteration times 9.0 s" in out
+    assert "unstable worlds in total 6" in out
