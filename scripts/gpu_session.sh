@@ -4,7 +4,8 @@
 # (after the bundle is installed; results under $OUT or ./gpu_out). Phases:
 #   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up)
 #   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ rows at 4096 with
-#                env.physics.graph_env_step, with algo.update.cuda_graph, and with both + TF32)
+#                env.physics.graph_env_step, with algo.update.cuda_graph, and with both + TF32;
+#                BENCH_VARIANTS='a=1;b=2 c=3' picks other rows, '' the defaults)
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
 #   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs
 #   bench_rough_single  the same with the terrain as one heightfield instead of 8 m pieces
@@ -19,8 +20,10 @@
 #   evaluate_rough  leggedrl.evaluate on the A1 rough run (traversability + tracking), tables into the log
 #   ablation, parallelism  the paper's two studies as small Hydra sweeps on A1 flat (ABL_ITERS, PAR_ITERS)
 #   throughput_memory  benchmarks/throughput_memory.py on A1 rough at 1024/4096/16384 envs + its plot
+#   pack         everything under $OUT but session.log and the kernel cache into pack.tar.gz
 #   save_warp_cache  the compiled CUDA kernels as $OUT/cuda_kernels.tar.xz, for .warp-cache/ next time
-# TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true).
+# TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true);
+# ROUGH_GRAPHED_UPDATE=auto adds algo.update.cuda_graph=true if the tests phase saw its GPU test pass.
 # NUM_ENVS (4096), BENCH_ENVS, TM_ENVS: sizes, small for a dry run on a CPU.
 # Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
 # SIGTERM, finishes its iteration and writes a checkpoint (leggedrl/stop_signal.py).
@@ -46,13 +49,16 @@ nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee -a "$log"
 for phase in "$@"; do
   echo "=== $phase $(date +%T)" | tee -a "$log"; t0=$SECONDS
   case $phase in
-  tests)
-    box ${TESTS_S:-180} python -m pytest -q tests/test_gpu.py 2>&1 | tail -6 | tee -a "$log" ;;
+  tests)  # -rA names every passed test: train_rough's ROUGH_GRAPHED_UPDATE=auto reads it
+    box ${TESTS_S:-180} python -m pytest -q -rA tests/test_gpu.py > /tmp/tests_gpu.log 2>&1
+    grep -e PASSED -e FAILED -e ERROR -e "passed\|failed" /tmp/tests_gpu.log | tee -a "$log" ;;
   bench_flat)
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-1024 4096 8192} --steps 100 --iterations 3 \
       robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
-    for variant in env.physics.graph_env_step=true algo.update.cuda_graph=true \
-        "algo.update.cuda_graph=true algo.matmul_precision=high env.physics.graph_env_step=true"; do
+    variants=("env.physics.graph_env_step=true" "algo.update.cuda_graph=true"
+              "algo.update.cuda_graph=true algo.matmul_precision=high env.physics.graph_env_step=true")
+    [ -n "${BENCH_VARIANTS:-}" ] && IFS=';' read -ra variants <<< "$BENCH_VARIANTS"  # ';'-separated
+    for variant in "${variants[@]}"; do
       echo "${NUM_ENVS:-4096} envs with: $variant" | tee -a "$log"
       box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 100 --iterations 3 \
         robot=a1 terrain=flat $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
@@ -70,10 +76,13 @@ for phase in "$@"; do
     resume=null
     if ls $runs/a1_rough/model_*.pt >/dev/null 2>&1; then resume=$runs/a1_rough
     elif [ -n "${ROUGH_CKPT:-}" ]; then resume=$ROUGH_CKPT; fi
-    echo "resume=$resume" | tee -a "$log"
+    extra=${TRAIN_EXTRA:-}  # auto: the CUDA-graph update only where its GPU test passed in this call
+    if [ "${ROUGH_GRAPHED_UPDATE:-}" = auto ] && grep -q "PASSED.*test_graph_captured_ppo_update" /tmp/tests_gpu.log 2>/dev/null; then
+      extra="$extra algo.update.cuda_graph=true"; fi
+    echo "resume=$resume extra=$extra" | tee -a "$log"
     box ${TRAIN_ROUGH_S:-300} python -m leggedrl.train robot=a1 terrain=rough num_envs=${NUM_ENVS:-4096} \
       max_iterations=${ROUGH_ITERS:-1500} save_interval=100 curriculum_image_interval=100 logger=none \
-      ${TRAIN_EXTRA:-} resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
+      $extra resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
     tail -5 "$OUT/train_rough.log" | tee -a "$log"
     cp $runs/a1_rough/metrics.jsonl "$OUT/metrics_rough.jsonl" 2>/dev/null
     last=$(ls $runs/a1_rough/model_*.pt 2>/dev/null | sort -t_ -k3 -n | tail -1); [ -n "$last" ] && cp "$last" "$OUT/model_rough.pt"
@@ -137,6 +146,9 @@ for phase in "$@"; do
   save_warp_cache)  # the compiled CUDA modules (binaries + metadata; sources left out)
     tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
     echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
+  pack)  # everything but session.log and the kernel cache as one pack.tar.gz (the tool brings back 8 files)
+    (cd "$OUT" && tar -czf pack.tar.gz --exclude=session.log --exclude=cuda_kernels.tar.xz --exclude=pack.tar.gz . \
+      && find . -type f ! -name session.log ! -name cuda_kernels.tar.xz ! -name pack.tar.gz -delete) ;;
   *) echo "unknown phase '$phase' (tests bench_flat profile bench_rough bench_rough_single train_rough train_flat save_warp_cache)" | tee -a "$log" ;;
   esac
   echo "=== $phase done in $((SECONDS - t0)) s" | tee -a "$log"
