@@ -2,7 +2,7 @@
 # GPU-host measurements, as named phases run in the order given, each in its own time box:
 #   bash scripts/gpu_session.sh tests bench_flat profile bench_rough train_rough
 # (after the bundle is installed; results under $OUT or ./gpu_out). Phases:
-#   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up)
+#   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up); TESTS_K: pytest -k
 #   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ rows at 4096 with
 #                env.physics.graph_env_step, with algo.update.cuda_graph, and with both + TF32;
 #                BENCH_VARIANTS='a=1;b=2 c=3' picks other rows, '' the defaults)
@@ -50,7 +50,7 @@ for phase in "$@"; do
   echo "=== $phase $(date +%T)" | tee -a "$log"; t0=$SECONDS
   case $phase in
   tests)  # -rA names every passed test: train_rough's ROUGH_GRAPHED_UPDATE=auto reads it
-    box ${TESTS_S:-180} python -m pytest -q -rA tests/test_gpu.py > /tmp/tests_gpu.log 2>&1
+    box ${TESTS_S:-180} python -m pytest -q -rA tests/test_gpu.py ${TESTS_K:+-k "$TESTS_K"} > /tmp/tests_gpu.log 2>&1
     grep -e PASSED -e FAILED -e ERROR -e "passed\|failed" /tmp/tests_gpu.log | tee -a "$log" ;;
   bench_flat)
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-1024 4096 8192} --steps 100 --iterations 3 \
