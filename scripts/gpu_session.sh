@@ -51,7 +51,7 @@ for phase in "$@"; do
   case $phase in
   tests)  # -rA names every passed test: train_rough's ROUGH_GRAPHED_UPDATE=auto reads it
     box ${TESTS_S:-180} python -m pytest -q -rA tests/test_gpu.py ${TESTS_K:+-k "$TESTS_K"} > /tmp/tests_gpu.log 2>&1
-    grep -e PASSED -e FAILED -e ERROR -e "passed\|failed" /tmp/tests_gpu.log | tee -a "$log" ;;
+    grep -e PASSED -e FAILED -e ERROR -e SKIPPED -e "passed\|failed\|skipped" /tmp/tests_gpu.log | tee -a "$log" ;;
   bench_flat)
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-1024 4096 8192} --steps 100 --iterations 3 \
       robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
