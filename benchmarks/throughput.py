@@ -26,9 +26,6 @@ from leggedrl.build import make_collector, make_env, make_training_graph
 from leggedrl.utils import resolve_device, seconds_per_call, seed_everything, synchronize
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
-# Untimed calls before each measurement: the sim's first step runs eagerly, the second captures its
-# CUDA graph (leggedrl/envs/sim.py); only replays may be timed.
-WARMUP = 2
 
 
 def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, float]:
@@ -39,7 +36,7 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
 
     # raw physics: the env's own Simulation, substeps only
     base.reset()
-    raw_s = seconds_per_call(base.sim.step, steps, device, warmup=WARMUP)
+    raw_s = seconds_per_call(base.sim.step, steps, device)
     row["raw"] = n / raw_s
     row["raw_physics_steps_per_s"] = n * base.decimation / raw_s
 
@@ -52,19 +49,19 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
         td["action"] = zero
         _, td = env.step_and_maybe_reset(td)
 
-    row["env"] = n / seconds_per_call(env_step, steps, device, warmup=WARMUP)
+    row["env"] = n / seconds_per_call(env_step, steps, device)
 
     graph = make_training_graph(cfg, env, device)
     collector = make_collector(cfg, env, graph.actor, device)
     batches = iter(collector)
     T = int(cfg.num_steps_per_env)
-    collect_s = seconds_per_call(lambda: next(batches), max(2, steps // T), device, warmup=WARMUP)
+    collect_s = seconds_per_call(lambda: next(batches), max(2, steps // T), device)
     row["collect"] = n * T / collect_s
 
     batch = next(batches)
     graph.value_estimator(batch)
     flat = batch.reshape(-1).clone()
-    update_s = seconds_per_call(lambda: graph.update(flat), 3, device, warmup=WARMUP)
+    update_s = seconds_per_call(lambda: graph.update(flat), 3, device)
     row["update_ms"] = update_s * 1e3
 
     def iteration():
@@ -72,7 +69,7 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
         graph.value_estimator(b)
         graph.update(b.reshape(-1))
 
-    row["train"] = n * T / seconds_per_call(iteration, iterations, device, warmup=WARMUP)
+    row["train"] = n * T / seconds_per_call(iteration, iterations, device)
     if device.type == "cuda":
         row["gpu_mem_gib"] = torch.cuda.max_memory_allocated(device) / 2**30
     collector.shutdown()

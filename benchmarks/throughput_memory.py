@@ -37,8 +37,8 @@ GIB = 2**30
 
 
 def ms_per_call(fn, reps: int, device: torch.device) -> float:
-    """Milliseconds per call, after two warm-up calls (the sim steps eagerly once, then captures its graphs)."""
-    return seconds_per_call(fn, reps, device, warmup=2) * 1e3
+    """Milliseconds per call, after the untimed eager call and graph capture (`seconds_per_call`)."""
+    return seconds_per_call(fn, reps, device) * 1e3
 
 
 def measure(cfg, num_envs: int, device: torch.device, steps: int) -> dict[str, float]:

@@ -107,8 +107,8 @@ def main() -> None:
     if device.type == "cuda":
         variants.append(("leggedrl GraphedPPOUpdate (cuda_graph)", GraphedPPOUpdate))
     for name, cls in variants:
-        # two warm-ups: the CUDA-graph update captures on its second call
-        ms = seconds_per_call(our_update(cls, args.num_envs, args.steps, device), args.reps, device, warmup=2) * 1e3
+        # seconds_per_call's untimed warm-ups cover the CUDA-graph update's eager call and capture
+        ms = seconds_per_call(our_update(cls, args.num_envs, args.steps, device), args.reps, device) * 1e3
         rows.append((name, ms))
     print("\n| update | ms | ÷ rsl_rl |\n|---|---|---|")
     for name, ms in rows:

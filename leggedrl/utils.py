@@ -39,7 +39,12 @@ def synchronize(device: torch.device) -> None:
         torch.cuda.synchronize(device)
 
 
-def seconds_per_call(fn, reps: int, device: torch.device, warmup: int = 1) -> float:
+# The project's CUDA graphs (the sim's step, leggedrl/envs/sim.py; the CUDA-graph PPO update) run eagerly
+# on their first call and capture on the second: only the calls after those two may be timed.
+GRAPH_WARMUP_CALLS = 2
+
+
+def seconds_per_call(fn, reps: int, device: torch.device, warmup: int = GRAPH_WARMUP_CALLS) -> float:
     """Mean wall time of `fn()` over `reps` calls after `warmup` untimed ones (kernel compiles, graph
     captures), the device's queue drained before and after."""
     for _ in range(warmup):

@@ -149,7 +149,7 @@ for phase in "$@"; do
   pack)  # everything but session.log and the kernel cache as one pack.tar.gz (the tool brings back 8 files)
     (cd "$OUT" && tar -czf /tmp/pack.tar.gz --exclude=./session.log --exclude=./cuda_kernels.tar.xz . && mv /tmp/pack.tar.gz . \
       && find . -type f ! -name session.log ! -name cuda_kernels.tar.xz ! -name pack.tar.gz -delete && find . -type d -empty -delete) ;;
-  *) echo "unknown phase '$phase' (tests bench_flat profile bench_rough bench_rough_single train_rough train_flat save_warp_cache)" | tee -a "$log" ;;
+  *) echo "unknown phase '$phase' (the phases are listed at the top of scripts/gpu_session.sh)" | tee -a "$log" ;;
   esac
   echo "=== $phase done in $((SECONDS - t0)) s" | tee -a "$log"
 done

@@ -107,3 +107,15 @@ def test_seconds_per_call_times_only_the_calls_after_the_warm_up():
 
     assert seconds_per_call(fn, 3, torch.device("cpu"), warmup=2) < 0.02
     assert len(calls) == 5
+
+
+def test_seconds_per_call_by_default_leaves_out_an_eager_call_and_a_graph_capture():
+    """The default warm-up is the project's graph convention (eager, then capture), so no benchmark
+    times a capture by leaving the argument out (the raw-MJWarp bias of 2026-12-13b)."""
+    import time
+
+    from leggedrl.utils import GRAPH_WARMUP_CALLS, seconds_per_call
+
+    assert GRAPH_WARMUP_CALLS == 2
+    durations = iter([0.05, 0.05, 0.0, 0.0, 0.0])
+    assert seconds_per_call(lambda: time.sleep(next(durations)), 3, torch.device("cpu")) < 0.02
