@@ -1,13 +1,16 @@
-"""scripts/summarize_run.py: the table of a closing note from one run resumed over several files."""
+"""scripts/summarize_run.py (the table of a closing note from one run resumed over several files) and
+scripts/gpu_session.sh's file handling (the device tool brings back 8 files)."""
 
 from __future__ import annotations
 
 import json
 import subprocess
 import sys
+import tarfile
 from pathlib import Path
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
+SESSION = SCRIPT.with_name("gpu_session.sh")
 
 
 def _write(path: Path, iterations, time_s: float) -> None:
@@ -28,3 +31,18 @@ def test_summary_merges_resumed_files_and_keeps_the_last_record(tmp_path):
     # 6 iterations: 0-2 at 2 s, 3-5 at 1 s (the second file's record of iteration 3 wins)
     assert "6 iterations (1..6); sum of iteration times 9.0 s" in out
     assert "unstable worlds in total 6" in out
+
+
+def test_gpu_session_pack_leaves_the_log_the_kernel_cache_and_one_archive(tmp_path):
+    out = tmp_path / "out"
+    (out / "r").mkdir(parents=True)
+    for name in ("train_rough.log", "model_rough.pt", "r/metrics_rough.jsonl", "cuda_kernels.tar.xz"):
+        (out / name).write_text(name)
+    env = {"PATH": "/usr/bin:/bin", "OUT": str(out), "HOME": str(tmp_path)}
+    subprocess.run(["bash", str(SESSION), "pack", "no_such_phase"], cwd=SESSION.parents[1], env=env,
+                   capture_output=True, check=True)
+    assert sorted(p.name for p in out.rglob("*")) == ["cuda_kernels.tar.xz", "pack.tar.gz", "session.log"]
+    with tarfile.open(out / "pack.tar.gz") as tar:
+        names = {n.removeprefix("./") for n in tar.getnames() if tar.getmember(n).isfile()}
+    assert names == {"train_rough.log", "model_rough.pt", "r/metrics_rough.jsonl"}
+    assert "unknown phase 'no_such_phase'" in (out / "session.log").read_text()
