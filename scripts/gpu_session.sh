@@ -144,7 +144,9 @@ for phase in "$@"; do
     python -m leggedrl.studies throughput $runs/tm --out $runs/tm 2>&1 | tail -8 | tee -a "$log"
     (cd $runs && tar -czf "$OUT/throughput_memory.tar.gz" tm) ;;
   save_warp_cache)  # the compiled CUDA modules (binaries + metadata; sources left out)
-    tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
+    XZ_OPT=-T0 tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
+    # the device tool brings back files up to 16 MiB: a bigger archive would only cost transfer time
+    [ "$(stat -c %s "$OUT/cuda_kernels.tar.xz")" -gt 16000000 ] && { echo "warp cache over 16 MB: left out"; rm "$OUT/cuda_kernels.tar.xz"; }
     echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
   pack)  # everything but session.log and the kernel cache as one pack.tar.gz (the tool brings back 8 files)
     (cd "$OUT" && tar -czf /tmp/pack.tar.gz --exclude=./session.log --exclude=./cuda_kernels.tar.xz . && mv /tmp/pack.tar.gz . \
