@@ -54,8 +54,10 @@ class PPOUpdate:
         """`batch` is flat ([num_samples]); returns the mean of each loss term over all updates."""
         batch = batch.select(*self.minibatch_keys, strict=False)
         self._check_size(batch.shape[0])
-        totals = torch.zeros(len(LOSS_KEYS) + 2, device=batch.device)  # + kl, clip_fraction
-        for index in self._minibatch_indices(batch.shape[0], batch.device):
+        # the model's device, not the batch's: a TensorDict may carry no device (its tensors still do)
+        device = self.params[0].device
+        totals = torch.zeros(len(LOSS_KEYS) + 2, device=device)  # + kl, clip_fraction
+        for index in self._minibatch_indices(batch.shape[0], device):
             self._minibatch_step(batch[index], totals)
         return self._means(totals)
 
