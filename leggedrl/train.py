@@ -173,7 +173,9 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
 
     The learning rate lives in the optimizer's state, so it resumes where it was (rsl_rl v1.0.2
     snapped it back to the initial value, rsl_rl #221). `restore_rng=False` leaves the random
-    generators alone (ranks other than 0, whose streams the checkpoint does not hold).
+    generators and the curriculum's levels alone (ranks other than 0: the checkpoint holds rank 0's).
+    The levels come back only where the env has as many robots as the run that saved them;
+    call this before the env's first reset, so every robot starts on its restored tile.
     """
     graph.actor.load_state_dict(state["actor"])
     graph.critic.load_state_dict(state["critic"])
@@ -184,7 +186,17 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
         graph.update.generator.set_state(state["update_generator"])
         env.base_env.generator.set_state(state["env_generator"])
         ckpt.set_rng_state(state["rng"])
+        _restore_ground(state.get("ground"), env.base_env.ground)
     return int(state["iteration"])
+
+
+def _restore_ground(saved: dict | None, ground) -> None:
+    if not saved:  # a plane, or a checkpoint from before the levels were saved
+        return
+    try:
+        ground.load_state_dict(saved)
+    except ValueError as err:  # e.g. resumed with another num_envs: the robots start from fresh levels
+        print(f"terrain curriculum not restored ({err}); the robots start from fresh levels", flush=True)
 
 
 def reseed(graph, env, seed: int) -> None:

@@ -90,3 +90,26 @@ def test_a_foot_pressed_into_the_full_size_terrain_gets_a_shallow_contact_everyw
     dist = d.contact.dist.numpy()[: int(d.nacon.numpy()[0])]
     assert len(dist) >= n
     assert dist.min() > -0.03, f"contacts {np.sort(dist)[:5]} m deep for a 2.7 cm penetration"
+
+
+def test_curriculum_levels_survive_a_checkpoint_round_trip(capsys):
+    """A resumed rough run keeps its robots' levels (and tiles); a mismatched save is refused clearly."""
+    from leggedrl.envs.terrain_ground import HeightfieldGround
+    from leggedrl.train import _restore_ground
+
+    cfg = compose_cfg(*SMALL).terrain
+    trained = HeightfieldGround(cfg, 6, torch.device("cpu"), torch.Generator().manual_seed(0))
+    trained.levels = torch.tensor([2, 2, 1, 0, 2, 1])
+    fresh = HeightfieldGround(cfg, 6, torch.device("cpu"), torch.Generator().manual_seed(1))
+    assert not torch.equal(fresh.levels, trained.levels)
+    _restore_ground(trained.state_dict(), fresh)
+    assert torch.equal(fresh.levels, trained.levels)
+    assert torch.equal(fresh.origins, fresh.tile_origins[trained.levels, fresh.cols])
+
+    with pytest.raises(ValueError, match=r"outside this terrain's 0..2"):
+        fresh.load_state_dict({"levels": torch.tensor([0, 1, 3, 0, 0, 0])})
+    other = HeightfieldGround(cfg, 4, torch.device("cpu"), torch.Generator().manual_seed(1))
+    before = other.levels.clone()
+    _restore_ground(trained.state_dict(), other)  # another num_envs: fresh levels, said so
+    assert torch.equal(other.levels, before)
+    assert "terrain curriculum not restored" in capsys.readouterr().out

@@ -39,6 +39,12 @@ class PlaneGround:
     def stats(self) -> dict[str, torch.Tensor]:
         return {}
 
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        return {}  # nothing to resume on the plane
+
+    def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
+        pass
+
 
 GROUNDS = {"plane": PlaneGround}
 

@@ -71,6 +71,24 @@ class HeightfieldGround:
         )
         self.origins = self.tile_origins[self.levels, self.cols]
 
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        """The curriculum's state (every robot's level), so a resumed run keeps its robots' levels."""
+        return {"levels": self.levels.clone()}
+
+    def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
+        """Restore the levels; a robot's column is fixed by its index. Takes effect at each robot's
+        next reset (call it before the first one for a clean start: the curriculum measures walked
+        distance from `origins`)."""
+        levels = torch.as_tensor(state["levels"], device=self.device).long()
+        if levels.shape != self.levels.shape:
+            raise ValueError(f"the saved curriculum holds {tuple(levels.shape)} robot levels, this env has "
+                             f"{tuple(self.levels.shape)} robots")
+        if levels.numel() and (int(levels.min()) < 0 or int(levels.max()) >= self.grid.num_rows):
+            raise ValueError(f"saved terrain levels span [{int(levels.min())}, {int(levels.max())}], outside "
+                             f"this terrain's 0..{self.grid.num_rows - 1}")
+        self.levels = levels
+        self.origins = self.tile_origins[self.levels, self.cols]
+
     def level_histogram(self) -> torch.Tensor:
         """(types, levels) robot counts."""
         return curriculum.level_histogram(self.levels, self.cols, self.col_types,
