@@ -14,6 +14,7 @@ video: play.mp4
 png: null              # also save the last frame as this PNG
 width: 640             # multiples of 16 keep H.264 happy
 height: 480
+terrain_radius: 16.0   # [m] terrain drawn around the robot (software GL draws all of it slowly); null: all
 
 hydra:
   run:

@@ -46,7 +46,9 @@ def play(cfg: DictConfig) -> dict[str, float]:
     td = env.reset()
     velocity = torch.zeros(3, device=device)
     falls = torch.zeros((), device=device)
-    camera = WorldCamera(base, env_cfg.env.robot, env_cfg.env.physics, width=int(cfg.width), height=int(cfg.height))
+    radius = None if cfg.terrain_radius is None else float(cfg.terrain_radius)
+    camera = WorldCamera(base, env_cfg.env.robot, env_cfg.env.physics, width=int(cfg.width), height=int(cfg.height),
+                         terrain_radius=radius)
     with camera, VideoWriter(cfg.video, fps=1.0 / base.dt) as video:
         video.add(frame := camera.frame())
         for _ in range(int(cfg.steps)):

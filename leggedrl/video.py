@@ -23,6 +23,7 @@ from leggedrl.envs.scene import build_scene
 CHECKER = ((0.42, 0.47, 0.52), (0.58, 0.63, 0.68))  # a checkered ground: motion shows even on flat ground
 SKY = ((0.65, 0.78, 0.92), (0.15, 0.2, 0.28))
 ROBOT_RGBA = (0.95, 0.55, 0.2, 1.0)
+HIDDEN_GROUP = 5  # a geom group MuJoCo's default scene options do not draw
 
 
 class WorldCamera:
@@ -35,7 +36,7 @@ class WorldCamera:
 
     def __init__(self, env: LeggedEnv, robot: Mapping[str, Any], physics: Mapping[str, Any], world: int = 0,
                  width: int = 640, height: int = 480, distance: float = 2.5, azimuth: float = 135.0,
-                 elevation: float = -20.0):
+                 elevation: float = -20.0, terrain_radius: float | None = 16.0):
         if not 0 <= world < env.num_envs:
             raise ValueError(f"world={world} is not one of the env's {env.num_envs} worlds")
         self.env, self.world = env, world
@@ -57,11 +58,25 @@ class WorldCamera:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         self.camera.trackbodyid = env.info.base_body_id
         self.camera.distance, self.camera.azimuth, self.camera.elevation = distance, azimuth, elevation
+        # Only the terrain chunks within `terrain_radius` of the robot are drawn: the whole rough terrain
+        # is millions of triangles, which a software renderer (OSMesa, llvmpipe) draws at seconds a frame.
+        if terrain_radius is not None and terrain_radius <= 0:
+            raise ValueError(f"terrain_radius={terrain_radius} is invalid: it must be > 0, or None to draw all")
+        chunks = np.flatnonzero(self.model.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD)
+        self._chunks = chunks if terrain_radius is not None and len(chunks) > 1 else chunks[:0]
+        self._chunk_xy = self.model.geom_pos[self._chunks, :2].copy()
+        self._chunk_half = self.model.hfield_size[self.model.geom_dataid[self._chunks], :2].copy()
+        self._chunk_group = self.model.geom_group[self._chunks].copy()
+        self.terrain_radius = terrain_radius
 
     def frame(self) -> np.ndarray:
         """The world as it is now."""
         self.data.qpos[:] = self.env.sim.qpos[self.world].detach().cpu().numpy()
         mujoco.mj_forward(self.model, self.data)
+        if len(self._chunks):
+            base_xy = self.data.xpos[self.camera.trackbodyid, :2]
+            near = chunks_within(base_xy, self._chunk_xy, self._chunk_half, self.terrain_radius)
+            self.model.geom_group[self._chunks] = np.where(near, self._chunk_group, HIDDEN_GROUP)
         self.renderer.update_scene(self.data, camera=self.camera)
         return self.renderer.render().copy()
 
@@ -101,6 +116,12 @@ class VideoWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def chunks_within(xy: np.ndarray, centres: np.ndarray, half_sizes: np.ndarray, radius: float) -> np.ndarray:
+    """Which axis-aligned rectangles (centres, half sizes: (n, 2)) come within `radius` of point `xy`."""
+    gap = np.clip(np.abs(np.asarray(xy) - centres) - half_sizes, 0.0, None)
+    return np.hypot(gap[:, 0], gap[:, 1]) <= radius
 
 
 def _decorated_ground(spec: mujoco.MjSpec, ground) -> None:

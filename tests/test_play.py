@@ -74,3 +74,17 @@ def test_play_films_the_heightfield_from_a_chosen_tile(tmp_path):
              f"video={video}", f"png={png}")
     assert frame_count(video) == 3 and png_shape(png)[:2] == (240, 320)
     print(f"frame to look at: {png}")
+
+
+def test_only_terrain_chunks_near_the_robot_are_drawn():
+    """Rectangle-to-point distance: a chunk is drawn when any part of it is within the radius."""
+    import numpy as np
+
+    from leggedrl.video import chunks_within
+
+    centres = np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 0.0], [10.0, 10.0]])
+    half = np.full((4, 2), 4.0)  # 8 m chunks
+    near = chunks_within(np.array([1.0, 0.0]), centres, half, radius=6.0)
+    # inside the first; 5 m from the second's edge; 15 m from the third's; hypot(5, 6) = 7.8 m from the corner
+    assert near.tolist() == [True, True, False, False]
+    assert chunks_within(np.array([1.0, 0.0]), centres, half, radius=8.0).tolist() == [True, True, False, True]
