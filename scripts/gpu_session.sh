@@ -38,7 +38,7 @@ runs=/tmp/runs; log="$OUT/session.log"; mkdir -p $runs
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-cache}; mkdir -p "$WARP_CACHE_PATH"
 if [ -f .warp-cache/cuda_kernels.tar.xz ]; then
   tar -C "$WARP_CACHE_PATH" -xJf .warp-cache/cuda_kernels.tar.xz
-  echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules restored from .warp-cache/" | tee -a "$log"
+  echo "warp cache: $(find "$WARP_CACHE_PATH" -name "*.meta" | wc -l) modules restored from .warp-cache/" | tee -a "$log"
 fi
 # SESSION_S: the whole call's budget; no phase's box reaches past it (minus a margin to copy files back).
 deadline=$((SECONDS + ${SESSION_S:-560}))
@@ -147,7 +147,7 @@ for phase in "$@"; do
     XZ_OPT=-T0 tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
     # the device tool brings back files up to 16 MiB: a bigger archive would only cost transfer time
     [ "$(stat -c %s "$OUT/cuda_kernels.tar.xz")" -gt 16000000 ] && { echo "warp cache over 16 MB: left out"; rm "$OUT/cuda_kernels.tar.xz"; }
-    echo "warp cache: $(ls "$WARP_CACHE_PATH" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
+    echo "warp cache: $(find "$WARP_CACHE_PATH" -name "*.meta" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
   pack)  # everything but session.log and the kernel cache as one pack.tar.gz (the tool brings back 8 files)
     (cd "$OUT" && tar -czf /tmp/pack.tar.gz --exclude=./session.log --exclude=./cuda_kernels.tar.xz . && mv /tmp/pack.tar.gz . \
       && find . -type f ! -name session.log ! -name cuda_kernels.tar.xz ! -name pack.tar.gz -delete && find . -type d -empty -delete) ;;
