@@ -52,7 +52,7 @@ class GraphedPPOUpdate(PPOUpdate):
 
     # ------------------------------------------------------------------------------------------ setup
     def _setup(self, batch: TensorDictBase) -> None:
-        device = self.params[0].device
+        device = self.device
         self._rollout = batch.clone()  # fixed buffers the graph reads; refilled in place every update
         self._size = batch.shape[0] // self.num_minibatches
         self._index = torch.zeros(self._size, dtype=torch.long, device=device)
@@ -95,7 +95,7 @@ class GraphedPPOUpdate(PPOUpdate):
         else:
             self._check_batch(batch)
             self._rollout.update_(batch)
-        device = self.params[0].device
+        device = self.device
         graphed = device.type == "cuda" and not first  # the first call warms up, the second captures
         if graphed and self._graph is None:
             self._capture()  # records only: nothing runs, nothing changes

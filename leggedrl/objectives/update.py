@@ -50,14 +50,18 @@ class PPOUpdate:
                       for k in getattr(getattr(loss_module, net, None), "in_keys", [])]
         self.minibatch_keys = tuple(dict.fromkeys([*minibatch_keys, *model_keys]))
 
+    @property
+    def device(self) -> torch.device:
+        """Where the update runs: the model's device, not the batch's (a TensorDict may carry no device,
+        and a permutation drawn elsewhere would not match the generator)."""
+        return self.params[0].device
+
     def __call__(self, batch: TensorDictBase) -> dict[str, float]:
         """`batch` is flat ([num_samples]); returns the mean of each loss term over all updates."""
         batch = batch.select(*self.minibatch_keys, strict=False)
         self._check_size(batch.shape[0])
-        # the model's device, not the batch's: a TensorDict may carry no device (its tensors still do)
-        device = self.params[0].device
-        totals = torch.zeros(len(LOSS_KEYS) + 2, device=device)  # + kl, clip_fraction
-        for index in self._minibatch_indices(batch.shape[0], device):
+        totals = torch.zeros(len(LOSS_KEYS) + 2, device=self.device)  # + kl, clip_fraction
+        for index in self._minibatch_indices(batch.shape[0], self.device):
             self._minibatch_step(batch[index], totals)
         return self._means(totals)
 
