@@ -36,9 +36,10 @@ runs=/tmp/runs; log="$OUT/session.log"; mkdir -p $runs
 # MJWarp's CUDA kernels take minutes to compile on a fresh host. A session can bring them back
 # (phase save_warp_cache) and a later one carry them in .warp-cache/ (ignored; name it in `carry`).
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-cache}; mkdir -p "$WARP_CACHE_PATH"
+cached_modules() { find "$WARP_CACHE_PATH" -name "*.meta" | wc -l; }  # one .meta per compiled module
 if [ -f .warp-cache/cuda_kernels.tar.xz ]; then
   tar -C "$WARP_CACHE_PATH" -xJf .warp-cache/cuda_kernels.tar.xz
-  echo "warp cache: $(find "$WARP_CACHE_PATH" -name "*.meta" | wc -l) modules restored from .warp-cache/" | tee -a "$log"
+  echo "warp cache: $(cached_modules) modules restored from .warp-cache/" | tee -a "$log"
 fi
 # SESSION_S: the whole call's budget; no phase's box reaches past it (minus a margin to copy files back).
 deadline=$((SECONDS + ${SESSION_S:-560}))
@@ -144,10 +145,12 @@ for phase in "$@"; do
     python -m leggedrl.studies throughput $runs/tm --out $runs/tm 2>&1 | tail -8 | tee -a "$log"
     (cd $runs && tar -czf "$OUT/throughput_memory.tar.gz" tm) ;;
   save_warp_cache)  # the compiled CUDA modules (binaries + metadata; sources left out)
-    XZ_OPT=-T0 tar -C "$WARP_CACHE_PATH" -cJf "$OUT/cuda_kernels.tar.xz" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
+    archive="$OUT/cuda_kernels.tar.xz"
+    XZ_OPT=-T0 tar -C "$WARP_CACHE_PATH" -cJf "$archive" --exclude='*.cu' --exclude='*.cpp' --exclude='*.o' .
+    note="$(du -h "$archive" | cut -f1) packed"
     # the device tool brings back files up to 16 MiB: a bigger archive would only cost transfer time
-    [ "$(stat -c %s "$OUT/cuda_kernels.tar.xz")" -gt 16000000 ] && { echo "warp cache over 16 MB: left out"; rm "$OUT/cuda_kernels.tar.xz"; }
-    echo "warp cache: $(find "$WARP_CACHE_PATH" -name "*.meta" | wc -l) modules, $(du -h "$OUT/cuda_kernels.tar.xz" | cut -f1) packed" | tee -a "$log" ;;
+    if [ "$(stat -c %s "$archive")" -gt 16000000 ]; then rm "$archive"; note="$note, over 16 MB: left out"; fi
+    echo "warp cache: $(cached_modules) modules, $note" | tee -a "$log" ;;
   pack)  # everything but session.log and the kernel cache as one pack.tar.gz (the tool brings back 8 files)
     (cd "$OUT" && tar -czf /tmp/pack.tar.gz --exclude=./session.log --exclude=./cuda_kernels.tar.xz . && mv /tmp/pack.tar.gz . \
       && find . -type f ! -name session.log ! -name cuda_kernels.tar.xz ! -name pack.tar.gz -delete && find . -type d -empty -delete) ;;

@@ -46,3 +46,22 @@ def test_gpu_session_pack_leaves_the_log_the_kernel_cache_and_one_archive(tmp_pa
         names = {n.removeprefix("./") for n in tar.getnames() if tar.getmember(n).isfile()}
     assert names == {"train_rough.log", "model_rough.pt", "r/metrics_rough.jsonl"}
     assert "unknown phase 'no_such_phase'" in (out / "session.log").read_text()
+
+
+def test_gpu_session_keeps_a_kernel_cache_the_device_tool_can_bring_back_and_drops_a_bigger_one(tmp_path):
+    import os
+
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    (cache / "1.19.0" / "mod").mkdir(parents=True)
+    (cache / "1.19.0" / "mod" / "mod.meta").write_text("{}")
+    env = {"PATH": "/usr/bin:/bin", "OUT": str(out), "HOME": str(tmp_path), "WARP_CACHE_PATH": str(cache)}
+    run = ["bash", str(SESSION), "save_warp_cache"]
+    subprocess.run(run, cwd=tmp_path, env=env, capture_output=True, check=True)
+    with tarfile.open(out / "cuda_kernels.tar.xz") as tar:
+        assert "./1.19.0/mod/mod.meta" in tar.getnames()
+    assert "warp cache: 1 modules" in (out / "session.log").read_text()
+
+    (cache / "1.19.0" / "mod" / "mod.cubin").write_bytes(os.urandom(17_000_000))  # incompressible
+    subprocess.run(run, cwd=tmp_path, env=env, capture_output=True, check=True)
+    assert not (out / "cuda_kernels.tar.xz").exists()
+    assert "over 16 MB: left out" in (out / "session.log").read_text()
