@@ -152,6 +152,7 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
             "lr_scheduler": graph.lr_scheduler.state_dict() if graph.lr_scheduler else None,
             "update_generator": graph.update.generator.get_state(),
             "env_generator": env.base_env.generator.get_state(),
+            "ground": env.base_env.ground.state_dict(),  # the terrain curriculum's levels
             "rng": ckpt.rng_state(),
             "config": OmegaConf.to_container(cfg, resolve=True),
         },

@@ -113,3 +113,22 @@ def test_curriculum_levels_survive_a_checkpoint_round_trip(capsys):
     _restore_ground(trained.state_dict(), other)  # another num_envs: fresh levels, said so
     assert torch.equal(other.levels, before)
     assert "terrain curriculum not restored" in capsys.readouterr().out
+
+
+def test_a_checkpoint_holds_the_levels_and_resume_puts_them_back(rough_env, tmp_path):
+    """train.save writes the curriculum's levels; train.restore loads them into the env (before its reset)."""
+    from types import SimpleNamespace
+
+    from leggedrl import checkpoint as ckpt
+    from leggedrl.build import make_training_graph
+    from leggedrl.train import restore, save
+
+    cfg = compose_cfg(*SMALL)
+    env = SimpleNamespace(base_env=rough_env)  # save/restore reach the env through base_env
+    graph = make_training_graph(cfg, rough_env, torch.device("cpu"))
+    saved = rough_env.ground.levels.clone()
+    save(tmp_path / "model_1.pt", graph, env, cfg, 1)
+    rough_env.ground.levels = (saved + 1) % 3  # what a fresh env would start from instead
+    restore(ckpt.load(tmp_path / "model_1.pt"), graph, env)
+    assert torch.equal(rough_env.ground.levels, saved)
+    assert torch.equal(rough_env.ground.origins, rough_env.ground.tile_origins[saved, rough_env.ground.cols])

@@ -30,7 +30,7 @@ def test_two_iterations_write_checkpoints_then_resume_continues(tmp_path, monkey
 
     state = ckpt.load(run / "model_2.pt")
     assert state["iteration"] == 2
-    assert {"actor", "critic", "optimizer", "lr_scheduler", "rng", "config"} <= set(state)
+    assert {"actor", "critic", "optimizer", "lr_scheduler", "rng", "config", "ground"} <= set(state)
     saved_lr = state["optimizer"]["param_groups"][0]["lr"]
 
     # restoring gives the saved parameters and learning rate, not the configured initial one
