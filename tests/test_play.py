@@ -88,3 +88,35 @@ def test_only_terrain_chunks_near_the_robot_are_drawn():
     # inside the first; 5 m from the second's edge; 15 m from the third's; hypot(5, 6) = 7.8 m from the corner
     assert near.tolist() == [True, True, False, False]
     assert chunks_within(np.array([1.0, 0.0]), centres, half, radius=8.0).tolist() == [True, True, False, True]
+
+
+CAMERA_GROUPS = """
+import sys, torch
+sys.path.insert(0, "tests")
+from conftest import compose_cfg
+from leggedrl.build import make_env
+from leggedrl.video import WorldCamera
+cfg = compose_cfg("device=cpu", "num_envs=1", *sys.argv[2:])
+env = make_env(cfg, torch.device("cpu"), noise=False).base_env
+env.reset()
+radius = None if sys.argv[1] == "all" else float(sys.argv[1])
+with WorldCamera(env, cfg.env.robot, cfg.env.physics, width=64, height=48, terrain_radius=radius) as camera:
+    camera.frame()
+    print(*camera.model.geom_group[camera.model.geom_type == 1])  # mjGEOM_HFIELD
+"""
+
+
+@pytest.mark.parametrize("radius", ["1.0", "all"])
+def test_the_camera_hides_only_the_terrain_chunks_beyond_its_radius(radius):
+    backend = offscreen_gl()
+    if backend is None:
+        pytest.skip("no offscreen OpenGL (install libegl1 / libosmesa6)")
+    # 2 x 1 tiles of 8 m with a 2 m border: 20 m x 12 m of terrain in 8 m chunks (3 x 2 of them)
+    result = subprocess.run([sys.executable, "-c", CAMERA_GROUPS, radius, *TINY_STAIRS], cwd=ROOT, check=True,
+                            capture_output=True, text=True, timeout=600, env={**os.environ, "MUJOCO_GL": backend})
+    groups = [int(g) for g in result.stdout.split()]
+    assert len(groups) == 6
+    if radius == "all":
+        assert set(groups) == {0}
+    else:  # 1 m reaches the chunk the robot stands on, not the chunks across the terrain
+        assert 0 in groups and 5 in groups
