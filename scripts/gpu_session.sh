@@ -18,6 +18,7 @@
 #   bench_update  benchmarks/update_vs_rsl_rl.py (needs rsl_rl's wheels in .whl/, carried)
 #   bench_robots  throughput.py for every robot (flat), and ANYmal C with PD: the actuator net's cost
 #   evaluate_rough  leggedrl.evaluate on the A1 rough run (traversability + tracking), tables into the log
+#                (EVAL_CKPT: another checkpoint, e.g. one carried from this machine)
 #   ablation, parallelism  the paper's two studies as small Hydra sweeps on A1 flat (ABL_ITERS, PAR_ITERS)
 #   throughput_memory  benchmarks/throughput_memory.py on A1 rough at 1024/4096/16384 envs + its plot
 #   pack         everything under $OUT but session.log and the kernel cache into pack.tar.gz
@@ -123,7 +124,7 @@ for phase in "$@"; do
         terrain=flat $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
     done ;;
   evaluate_rough)  # the paper's traversability test and flat tracking of the last A1 rough checkpoint
-    box ${EVAL_S:-240} python -m leggedrl.evaluate checkpoint=$runs/a1_rough terrain=rough out=$runs/eval_rough ${EVAL_EXTRA:-} \
+    box ${EVAL_S:-240} python -m leggedrl.evaluate checkpoint=${EVAL_CKPT:-$runs/a1_rough} terrain=rough out=$runs/eval_rough ${EVAL_EXTRA:-} \
       2>&1 | grep -v Warn | tail -30 | tee -a "$log"
     cat $runs/eval_rough/*.md >> "$log" 2>/dev/null
     (cd $runs && tar -czf "$OUT/eval_rough.tar.gz" eval_rough) ;;
