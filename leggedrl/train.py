@@ -184,8 +184,9 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
     if graph.lr_scheduler is not None and state.get("lr_scheduler"):
         graph.lr_scheduler.load_state_dict(state["lr_scheduler"])
     if restore_rng:
-        graph.update.generator.set_state(state["update_generator"])
-        env.base_env.generator.set_state(state["env_generator"])
+        # generator states are CPU byte tensors, whatever map_location moved them to
+        graph.update.generator.set_state(state["update_generator"].cpu())
+        env.base_env.generator.set_state(state["env_generator"].cpu())
         ckpt.set_rng_state(state["rng"])
         _restore_ground(state.get("ground"), env.base_env.ground)
     return int(state["iteration"])

@@ -94,3 +94,20 @@ def test_graph_captured_ppo_update_matches_eager():
     assert float(graph_opt.param_groups[0]["lr"]) == pytest.approx(eager_opt.param_groups[0]["lr"], rel=1e-5)
     for (name, pe), pc in zip(eager_loss.named_parameters(), graph_loss.parameters()):
         torch.testing.assert_close(pc, pe, rtol=1e-3, atol=1e-4, msg=name)
+
+
+def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
+    """train() loads checkpoints with map_location=cuda; generator states must still set (CPU byte tensors).
+
+    A CPU run cannot catch this: there the loaded states already lie on the CPU. The 2026-12-13 rough run
+    failed here on an H100 before its first resumed iteration.
+    """
+    from leggedrl import checkpoint as ckpt
+    from leggedrl.train import train
+
+    monkeypatch.setenv("WANDB_MODE", "disabled")
+    tiny = ("device=cuda", "num_envs=16", "num_steps_per_env=4", "algo.update.num_minibatches=2",
+            "algo.update.num_epochs=1", "logger=none", "save_interval=1")
+    train(compose_cfg(*tiny, "max_iterations=1"), tmp_path / "run")
+    train(compose_cfg(*tiny, "max_iterations=2", f"resume={tmp_path / 'run'}"), tmp_path / "resumed")
+    assert ckpt.load(tmp_path / "resumed")["iteration"] == 2
