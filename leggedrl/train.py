@@ -194,6 +194,9 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
 
 def _restore_ground(saved: dict | None, ground) -> None:
     if not saved:  # a plane, or a checkpoint from before the levels were saved
+        if ground.state_dict():
+            print("the checkpoint holds no terrain levels (saved before they were kept); "
+                  "the robots start from fresh levels", flush=True)
         return
     try:
         ground.load_state_dict(saved)

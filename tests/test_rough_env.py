@@ -113,6 +113,9 @@ def test_curriculum_levels_survive_a_checkpoint_round_trip(capsys):
     _restore_ground(trained.state_dict(), other)  # another num_envs: fresh levels, said so
     assert torch.equal(other.levels, before)
     assert "terrain curriculum not restored" in capsys.readouterr().out
+    _restore_ground(None, other)  # a checkpoint from before the levels were saved: said so too
+    assert torch.equal(other.levels, before)
+    assert "holds no terrain levels" in capsys.readouterr().out
 
 
 def test_a_checkpoint_holds_the_levels_and_resume_puts_them_back(rough_env, tmp_path):
