@@ -47,7 +47,9 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     graph = make_training_graph(cfg, env, device, seed=seed, **sync)
     start_iteration = 0
     if cfg.resume:
-        start_iteration = restore(ckpt.load(cfg.resume, map_location=device), graph, env, restore_rng=main_rank)
+        # on the CPU: load_state_dict puts each tensor on its owner's device, and generator states
+        # must stay CPU byte tensors (Generator.set_state refuses CUDA ones)
+        start_iteration = restore(ckpt.load(cfg.resume, map_location="cpu"), graph, env, restore_rng=main_rank)
         if not main_rank:  # the checkpoint holds rank 0's random streams: draw fresh ones here
             reseed(graph, env, seed + distributed.world_size() * start_iteration)
     distributed.broadcast_parameters(graph.loss)  # every rank starts from rank 0's parameters
@@ -184,9 +186,8 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
     if graph.lr_scheduler is not None and state.get("lr_scheduler"):
         graph.lr_scheduler.load_state_dict(state["lr_scheduler"])
     if restore_rng:
-        # generator states are CPU byte tensors, whatever map_location moved them to
-        graph.update.generator.set_state(state["update_generator"].cpu())
-        env.base_env.generator.set_state(state["env_generator"].cpu())
+        graph.update.generator.set_state(state["update_generator"])
+        env.base_env.generator.set_state(state["env_generator"])
         ckpt.set_rng_state(state["rng"])
         _restore_ground(state.get("ground"), env.base_env.ground)
     return int(state["iteration"])

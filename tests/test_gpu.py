@@ -97,10 +97,10 @@ def test_graph_captured_ppo_update_matches_eager():
 
 
 def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
-    """train() loads checkpoints with map_location=cuda; generator states must still set (CPU byte tensors).
+    """A resume on CUDA: the generator states must reach set_state as CPU byte tensors.
 
-    A CPU run cannot catch this: there the loaded states already lie on the CPU. The 2026-12-13 rough run
-    failed here on an H100 before its first resumed iteration.
+    A CPU run cannot catch this: there every tensor lies on the CPU anyway. Loading the checkpoint
+    onto the GPU made the 2026-12-13 rough run fail on an H100 before its first resumed iteration.
     """
     from leggedrl import checkpoint as ckpt
     from leggedrl.train import train
