@@ -38,8 +38,9 @@ runs=/tmp/runs; log="$OUT/session.log"; mkdir -p $runs
 # (phase save_warp_cache) and a later one carry them in .warp-cache/ (ignored; name it in `carry`).
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-cache}; mkdir -p "$WARP_CACHE_PATH"
 cached_modules() { find "$WARP_CACHE_PATH" -name "*.meta" | wc -l; }  # one .meta per compiled module
-if [ -f .warp-cache/cuda_kernels.tar.xz ]; then
-  tar -C "$WARP_CACHE_PATH" -xJf .warp-cache/cuda_kernels.tar.xz
+# Once per host: a second session run beside the first must not rewrite modules the first is loading.
+if [ -f .warp-cache/cuda_kernels.tar.xz ] && [ ! -f "$WARP_CACHE_PATH/.restored" ]; then
+  tar -C "$WARP_CACHE_PATH" -xJf .warp-cache/cuda_kernels.tar.xz && touch "$WARP_CACHE_PATH/.restored"
   echo "warp cache: $(cached_modules) modules restored from .warp-cache/" | tee -a "$log"
 fi
 # SESSION_S: the whole call's budget; no phase's box reaches past it (minus a margin to copy files back).
