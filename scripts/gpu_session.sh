@@ -100,9 +100,11 @@ for phase in "$@"; do
     # wall-clock figures are then shared-GPU figures (say so), their learning results are unaffected.
     terrain=${phase#robots_}; iters=${ROBOT_ITERS:-300}; pids=()
     for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
+      dir=$runs/${robot}_$terrain; resume=null  # a run cut by an earlier call's box goes on from its checkpoint
+      ls $dir/model_*.pt >/dev/null 2>&1 && resume=$dir
       box ${ROBOTS_S:-500} python -m leggedrl.train robot=$robot terrain=$terrain num_envs=${NUM_ENVS:-4096} max_iterations=$iters \
-        save_interval=100 curriculum_image_interval=0 logger=none hydra.run.dir=$runs/${robot}_$terrain \
-        > $runs/${robot}_$terrain.log 2>&1 & pids+=($!)
+        save_interval=100 curriculum_image_interval=0 logger=none resume=$resume hydra.run.dir=$dir \
+        >> $runs/${robot}_$terrain.log 2>&1 & pids+=($!)
     done
     wait "${pids[@]}"
     for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
