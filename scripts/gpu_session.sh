@@ -14,7 +14,9 @@
 #                checkpoint, its metrics and the curriculum pictures
 #   train_flat   A1 flat 4096 envs, FLAT_ITERS (300)
 #   robots_flat, robots_rough  ROBOTS (all but A1) side by side, ROBOT_ITERS (300) each, in one box
-#                (ROBOTS_S); per-robot tables into session.log, metrics + logs as one tar.gz
+#                (ROBOTS_S); per-robot tables into session.log, metrics + logs as one tar.gz; a run cut by
+#                an earlier call's box resumes; ROBOTS_CKPT_DIR: resume <robot>_<terrain>.pt carried from an
+#                earlier session; ROBOTS_BRING_CKPT=1 brings each robot's newest checkpoint back
 #   bench_update  benchmarks/update_vs_rsl_rl.py (needs rsl_rl's wheels in .whl/, carried)
 #   bench_robots  throughput.py for every robot (flat), and ANYmal C with PD: the actuator net's cost
 #   evaluate_rough  leggedrl.evaluate on the A1 rough run (traversability + tracking), tables into the log
@@ -88,7 +90,7 @@ for phase in "$@"; do
       $extra resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
     tail -5 "$OUT/train_rough.log" | tee -a "$log"
     cp $runs/a1_rough/metrics.jsonl "$OUT/metrics_rough.jsonl" 2>/dev/null
-    last=$(ls $runs/a1_rough/model_*.pt 2>/dev/null | sort -t_ -k3 -n | tail -1); [ -n "$last" ] && cp "$last" "$OUT/model_rough.pt"
+    last=$(ls $runs/a1_rough/model_*.pt 2>/dev/null | sort -V | tail -1); [ -n "$last" ] && cp "$last" "$OUT/model_rough.pt"
     cp $(ls $runs/a1_rough/curriculum/robots_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null
     cp $(ls $runs/a1_rough/curriculum/levels_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null ;;
   train_flat)
@@ -100,8 +102,9 @@ for phase in "$@"; do
     # wall-clock figures are then shared-GPU figures (say so), their learning results are unaffected.
     terrain=${phase#robots_}; iters=${ROBOT_ITERS:-300}; pids=()
     for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
-      dir=$runs/${robot}_$terrain; resume=null  # a run cut by an earlier call's box goes on from its checkpoint
-      ls $dir/model_*.pt >/dev/null 2>&1 && resume=$dir
+      dir=$runs/${robot}_$terrain; resume=null  # a run cut by an earlier call's box goes on from its checkpoint,
+      ls $dir/model_*.pt >/dev/null 2>&1 && resume=$dir  # else from one carried from an earlier session
+      [ $resume = null ] && [ -f "${ROBOTS_CKPT_DIR:-/nonexistent}/${robot}_$terrain.pt" ] && resume=$ROBOTS_CKPT_DIR/${robot}_$terrain.pt
       box ${ROBOTS_S:-500} python -m leggedrl.train robot=$robot terrain=$terrain num_envs=${NUM_ENVS:-4096} max_iterations=$iters \
         save_interval=100 curriculum_image_interval=0 logger=none resume=$resume hydra.run.dir=$dir \
         >> $runs/${robot}_$terrain.log 2>&1 & pids+=($!)
@@ -111,8 +114,16 @@ for phase in "$@"; do
       echo "--- $robot $terrain" | tee -a "$log"
       python scripts/summarize_run.py $runs/${robot}_$terrain/metrics.jsonl --every 100 2>&1 | tee -a "$log"
     done
-    # metrics and logs only: five checkpoints would pass the tool's 16 MiB per file
-    (cd $runs && tar -czf "$OUT/robots_$terrain.tar.gz" $(ls -d *_$terrain/metrics.jsonl *_$terrain.log 2>/dev/null)) ;;
+    # metrics and logs in one archive (A1's own runs are other phases'); ROBOTS_BRING_CKPT=1: each robot's
+    # newest checkpoint beside it as <robot>_<terrain>.pt (~7 MB each: the tool takes 16 MiB a file, 8 files)
+    (cd $runs && tar -czf "$OUT/robots_$terrain.tar.gz" \
+      $(for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do ls -d ${robot}_$terrain/metrics.jsonl ${robot}_$terrain.log; done 2>/dev/null))
+    if [ "${ROBOTS_BRING_CKPT:-0}" = 1 ]; then
+      for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
+        last=$(ls $runs/${robot}_$terrain/model_*.pt 2>/dev/null | sort -V | tail -1)
+        [ -n "$last" ] && cp "$last" "$OUT/${robot}_$terrain.pt"
+      done
+    fi ;;
   bench_update)  # our PPO update vs rsl_rl's on the same batch (rsl_rl's wheels carried in .whl/)
     python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/rsl_site .whl/*.whl \
       2>&1 | grep -v WARN
