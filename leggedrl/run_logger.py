@@ -17,6 +17,14 @@ from typing import Any, Mapping
 from tqdm import tqdm
 
 MODES = ("offline", "online", "disabled")
+CONFIG_FILE = "config.json"  # the run's resolved config beside metrics.jsonl: what the studies group runs by
+
+
+def write_config(config: Mapping[str, Any], path: Path) -> None:
+    """JSON through a temporary file and a rename, so a reader never sees half a file."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(config, indent=1, default=str))
+    os.replace(tmp, path)
 
 
 class RunLogger:
@@ -29,6 +37,7 @@ class RunLogger:
         self.run_dir = Path(run_dir)
         if enabled:
             self.run_dir.mkdir(parents=True, exist_ok=True)
+            write_config(config, self.run_dir / CONFIG_FILE)
         self.wandb = None
         if enabled and mode != "disabled":
             import wandb

@@ -5,8 +5,8 @@
     python -m leggedrl.studies throughput results/                     # JSON of benchmarks/throughput_memory.py
 
 A training run is any directory under DIR (at any depth) holding a `metrics.jsonl` (train.py: one JSON
-object per iteration, the keys of `iteration_metrics` plus "iteration") and a checkpoint (for its
-resolved config). The reward of a run is `train/mean_reward` (the mean return of the episodes that
+object per iteration, the keys of `iteration_metrics` plus "iteration") and its resolved config: the
+`config.json` beside it, else (runs from before that file) the config inside its newest checkpoint. The reward of a run is `train/mean_reward` (the mean return of the episodes that
 ended in an iteration) averaged over its last `--window` iterations that have one; its training time
 is the sum of `perf/iteration_time` (collection + learning, without logging or checkpoints).
 Writes <study>.png, <study>.csv and <study>.md to DIR (or --out).
@@ -31,8 +31,9 @@ import numpy as np  # noqa: E402
 
 from leggedrl import checkpoint as ckpt  # noqa: E402
 from leggedrl.eval_report import markdown, save_figure, write_table  # noqa: E402
+from leggedrl.run_logger import CONFIG_FILE  # noqa: E402
 
-REWARD, ITERATION_TIME = "train/mean_reward", "perf/iteration_time"
+REWARD, ITERATION_TIME, VALUE_LOSS = "train/mean_reward", "perf/iteration_time", "loss/value_function"
 
 
 @dataclass
@@ -49,9 +50,13 @@ class Run:
         iterations, values = zip(*points)
         return np.asarray(iterations), np.asarray(values, dtype=np.float64)
 
+    def final(self, key: str, window: int) -> float:
+        """The mean of `key` over the last `window` iterations that logged it (nan: none did)."""
+        _, values = self.series(key)
+        return float(values[-window:].mean()) if len(values) else float("nan")
+
     def final_reward(self, window: int) -> float:
-        _, rewards = self.series(REWARD)
-        return float(rewards[-window:].mean()) if len(rewards) else float("nan")
+        return self.final(REWARD, window)
 
     def training_time_s(self) -> float:
         return float(self.series(ITERATION_TIME)[1].sum())
@@ -80,15 +85,24 @@ def find_runs(directory: Path) -> list[Run]:
         raise FileNotFoundError(f"no training run (a directory with metrics.jsonl) under {directory}")
     runs = []
     for run_dir in run_dirs:
-        try:
-            config = ckpt.load(run_dir, map_location="cpu")["config"]
-        except FileNotFoundError:
-            print(f"skipping {run_dir}: no checkpoint (and so no config) yet", file=sys.stderr)
+        config = read_config(run_dir)
+        if config is None:
+            print(f"skipping {run_dir}: no {CONFIG_FILE} and no checkpoint (so no config)", file=sys.stderr)
             continue
         runs.append(Run(run_dir, config, read_metrics(run_dir / "metrics.jsonl")))
     if not runs:
-        raise FileNotFoundError(f"none of the {len(run_dirs)} runs under {directory} has a checkpoint yet")
+        raise FileNotFoundError(f"none of the {len(run_dirs)} runs under {directory} has a {CONFIG_FILE} or a checkpoint")
     return runs
+
+
+def read_config(run_dir: Path) -> dict[str, Any] | None:
+    """The run's resolved config: its config.json, else its newest checkpoint's; None if it has neither."""
+    if (run_dir / CONFIG_FILE).is_file():
+        return json.loads((run_dir / CONFIG_FILE).read_text())
+    try:
+        return ckpt.load(run_dir, map_location="cpu")["config"]
+    except FileNotFoundError:
+        return None
 
 
 # ---------------------------------------------------------------------------------------------- parallelism
@@ -131,26 +145,33 @@ def timeout_bootstrap(run: Run) -> str:
     return str(run.config["algo"]["value_estimator"]["timeout_bootstrap"])
 
 
+def _mean_and_std(values: Sequence[float]) -> tuple[int, float, float]:
+    """(how many are finite, their mean, their std); nan where none is."""
+    finite = np.asarray(values, dtype=np.float64)
+    finite = finite[np.isfinite(finite)]
+    if not len(finite):
+        return 0, float("nan"), float("nan")
+    return len(finite), float(finite.mean()), float(finite.std())
+
+
 def timeout_table(runs: Sequence[Run], window: int) -> list[dict[str, Any]]:
+    """Per bootstrap variant: the final reward and the final critic loss, mean and std over seeds."""
     rows = []
     for variant in sorted({timeout_bootstrap(r) for r in runs}):
         of_variant = [r for r in runs if timeout_bootstrap(r) == variant]
-        finals = np.array([r.final_reward(window) for r in of_variant])
-        scored = finals[np.isfinite(finals)]  # seeds that logged a reward at all
-        rows.append({"timeout_bootstrap": variant, "seeds": len(finals), "seeds_with_reward": len(scored),
+        scored, reward_mean, reward_std = _mean_and_std([r.final_reward(window) for r in of_variant])
+        _, loss_mean, loss_std = _mean_and_std([r.final(VALUE_LOSS, window) for r in of_variant])
+        rows.append({"timeout_bootstrap": variant, "seeds": len(of_variant), "seeds_with_reward": scored,
                      "iterations": max(len(r.metrics) for r in of_variant),
-                     "final_reward_mean": float(scored.mean()) if len(scored) else float("nan"),
-                     "final_reward_std": float(scored.std()) if len(scored) else float("nan")})
+                     "final_reward_mean": reward_mean, "final_reward_std": reward_std,
+                     "final_value_loss_mean": loss_mean, "final_value_loss_std": loss_std})
     return rows
 
 
-def plot_timeout_ablation(runs: Sequence[Run], path: Path) -> Path:
-    """Mean reward per iteration for each bootstrap variant: the mean over seeds and their range."""
-    if not any(len(r.series(REWARD)[0]) for r in runs):
-        raise ValueError(f"no run logged {REWARD!r} (no episode ended yet): nothing to plot")
-    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+def _plot_over_seeds(ax, runs: Sequence[Run], key: str) -> None:
+    """One line per bootstrap variant: the mean of `key` over seeds per iteration, a band over min..max."""
     for variant in sorted({timeout_bootstrap(r) for r in runs}):
-        curves = [r.series(REWARD) for r in runs if timeout_bootstrap(r) == variant]
+        curves = [r.series(key) for r in runs if timeout_bootstrap(r) == variant]
         iterations = np.unique(np.concatenate([it for it, _ in curves]))
         if not len(iterations):
             continue
@@ -163,10 +184,21 @@ def plot_timeout_ablation(runs: Sequence[Run], path: Path) -> Path:
         (line,) = ax.plot(iterations, mean, label=f"{variant} ({len(curves)} seeds)")
         ax.fill_between(iterations, low, high, color=line.get_color(), alpha=0.2)
     ax.set_xlabel("iteration")
-    ax.set_ylabel("mean reward (episodes ended in the iteration)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title("time-out bootstrapping: mean over seeds, band = min..max", fontsize=9)
+
+
+def plot_timeout_ablation(runs: Sequence[Run], path: Path) -> Path:
+    """Reward and critic loss per iteration for each bootstrap variant (the paper's two measures)."""
+    if not any(len(r.series(REWARD)[0]) for r in runs):
+        raise ValueError(f"no run logged {REWARD!r} (no episode ended yet): nothing to plot")
+    fig, (reward_ax, loss_ax) = plt.subplots(1, 2, figsize=(11.0, 4.0))
+    _plot_over_seeds(reward_ax, runs, REWARD)
+    reward_ax.set_ylabel("mean reward (episodes ended in the iteration)")
+    _plot_over_seeds(loss_ax, runs, VALUE_LOSS)
+    loss_ax.set_ylabel("critic (value function) loss")
+    loss_ax.set_yscale("log")
+    fig.suptitle("time-out bootstrapping: mean over seeds, band = min..max", fontsize=9)
     return save_figure(fig, path)
 
 

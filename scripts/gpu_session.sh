@@ -146,13 +146,15 @@ for phase in "$@"; do
     box ${ABLATION_S:-400} python -m leggedrl.train -m +sweep=timeout_ablation robot=a1 terrain=flat seed=1 \
       num_envs=${NUM_ENVS:-4096} max_iterations=${ABL_ITERS:-200} ${ABL_EXTRA:-} hydra.sweep.dir=$runs/ablation > $runs/ablation.log 2>&1
     python -m leggedrl.studies timeout_ablation $runs/ablation --out $runs/ablation_out 2>&1 | tail -8 | tee -a "$log"
-    (cd $runs && tar -czf "$OUT/ablation.tar.gz" ablation_out ablation.log) ;;
+    # the runs' metrics and configs too: the study can be redrawn from them
+    (cd $runs && tar -czf "$OUT/ablation.tar.gz" ablation_out ablation.log $(ls ablation/*/metrics.jsonl ablation/*/config.json 2>/dev/null)) ;;
   parallelism)  # num_envs at one batch size (98,304), A1 flat, PAR_ITERS updates each
     box ${PARALLELISM_S:-400} python -m leggedrl.train -m +sweep=parallelism robot=a1 terrain=flat \
       study.batch_size=98304 num_envs=${PAR_ENVS:-1024,2048,4096,8192} max_iterations=${PAR_ITERS:-100} \
       hydra.sweep.dir=$runs/parallelism > $runs/parallelism.log 2>&1
     python -m leggedrl.studies parallelism $runs/parallelism --out $runs/parallelism_out 2>&1 | tail -10 | tee -a "$log"
-    (cd $runs && tar -czf "$OUT/parallelism.tar.gz" parallelism_out parallelism.log) ;;
+    # the runs' metrics and configs too: the study can be redrawn from them
+    (cd $runs && tar -czf "$OUT/parallelism.tar.gz" parallelism_out parallelism.log $(ls parallelism/*/metrics.jsonl parallelism/*/config.json 2>/dev/null)) ;;
   throughput_memory)  # time per part of the step and GPU memory against num_envs, A1 rough
     mkdir -p $runs/tm
     box ${TM_S:-200} python benchmarks/throughput_memory.py --num-envs ${TM_ENVS:-1024 4096 16384} --out $runs/tm/rough.json \

@@ -13,6 +13,7 @@ from hydra import compose, initialize_config_dir
 
 from conftest import CONF
 from leggedrl.build import validate
+from leggedrl.run_logger import RunLogger
 from leggedrl.studies import find_runs, read_metrics, study
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,12 +44,14 @@ def test_timeout_ablation_sweep_covers_the_three_bootstraps():
 
 
 def write_run(directory: Path, config: dict, rewards: list[float], iteration_time: float = 2.0,
-              checkpoint: bool = True) -> None:
-    directory.mkdir(parents=True)
+              checkpoint: bool = True, value_losses: list[float] | None = None, exist_ok: bool = False) -> None:
+    directory.mkdir(parents=True, exist_ok=exist_ok)
     with open(directory / "metrics.jsonl", "w") as f:
         for i, reward in enumerate(rewards):
-            f.write(json.dumps({"iteration": i, "perf/iteration_time": iteration_time, "train/mean_reward": reward})
-                    + "\n")
+            record = {"iteration": i, "perf/iteration_time": iteration_time, "train/mean_reward": reward}
+            if value_losses is not None:
+                record["loss/value_function"] = value_losses[i]
+            f.write(json.dumps(record) + "\n")
     if checkpoint:
         torch.save({"config": config, "iteration": len(rewards)}, directory / f"model_{len(rewards)}.pt")
 
@@ -59,7 +62,7 @@ def test_parallelism_study_tables_reward_and_time_per_batch_and_robots(tmp_path,
                   rewards=[0.0, 1.0, n / 100, n / 100 + batch / 1e5])
     write_run(tmp_path / "crashed_early", {}, rewards=[0.0], checkpoint=False)
     rows = study("parallelism", tmp_path, tmp_path / "out", window=2)
-    assert "crashed_early: no checkpoint" in capsys.readouterr().err
+    assert "crashed_early: no config.json and no checkpoint" in capsys.readouterr().err
     assert [(r["batch_size"], r["num_envs"]) for r in rows] == [
         (49152, 512), (49152, 1024), (98304, 512), (98304, 1024)]
     assert rows[0]["final_reward"] == pytest.approx(5.12 + 0.49152 / 2)  # mean of the last 2 iterations
@@ -72,11 +75,22 @@ def test_timeout_study_groups_seeds_by_bootstrap(tmp_path):
     for variant, offset in (("exact", 2.0), ("rsl_rl", 1.0), ("none", 0.0)):
         for seed in (1, 2):
             write_run(tmp_path / f"{variant}_{seed}", {"algo": {"value_estimator": {"timeout_bootstrap": variant}}},
-                      rewards=[0.0, offset + seed])
+                      rewards=[0.0, offset + seed], value_losses=[1.0, 0.1 * (offset + seed)])
     rows = study("timeout_ablation", tmp_path, tmp_path, window=1)
     assert [(r["timeout_bootstrap"], r["seeds"], r["final_reward_mean"]) for r in rows] == [
         ("exact", 2, 3.5), ("none", 2, 1.5), ("rsl_rl", 2, 2.5)]
+    assert [r["final_value_loss_mean"] for r in rows] == pytest.approx([0.35, 0.15, 0.25])
+    assert [r["final_value_loss_std"] for r in rows] == pytest.approx([0.05, 0.05, 0.05])
     assert (tmp_path / "timeout_ablation.png").exists()
+
+
+def test_a_run_is_grouped_by_the_config_json_its_logger_wrote_before_any_checkpoint(tmp_path):
+    config = {"algo": {"value_estimator": {"timeout_bootstrap": "exact"}}, "num_envs": 8}
+    RunLogger({"mode": "disabled"}, tmp_path / "run", config, total_iterations=1, enabled=True)
+    write_run(tmp_path / "run", {}, rewards=[1.0, 2.0], checkpoint=False, exist_ok=True)
+    (run,) = find_runs(tmp_path)
+    assert run.config == config
+    assert study("timeout_ablation", tmp_path, tmp_path, window=1)[0]["final_reward_mean"] == 2.0
 
 
 def test_metrics_reader_keeps_the_last_record_of_a_repeated_iteration(tmp_path):
