@@ -5,7 +5,6 @@ from __future__ import annotations
 import pytest
 import torch
 from hydra.errors import MissingConfigException
-from omegaconf import OmegaConf
 
 from conftest import compose_cfg
 from leggedrl.build import validate

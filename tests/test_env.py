@@ -6,7 +6,6 @@ import math
 
 import mujoco
 import numpy as np
-import pytest
 import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs

@@ -12,7 +12,6 @@ from leggedrl.envs.rewards import REWARD_TERMS, RewardFunction
 
 
 def fake_env():
-    n = 2
     commands = SimpleNamespace(velocity=torch.tensor([[1.0, 0.0, 0.5], [0.05, 0.0, 0.0]]))
     return SimpleNamespace(
         commands=commands,
