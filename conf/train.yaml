@@ -90,6 +90,10 @@ env:
     joint_pos_scale_range: [0.5, 1.5]
     base_vel_range: 0.5
 
+# experimental: reset done worlds every step under a mask instead of asking the GPU whether any is
+# done (TorchRL's maybe_reset blocks on that every step); see leggedrl/envs/sync_free_reset.py
+sync_free_reset: false
+
 # TorchRL transforms around the env, in order. Each is a `_target_`: a Transform, or a factory
 # (`_partial_: true`) called with the base env that returns one (or null). Add one from the command
 # line, e.g. +env_transforms.clip='{_target_: torchrl.envs.transforms.ClipTransform, ...}'.

@@ -17,12 +17,14 @@ from torchrl.envs.transforms import Compose, Transform
 
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import per_element
+from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
 from leggedrl.transforms import UniformObservationNoise
 
 def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True,
              seed: int | None = None) -> TransformedEnv:
-    """The leggedrl env wrapped in the TorchRL transforms of `cfg.env_transforms`, in order.
+    """The leggedrl env wrapped in the TorchRL transforms of `cfg.env_transforms`, in order
+    (in a `SyncFreeResetEnv` with `cfg.sync_free_reset`).
 
     Each entry is a `_target_`: a Transform, or a factory (`_partial_: true`) called with the base env
     that returns a Transform or None. `noise=False` leaves out `observation_noise` (evaluation).
@@ -42,7 +44,8 @@ def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None,
         made = made if isinstance(made, Transform) else made(base)
         if made is not None:
             transforms.append(made)
-    return TransformedEnv(base, Compose(*transforms)).to(device)
+    wrapper = SyncFreeResetEnv if cfg.get("sync_free_reset", False) else TransformedEnv
+    return wrapper(base, Compose(*transforms)).to(device)
 
 
 def observation_noise(env: LeggedEnv, scales: dict[str, float], enabled: bool = True) -> Transform | None:

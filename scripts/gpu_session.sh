@@ -4,10 +4,11 @@
 # (after the bundle is installed; results under $OUT or ./gpu_out). Phases:
 #   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up); TESTS_K: pytest -k
 #   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ rows at 4096 with
-#                env.physics.graph_env_step, with algo.update.cuda_graph, and with both + TF32;
+#                sync_free_reset, with algo.update.cuda_graph, and with both;
 #                BENCH_VARIANTS='a=1;b=2 c=3' picks other rows, '' the defaults)
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
-#   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs
+#   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs (+ a row per BENCH_ROUGH_VARIANTS override,
+#                default sync_free_reset=true)
 #   bench_rough_single  the same with the terrain as one heightfield instead of 8 m pieces
 #   train_rough  A1 rough 4096 envs up to ROUGH_ITERS (1500), resuming /tmp/runs/a1_rough, else
 #                $ROUGH_CKPT (a checkpoint carried from an earlier session); brings back the last
@@ -60,8 +61,8 @@ for phase in "$@"; do
   bench_flat)
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-1024 4096 8192} --steps 100 --iterations 3 \
       robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
-    variants=("env.physics.graph_env_step=true" "algo.update.cuda_graph=true"
-              "algo.update.cuda_graph=true algo.matmul_precision=high env.physics.graph_env_step=true")
+    variants=("sync_free_reset=true" "algo.update.cuda_graph=true"
+              "algo.update.cuda_graph=true sync_free_reset=true")
     [ -n "${BENCH_VARIANTS:-}" ] && IFS=';' read -ra variants <<< "$BENCH_VARIANTS"  # ';'-separated
     for variant in "${variants[@]}"; do
       echo "${NUM_ENVS:-4096} envs with: $variant" | tee -a "$log"
@@ -73,7 +74,12 @@ for phase in "$@"; do
       | grep -v -e Warn -e USDT >> "$log" ;;
   bench_rough)
     box ${BENCH_ROUGH_S:-150} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
-      robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log" ;;
+      robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log"
+    for variant in ${BENCH_ROUGH_VARIANTS:-sync_free_reset=true}; do  # space-separated, one override each
+      echo "${NUM_ENVS:-4096} envs, rough, with: $variant" | tee -a "$log"
+      box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
+        robot=a1 terrain=rough $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
+    done ;;
   bench_rough_single)  # the same terrain as one heightfield (MJWarp's precision problem: see terrain.py)
     box ${BENCH_ROUGH_SINGLE_S:-80} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
       robot=a1 terrain=rough terrain.hfield_chunk_m=1000 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;

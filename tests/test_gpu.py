@@ -111,3 +111,27 @@ def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
     train(compose_cfg(*tiny, "max_iterations=1"), tmp_path / "run")
     train(compose_cfg(*tiny, "max_iterations=2", f"resume={tmp_path / 'run'}"), tmp_path / "resumed")
     assert ckpt.load(tmp_path / "resumed")["iteration"] == 2
+
+
+@pytest.mark.parametrize("terrain", ["flat", "rough"])
+def test_sync_free_rollout_never_waits_for_the_gpu(terrain):
+    """sync_free_reset=true: once warmed up (graphs captured), a whole rollout with resets, the policy
+    and the curriculum runs without one device-to-host synchronisation."""
+    from leggedrl.build import make_collector, make_env, make_training_graph
+
+    extra = ("terrain.num_rows=2", "terrain.num_cols=5", "terrain.level_range=[0,1]",
+             "terrain.max_init_level=1") if terrain == "rough" else ()
+    cfg = compose_cfg("device=cuda", "num_envs=64", f"terrain={terrain}", "sync_free_reset=true",
+                      "env.episode_length_s=0.2", *extra)  # 10-step episodes: resets in every rollout
+    device = torch.device("cuda")
+    env = make_env(cfg, device)
+    graph = make_training_graph(cfg, env, device)
+    collector = make_collector(cfg, env, graph.actor, device)
+    collector.rollout()  # warm-up: graph capture and allocations may synchronise
+    torch.cuda.synchronize()
+    torch.cuda.set_sync_debug_mode("error")
+    try:
+        batch = collector.rollout()
+    finally:
+        torch.cuda.set_sync_debug_mode("default")
+    assert bool(batch["next", "done"].any())  # the rollout did reset worlds

@@ -72,8 +72,9 @@ def test_resolve_checkpoint_picks_the_newest_of_a_run_dir(tmp_path):
 
 
 @pytest.mark.slow
-def test_one_iteration_with_torchrl_collector(tmp_path):
-    metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", "algo/collector=torchrl"), tmp_path)
+@pytest.mark.parametrize("variant", ["algo/collector=torchrl", "sync_free_reset=true"])
+def test_one_iteration_with_the_other_collection_paths(tmp_path, variant):
+    metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", variant), tmp_path)
     assert metrics["perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
 
 
