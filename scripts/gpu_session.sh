@@ -17,7 +17,8 @@
 #   robots_flat, robots_rough  ROBOTS (all but A1) side by side, ROBOT_ITERS (300) each, in one box
 #                (ROBOTS_S); per-robot tables into session.log, metrics + logs as one tar.gz; a run cut by
 #                an earlier call's box resumes; ROBOTS_CKPT_DIR: resume <robot>_<terrain>.pt carried from an
-#                earlier session; ROBOTS_BRING_CKPT=1 brings each robot's newest checkpoint back
+#                earlier session; ROBOTS_BRING_CKPT=1 brings each robot's newest checkpoint back;
+#                ROBOTS_EXTRA: more Hydra overrides for every robot's run
 #   bench_update  benchmarks/update_vs_rsl_rl.py (needs rsl_rl's wheels in .whl/, carried)
 #   bench_robots  throughput.py for every robot (flat), and ANYmal C with PD: the actuator net's cost
 #   evaluate_rough  leggedrl.evaluate on the A1 rough run (traversability + tracking), tables into the log
@@ -112,7 +113,7 @@ for phase in "$@"; do
       ls $dir/model_*.pt >/dev/null 2>&1 && resume=$dir  # else from one carried from an earlier session
       [ $resume = null ] && [ -f "${ROBOTS_CKPT_DIR:-/nonexistent}/${robot}_$terrain.pt" ] && resume=$ROBOTS_CKPT_DIR/${robot}_$terrain.pt
       box ${ROBOTS_S:-500} python -m leggedrl.train robot=$robot terrain=$terrain num_envs=${NUM_ENVS:-4096} max_iterations=$iters \
-        save_interval=100 curriculum_image_interval=0 logger=none resume=$resume hydra.run.dir=$dir \
+        save_interval=100 curriculum_image_interval=0 logger=none ${ROBOTS_EXTRA:-} resume=$resume hydra.run.dir=$dir \
         >> $runs/${robot}_$terrain.log 2>&1 & pids+=($!)
     done
     wait "${pids[@]}"
