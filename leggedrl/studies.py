@@ -6,7 +6,8 @@
 
 A training run is any directory under DIR (at any depth) holding a `metrics.jsonl` (train.py: one JSON
 object per iteration, the keys of `iteration_metrics` plus "iteration") and its resolved config: the
-`config.json` beside it, else (runs from before that file) the config inside its newest checkpoint. The reward of a run is `train/mean_reward` (the mean return of the episodes that
+`config.json` beside it, else (runs from before that file) the config inside its newest checkpoint.
+The reward of a run is `train/mean_reward` (the mean return of the episodes that
 ended in an iteration) averaged over its last `--window` iterations that have one; its training time
 is the sum of `perf/iteration_time` (collection + learning, without logging or checkpoints).
 Writes <study>.png, <study>.csv and <study>.md to DIR (or --out).

@@ -7,8 +7,8 @@
 #                sync_free_reset, with algo.update.cuda_graph, and with both;
 #                BENCH_VARIANTS='a=1;b=2 c=3' picks other rows, '' the defaults)
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
-#   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs (+ a row per BENCH_ROUGH_VARIANTS override,
-#                default sync_free_reset=true)
+#   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs (+ a row per BENCH_ROUGH_VARIANTS entry,
+#                ';'-separated like BENCH_VARIANTS, default sync_free_reset=true)
 #   bench_rough_single  the same with the terrain as one heightfield instead of 8 m pieces
 #   train_rough  A1 rough 4096 envs up to ROUGH_ITERS (1500), resuming /tmp/runs/a1_rough, else
 #                $ROUGH_CKPT (a checkpoint carried from an earlier session); brings back the last
@@ -37,7 +37,7 @@
 set -uo pipefail
 OUT=${OUT:-gpu_out}; mkdir -p "$OUT"
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 WANDB_MODE=disabled
-runs=/tmp/runs; log="$OUT/session.log"; mkdir -p $runs
+runs=${RUNS:-/tmp/runs}; log="$OUT/session.log"; mkdir -p $runs  # RUNS: where the runs go (tests)
 # MJWarp's CUDA kernels take minutes to compile on a fresh host. A session can bring them back
 # (phase save_warp_cache) and a later one carry them in .warp-cache/ (ignored; name it in `carry`).
 export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-cache}; mkdir -p "$WARP_CACHE_PATH"
@@ -51,6 +51,16 @@ fi
 deadline=$((SECONDS + ${SESSION_S:-560}))
 box() { local s=$1 left=$((deadline - SECONDS - 15)); shift; [ "$left" -lt "$s" ] && s=$left
         [ "$s" -lt 10 ] && { echo "(skipped: no time left)"; return 0; }; timeout -k 10 "$s" "$@"; }
+# bench_rows BOX_S STEPS ITERATIONS VARIANT...: one throughput.py row at NUM_ENVS per variant (a string of
+# Hydra overrides), each in its own box
+bench_rows() {
+  local s=$1 steps=$2 iterations=$3 variant; shift 3
+  for variant in "$@"; do
+    echo "${NUM_ENVS:-4096} envs with: $variant" | tee -a "$log"
+    box "$s" python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps "$steps" --iterations "$iterations" \
+      $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
+  done
+}
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee -a "$log"
 
 for phase in "$@"; do
@@ -65,22 +75,15 @@ for phase in "$@"; do
     variants=("sync_free_reset=true" "algo.update.cuda_graph=true"
               "algo.update.cuda_graph=true sync_free_reset=true")
     [ -n "${BENCH_VARIANTS:-}" ] && IFS=';' read -ra variants <<< "$BENCH_VARIANTS"  # ';'-separated
-    for variant in "${variants[@]}"; do
-      echo "${NUM_ENVS:-4096} envs with: $variant" | tee -a "$log"
-      box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 100 --iterations 3 \
-        robot=a1 terrain=flat $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
-    done ;;
+    bench_rows ${BENCH_GRAPH_S:-60} 100 3 "${variants[@]/#/robot=a1 terrain=flat }" ;;
   profile)
     box ${PROFILE_S:-90} python benchmarks/profile_iteration.py --num-envs ${NUM_ENVS:-4096} robot=a1 terrain=flat 2>&1 \
       | grep -v -e Warn -e USDT >> "$log" ;;
   bench_rough)
     box ${BENCH_ROUGH_S:-150} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
       robot=a1 terrain=rough 2>&1 | grep -v Warn | tee -a "$log"
-    for variant in ${BENCH_ROUGH_VARIANTS:-sync_free_reset=true}; do  # space-separated, one override each
-      echo "${NUM_ENVS:-4096} envs, rough, with: $variant" | tee -a "$log"
-      box ${BENCH_GRAPH_S:-60} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
-        robot=a1 terrain=rough $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
-    done ;;
+    IFS=';' read -ra variants <<< "${BENCH_ROUGH_VARIANTS-sync_free_reset=true}"  # ';'-separated, as BENCH_VARIANTS
+    bench_rows ${BENCH_GRAPH_S:-60} 60 2 "${variants[@]/#/robot=a1 terrain=rough }" ;;
   bench_rough_single)  # the same terrain as one heightfield (MJWarp's precision problem: see terrain.py)
     box ${BENCH_ROUGH_SINGLE_S:-80} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
       robot=a1 terrain=rough terrain.hfield_chunk_m=1000 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;
@@ -108,7 +111,8 @@ for phase in "$@"; do
     # mostly idle (profile of 2026-12-13), so running them side by side finishes the set sooner; their
     # wall-clock figures are then shared-GPU figures (say so), their learning results are unaffected.
     terrain=${phase#robots_}; iters=${ROBOT_ITERS:-300}; pids=()
-    for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
+    robots=${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}
+    for robot in $robots; do
       dir=$runs/${robot}_$terrain; resume=null  # a run cut by an earlier call's box goes on from its checkpoint,
       ls $dir/model_*.pt >/dev/null 2>&1 && resume=$dir  # else from one carried from an earlier session
       [ $resume = null ] && [ -f "${ROBOTS_CKPT_DIR:-/nonexistent}/${robot}_$terrain.pt" ] && resume=$ROBOTS_CKPT_DIR/${robot}_$terrain.pt
@@ -117,16 +121,16 @@ for phase in "$@"; do
         >> $runs/${robot}_$terrain.log 2>&1 & pids+=($!)
     done
     wait "${pids[@]}"
-    for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
+    for robot in $robots; do
       echo "--- $robot $terrain" | tee -a "$log"
       python scripts/summarize_run.py $runs/${robot}_$terrain/metrics.jsonl --every 100 2>&1 | tee -a "$log"
     done
     # metrics and logs in one archive (A1's own runs are other phases'); ROBOTS_BRING_CKPT=1: each robot's
     # newest checkpoint beside it as <robot>_<terrain>.pt (~7 MB each: the tool takes 16 MiB a file, 8 files)
     (cd $runs && tar -czf "$OUT/robots_$terrain.tar.gz" \
-      $(for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do ls -d ${robot}_$terrain/metrics.jsonl ${robot}_$terrain.log; done 2>/dev/null))
+      $(for robot in $robots; do ls -d ${robot}_$terrain/metrics.jsonl ${robot}_$terrain.log; done 2>/dev/null))
     if [ "${ROBOTS_BRING_CKPT:-0}" = 1 ]; then
-      for robot in ${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}; do
+      for robot in $robots; do
         last=$(ls $runs/${robot}_$terrain/model_*.pt 2>/dev/null | sort -V | tail -1)
         [ -n "$last" ] && cp "$last" "$OUT/${robot}_$terrain.pt"
       done
@@ -138,12 +142,8 @@ for phase in "$@"; do
       --num-envs ${NUM_ENVS:-4096} 2>&1 | grep -e "^|" -e "^#" | tee -a "$log" ;;
   bench_robots)  # every robot at NUM_ENVS, flat (env step and end to end); ANYmal C with PD instead of
     # its actuator network gives the network's cost per step
-    for variant in robot=a1 robot=go1 robot=anymal_b robot=anymal_c robot=anymal_c_arm robot=cassie \
-        "robot=anymal_c robot.actuator=pd"; do
-      echo "${NUM_ENVS:-4096} envs, flat, $variant" | tee -a "$log"
-      box ${BENCH_ROBOT_S:-70} python benchmarks/throughput.py --num-envs ${NUM_ENVS:-4096} --steps 60 --iterations 2 \
-        terrain=flat $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
-    done ;;
+    bench_rows ${BENCH_ROBOT_S:-70} 60 2 "terrain=flat robot="{a1,go1,anymal_b,anymal_c,anymal_c_arm,cassie} \
+      "terrain=flat robot=anymal_c robot.actuator=pd" ;;
   evaluate_rough)  # the paper's traversability test and flat tracking of the last A1 rough checkpoint
     box ${EVAL_S:-240} python -m leggedrl.evaluate checkpoint=${EVAL_CKPT:-$runs/a1_rough} terrain=rough out=$runs/eval_rough ${EVAL_EXTRA:-} \
       2>&1 | grep -v Warn | tail -30 | tee -a "$log"
