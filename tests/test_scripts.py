@@ -65,3 +65,43 @@ def test_gpu_session_keeps_a_kernel_cache_the_device_tool_can_bring_back_and_dro
     subprocess.run(run, cwd=tmp_path, env=env, capture_output=True, check=True)
     assert not (out / "cuda_kernels.tar.xz").exists()
     assert "over 16 MB: left out" in (out / "session.log").read_text()
+
+
+FAKE_PYTHON = """#!/bin/bash
+# stands in for the trainer: records its arguments, writes two checkpoints and a metrics line
+echo "$@" >> "$CALLS"
+if [ "$2" = leggedrl.train ]; then
+  for a in "$@"; do case $a in hydra.run.dir=*) d=${a#hydra.run.dir=};; esac; done
+  mkdir -p "$d"; echo 9 > "$d/model_9.pt"; echo 10 > "$d/model_10.pt"; echo '{"iteration": 0}' > "$d/metrics.jsonl"
+fi
+"""
+
+
+def test_gpu_session_robots_resume_carried_then_own_checkpoints_and_bring_the_newest_back(tmp_path):
+    bin_dir, runs, out, carried = tmp_path / "bin", tmp_path / "runs", tmp_path / "out", tmp_path / "carried"
+    bin_dir.mkdir()
+    (bin_dir / "python").write_text(FAKE_PYTHON)
+    (bin_dir / "python").chmod(0o755)
+    carried.mkdir()
+    (carried / "r2_flat.pt").write_text("carried")
+    (runs / "a1_flat").mkdir(parents=True)  # another phase's run: not the robots' to archive
+    (runs / "a1_flat" / "metrics.jsonl").write_text("{}")
+    calls = tmp_path / "calls"
+    env = {"PATH": f"{bin_dir}:/usr/bin:/bin", "HOME": str(tmp_path), "OUT": str(out), "RUNS": str(runs),
+           "CALLS": str(calls), "ROBOTS": "r1 r2", "ROBOTS_CKPT_DIR": str(carried), "ROBOTS_BRING_CKPT": "1"}
+
+    def robots_flat() -> dict[str, str]:
+        calls.unlink(missing_ok=True)
+        subprocess.run(["bash", str(SESSION), "robots_flat"], cwd=SESSION.parents[1], env=env,
+                       capture_output=True, check=True)
+        trains = [line.split() for line in calls.read_text().splitlines() if "leggedrl.train" in line]
+        return {next(a for a in t if a.startswith("robot=")): next(a for a in t if a.startswith("resume="))
+                for t in trains}
+
+    assert robots_flat() == {"robot=r1": "resume=null", "robot=r2": f"resume={carried / 'r2_flat.pt'}"}
+    # the newest checkpoint by iteration (model_10 after model_9, not by name), one file per robot
+    assert (out / "r1_flat.pt").read_text() == "10\n" and (out / "r2_flat.pt").read_text() == "10\n"
+    with tarfile.open(out / "robots_flat.tar.gz") as tar:
+        assert sorted(tar.getnames()) == ["r1_flat.log", "r1_flat/metrics.jsonl", "r2_flat.log", "r2_flat/metrics.jsonl"]
+    # a second call on the same host goes on from each run's own checkpoints
+    assert robots_flat() == {"robot=r1": f"resume={runs / 'r1_flat'}", "robot=r2": f"resume={runs / 'r2_flat'}"}
