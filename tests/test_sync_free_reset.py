@@ -6,6 +6,7 @@ import collections
 
 import pytest
 import torch
+from torch.utils._python_dispatch import TorchDispatchMode
 
 from conftest import compose_cfg
 from leggedrl.build import make_collector, make_env
@@ -49,6 +50,19 @@ def count_host_reads(fn) -> int:
     return sum(calls.values())
 
 
+class CountTensorsFromPythonData(TorchDispatchMode):
+    """`torch.tensor(python_value, device=...)` (`aten.lift_fresh`): on CUDA a blocking host-to-device
+    copy, which `torch.cuda.set_sync_debug_mode("error")` refuses."""
+
+    def __init__(self):
+        super().__init__()
+        self.count = 0
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        self.count += func is torch.ops.aten.lift_fresh.default
+        return func(*args, **(kwargs or {}))
+
+
 def test_make_env_picks_the_wrapper_by_config():
     assert isinstance(build("sync_free_reset=true")[1], SyncFreeResetEnv)
     assert not isinstance(build()[1], SyncFreeResetEnv)
@@ -59,10 +73,11 @@ def test_rollout_host_reads_and_episode_count(sync_free):
     cfg, env = build(f"sync_free_reset={str(sync_free).lower()}")
     collector = make_collector(cfg, env, ZeroPolicy(), torch.device("cpu"))
     env.base_env.pop_episode_stats()
-    batches = []
-    reads = count_host_reads(lambda: batches.append(collector.rollout().clone()))
+    batches, from_python = [], CountTensorsFromPythonData()
+    with from_python:
+        reads = count_host_reads(lambda: batches.append(collector.rollout().clone()))
     if sync_free:
-        assert reads == 0
+        assert reads == 0 and from_python.count == 0
     else:
         assert reads >= cfg.num_steps_per_env  # TorchRL's any_done, at least once a step
     # the masked reset of worlds that are not done counts no episode and resets nothing
