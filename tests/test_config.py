@@ -30,6 +30,19 @@ def test_rough_terrain_adds_the_height_scan():
     assert cfg.env.height_scan.enabled and cfg.terrain.kind == "heightfield"
 
 
+def test_a_robot_can_set_its_own_height_scan():
+    """Cassie: legged_gym's 11 x 11 points (169 observations); it follows the terrain's on/off."""
+    from leggedrl.build import make_env
+
+    env = make_env(compose_cfg("device=cpu", "num_envs=2", "robot=cassie", "terrain=rough",
+                               "terrain.num_rows=2", "terrain.num_cols=5", "terrain.level_range=[0,1]",
+                               "terrain.max_init_level=1"), torch.device("cpu"))
+    assert env.base_env.measured_heights.shape == (2, 121)
+    assert env.observation_spec["observation"].shape == (2, 169)
+    assert not compose_cfg("robot=cassie", "terrain=flat").env.height_scan.enabled
+    assert compose_cfg("robot=a1", "terrain=rough").env.height_scan.x_range == [-0.8, 0.8]
+
+
 @pytest.mark.parametrize("group", ["robot", "terrain", "algo/collector"])
 def test_unknown_group_option_lists_the_available_ones(group):
     with pytest.raises(MissingConfigException) as err:

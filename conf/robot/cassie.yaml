@@ -39,6 +39,13 @@ robot:
   # dof_vel_limits reward is off, so it has nothing to act on here.
 
 env:
+  # legged_gym's Cassie measures 11 x 11 heights over 1.0 m x 1.0 m (169 observations with the 48
+  # proprioceptive ones) instead of the default 17 x 11; on or off with the terrain, as for every robot
+  height_scan:
+    enabled: ${terrain.height_scan.enabled}
+    x_range: [-0.5, 0.5]
+    y_range: [-0.5, 0.5]
+    step: 0.1
   rewards:
     only_positive_rewards: false
     soft_torque_limit: 0.9
