@@ -100,7 +100,8 @@ def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, 
     return metrics
 
 
-# How the per-rank episode statistics combine (distributed.reduce_stats; a single process keeps its own).
+# How the per-rank episode statistics combine (distributed.reduce_stats; a single process keeps its own):
+# these and the per-type overflow counts ("overflow_worlds/<type>") are summed, the rest averaged.
 SUMMED_STATS = ("unstable_worlds", "overflow_worlds", "finished_episodes")
 
 
@@ -109,8 +110,9 @@ def _per_episode(key: str) -> bool:
 
 
 def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration) -> dict[str, float]:
-    stats = distributed.reduce_stats(env.base_env.pop_episode_stats(), sum_keys=SUMMED_STATS,
-                                     count_key="finished_episodes", counted=_per_episode)
+    stats = env.base_env.pop_episode_stats()
+    summed = SUMMED_STATS + tuple(k for k in stats if k.startswith("overflow_worlds/"))
+    stats = distributed.reduce_stats(stats, sum_keys=summed, count_key="finished_episodes", counted=_per_episode)
     losses = distributed.reduce_stats(losses)  # mean over the ranks
     metrics = {
         "perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
@@ -128,6 +130,7 @@ def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration)
         "policy/mean_std": float(_action_std(graph.actor).mean()),
         "sim/unstable_worlds": stats.pop("unstable_worlds"),
         "sim/overflow_worlds": stats.pop("overflow_worlds"),
+        **{f"sim/{k}": stats.pop(k) for k in summed if k.startswith("overflow_worlds/")},
         "train/finished_episodes": stats.pop("finished_episodes"),
     }
     if "mean_return" in stats:

@@ -3,7 +3,8 @@
     python scripts/summarize_run.py RUN/metrics.jsonl [MORE.jsonl ...] [--every 100]
 
 Prints a Markdown table (iteration, mean reward, episode length, tracking terms, terrain level,
-iteration time, steps/s, unstable worlds) and the total and median iteration time. A run resumed
+iteration time, steps/s, unstable worlds) and the total and median iteration time, and the overflowed
+worlds by MJWarp buffer where there were any. A run resumed
 across several calls appends to one file, or leaves one file per call: pass them in order; a repeated
 iteration keeps its last record.
 """
@@ -45,6 +46,13 @@ def main() -> None:
     print(f"\n{len(its)} iterations ({its[0] + 1}..{its[-1] + 1}); sum of iteration times {sum(times):.1f} s, "
           f"median {statistics.median(times):.3f} s/iteration (first: {times[0]:.1f} s); "
           f"unstable worlds in total {sum(records[i].get('sim/unstable_worlds', 0) for i in its):.0f}")
+    by_type = {}
+    for i in its:
+        for key, value in records[i].items():
+            if key.startswith("sim/overflow_worlds/") and value:
+                by_type[key.rsplit("/", 1)[1]] = by_type.get(key.rsplit("/", 1)[1], 0) + value
+    if by_type:
+        print("overflowed worlds by buffer: " + ", ".join(f"{k} {v:.0f}" for k, v in sorted(by_type.items())))
 
 
 if __name__ == "__main__":

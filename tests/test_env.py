@@ -200,3 +200,25 @@ def test_state_attributes_are_fixed_buffers_updated_in_place(env):
     expected = quat_rotate_inverse(env.sim.qpos[:, 3:7], env.sim.qvel[:, 0:3])
     torch.testing.assert_close(env.base_lin_vel, expected)
     torch.testing.assert_close(env.joint_pos, env.sim.qpos[:, 7:])
+
+
+def test_buffer_overflow_is_detected_reset_and_counted_by_type():
+    """Too few constraint rows for a standing A1's foot contacts: MJWarp flags NEFC in every world; the env
+    terminates and resets those worlds and counts them, in total and per overflow type."""
+    from conftest import compose_cfg
+    from leggedrl.build import make_env
+
+    env = make_env(compose_cfg("device=cpu", "num_envs=2", "env.buffers.njmax=4"), torch.device("cpu")).base_env
+    td = full_reset(env)
+    env.pop_episode_stats()
+    terminated = torch.zeros(2, dtype=torch.bool)
+    for _ in range(10):  # from the spawn height to the ground
+        out, td = step(env, td)
+        ended = out["next", "terminated"].squeeze(-1)
+        assert torch.all(out["next", "reward"].squeeze(-1)[ended] == 0)  # no reward from a wrong state
+        terminated |= ended
+    assert terminated.all()
+    stats = env.pop_episode_stats()
+    assert stats["overflow_worlds"] >= 2 and stats["overflow_worlds/nefc"] == stats["overflow_worlds"]
+    assert stats["unstable_worlds"] == stats["overflow_worlds"]
+    assert stats["overflow_worlds/hfield"] == 0  # the other types are counted apart

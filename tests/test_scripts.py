@@ -17,7 +17,8 @@ def _write(path: Path, iterations, time_s: float) -> None:
     with path.open("w") as f:
         for i in iterations:
             f.write(json.dumps({"iteration": i, "train/mean_reward": float(i), "perf/iteration_time": time_s,
-                                "perf/total_fps": 1000.0, "sim/unstable_worlds": 1.0}) + "\n")
+                                "perf/total_fps": 1000.0, "sim/unstable_worlds": 1.0,
+                                "sim/overflow_worlds/nefc": float(i % 2), "sim/overflow_worlds/hfield": 0.0}) + "\n")
 
 
 def test_summary_merges_resumed_files_and_keeps_the_last_record(tmp_path):
@@ -31,6 +32,7 @@ def test_summary_merges_resumed_files_and_keeps_the_last_record(tmp_path):
     # 6 iterations: 0-2 at 2 s, 3-5 at 1 s (the second file's record of iteration 3 wins)
     assert "6 iterations (1..6); sum of iteration times 9.0 s" in out
     assert "unstable worlds in total 6" in out
+    assert "overflowed worlds by buffer: nefc 3" in out  # iterations 1, 3, 5; none on hfield: not listed
 
 
 def test_gpu_session_pack_leaves_the_log_the_kernel_cache_and_one_archive(tmp_path):

@@ -13,10 +13,14 @@ if TYPE_CHECKING:  # pragma: no cover
 class EpisodeStats:
     """Device-side accumulators of finished episodes, read once per iteration."""
 
-    def __init__(self, term_names: list[str], device: torch.device):
+    def __init__(self, term_names: list[str], device: torch.device, overflow_bits: dict[str, int]):
         self.term_names = term_names
         self.term_sums = torch.zeros(len(term_names), device=device)
         self.scalars = torch.zeros(5, device=device)  # episodes, return, length, unstable, overflow
+        # worlds per overflow type (a world can raise several): which buffer to enlarge
+        self.overflow_names = list(overflow_bits)
+        self._overflow_bits = torch.tensor(list(overflow_bits.values()), dtype=torch.int32, device=device)
+        self.overflow_counts = torch.zeros(len(overflow_bits), device=device)
 
     def record(self, mask: torch.Tensor, env: "LeggedEnv") -> None:
         m = mask.float()
@@ -25,19 +29,25 @@ class EpisodeStats:
         self.scalars[1] += (env.episode_return * m).sum()
         self.scalars[2] += (env.episode_length.float() * m).sum()
 
-    def count_unstable(self, unstable: torch.Tensor, overflow: torch.Tensor) -> None:
+    def count_unstable(self, unstable: torch.Tensor, overflow_bits: torch.Tensor) -> None:
+        """unstable: bool (N,); overflow_bits: the fatal overflow bits each world raised (int (N,))."""
         self.scalars[3] += unstable.sum()
-        self.scalars[4] += overflow.sum()
+        self.scalars[4] += (overflow_bits != 0).sum()
+        self.overflow_counts += ((overflow_bits.unsqueeze(1) & self._overflow_bits) != 0).sum(0)
 
     def pop(self, episode_length_s: float) -> dict[str, float]:
-        values = torch.cat([self.term_sums, self.scalars]).tolist()
-        terms, (count, ret, length, unstable, overflow) = values[: len(self.term_names)], values[-5:]
+        values = torch.cat([self.term_sums, self.overflow_counts, self.scalars]).tolist()
+        n_terms, n_types = len(self.term_names), len(self.overflow_names)
+        terms, by_type = values[:n_terms], values[n_terms:n_terms + n_types]
+        count, ret, length, unstable, overflow = values[-5:]
         out = {"unstable_worlds": unstable, "overflow_worlds": overflow, "finished_episodes": count}
+        out.update({f"overflow_worlds/{name}": v for name, v in zip(self.overflow_names, by_type)})
         if count > 0:
             # legged_gym's per-second rate: episode sum / episode duration limit
             out.update({f"rew_{k}": v / count / episode_length_s for k, v in zip(self.term_names, terms)})
             out["mean_return"] = ret / count
             out["mean_episode_length"] = length / count
         self.term_sums.zero_()
+        self.overflow_counts.zero_()
         self.scalars.zero_()
         return out

@@ -26,7 +26,7 @@ from leggedrl.envs.ground import make_ground
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
 from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
-from leggedrl.envs.sim import BufferSizes, Simulation
+from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
 
 
 class LeggedEnv(EnvBase):
@@ -130,7 +130,7 @@ class LeggedEnv(EnvBase):
         self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
         self._bind_state()
         self._setup_graph_env_step(bool(physics.get("graph_env_step", False)))
-        self._stats = EpisodeStats(self.reward_fn.all_names, device)
+        self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS)
         self._randomize_physical_parameters()
         self._make_specs(obs_dim)
 
@@ -288,9 +288,9 @@ class LeggedEnv(EnvBase):
         qpos, qvel = self.sim.qpos, self.sim.qvel
         finite = torch.isfinite(qpos).all(dim=1) & torch.isfinite(qvel).all(dim=1)
         exploding = qvel.abs().amax(dim=1) > 1e3
-        overflow = self.sim.take_fatal_overflow()
-        unstable = ~finite | exploding | overflow
-        self._stats.count_unstable(unstable, overflow)
+        overflow_bits = self.sim.take_fatal_overflow()
+        unstable = ~finite | exploding | (overflow_bits != 0)
+        self._stats.count_unstable(unstable, overflow_bits)
         return unstable
 
     # =========================================================================== resets, randomisation

@@ -21,17 +21,13 @@ wp.config.log_level = wp.LOG_WARNING  # no banner / per-module load messages
 
 import mujoco_warp as mjw  # noqa: E402
 
-# Overflow bits that mean "this world's result is wrong" (iteration limits only mean "not fully
-# converged" and are expected with few solver iterations).
-_FATAL_OVERFLOW = int(
-    mjw.OverflowType.NEFC
-    | mjw.OverflowType.NJMAX_NNZ
-    | mjw.OverflowType.BROADPHASE
-    | mjw.OverflowType.NARROWPHASE
-    | mjw.OverflowType.CCD
-    | mjw.OverflowType.HFIELD
-    | mjw.OverflowType.EPA_HORIZON
-)
+# Overflow bits that mean "this world's result is wrong", by the name the logs use (iteration limits
+# only mean "not fully converged" and are expected with few solver iterations).
+FATAL_OVERFLOW_BITS = {
+    name.lower(): int(getattr(mjw.OverflowType, name))
+    for name in ("NEFC", "NJMAX_NNZ", "BROADPHASE", "NARROWPHASE", "CCD", "HFIELD", "EPA_HORIZON")
+}
+_FATAL_OVERFLOW = sum(FATAL_OVERFLOW_BITS.values())
 
 
 _WARMED_UP = object()  # marks a graph slot whose kernels are compiled but not yet captured
@@ -177,10 +173,11 @@ class Simulation:
         self._run(self._masked_reset, "_reset_graph")
 
     def take_fatal_overflow(self) -> torch.Tensor:
-        """Worlds whose buffers overflowed since the last call (bool (N,)); clears the flags."""
-        bad = (self.overflow & _FATAL_OVERFLOW) != 0
+        """The fatal overflow bits (`FATAL_OVERFLOW_BITS`) each world raised since the last call
+        (int (N,), 0 where none); clears the flags."""
+        bits = self.overflow & _FATAL_OVERFLOW
         self.overflow.zero_()
-        return bad
+        return bits
 
     # ----------------------------------------------------------------------------- names
     def joint_qpos_index(self, joint_names: list[str]) -> torch.Tensor:
