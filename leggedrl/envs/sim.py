@@ -22,7 +22,9 @@ wp.config.log_level = wp.LOG_WARNING  # no banner / per-module load messages
 import mujoco_warp as mjw  # noqa: E402
 
 # Overflow bits that mean "this world's result is wrong", by the name the logs use (iteration limits
-# only mean "not fully converged" and are expected with few solver iterations).
+# only mean "not fully converged" and are expected with few solver iterations). HFIELD: one geom met
+# more heightfield prisms than MJWarp keeps (50), e.g. ANYmal C's base box lying on the terrain, so in
+# practice a world that is terminating by base contact anyway.
 FATAL_OVERFLOW_BITS = {
     name.lower(): int(getattr(mjw.OverflowType, name))
     for name in ("NEFC", "NJMAX_NNZ", "BROADPHASE", "NARROWPHASE", "CCD", "HFIELD", "EPA_HORIZON")
