@@ -111,3 +111,15 @@ def test_maybe_reset_touches_only_the_done_worlds():
     assert torch.equal(some_done["observation"][kept], obs[kept])
     assert not torch.equal(some_done["observation"][reset], obs[reset])
     assert not some_done["done"].any() and "_reset" not in some_done.keys()
+
+
+def test_the_merge_leaves_the_steps_true_final_observation_alone():
+    """The carrier's tensors are shared with the step's "next" entries: an in-place merge would write the
+    reset observation over the final one that time-out bootstrapping needs."""
+    _, env = build("sync_free_reset=true")
+    carrier = env.reset()
+    for _ in range(5):  # SHORT's 5-step episodes: every world times out now
+        out, carrier = env.step_and_maybe_reset(carrier.set("action", torch.zeros(4, 12)))
+    assert out["next", "truncated"].all() and not carrier["done"].any()
+    final, fresh = out["next", "observation"], carrier["observation"]
+    assert (final - fresh).abs().amax(dim=1).min() > 1e-3  # every world: two different observations
