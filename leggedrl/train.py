@@ -111,8 +111,9 @@ def _per_episode(key: str) -> bool:
 
 def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration) -> dict[str, float]:
     stats = env.base_env.pop_episode_stats()
-    summed = SUMMED_STATS + tuple(k for k in stats if k.startswith("overflow_worlds/"))
-    stats = distributed.reduce_stats(stats, sum_keys=summed, count_key="finished_episodes", counted=_per_episode)
+    overflow_types = tuple(k for k in stats if k.startswith("overflow_worlds/"))
+    stats = distributed.reduce_stats(stats, sum_keys=SUMMED_STATS + overflow_types, count_key="finished_episodes",
+                                     counted=_per_episode)
     losses = distributed.reduce_stats(losses)  # mean over the ranks
     metrics = {
         "perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
@@ -130,7 +131,7 @@ def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration)
         "policy/mean_std": float(_action_std(graph.actor).mean()),
         "sim/unstable_worlds": stats.pop("unstable_worlds"),
         "sim/overflow_worlds": stats.pop("overflow_worlds"),
-        **{f"sim/{k}": stats.pop(k) for k in summed if k.startswith("overflow_worlds/")},
+        **{f"sim/{k}": stats.pop(k) for k in overflow_types},
         "train/finished_episodes": stats.pop("finished_episodes"),
     }
     if "mean_return" in stats:

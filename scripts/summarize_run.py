@@ -50,7 +50,8 @@ def main() -> None:
     for i in its:
         for key, value in records[i].items():
             if key.startswith("sim/overflow_worlds/") and value:
-                by_type[key.rsplit("/", 1)[1]] = by_type.get(key.rsplit("/", 1)[1], 0) + value
+                buffer = key.rsplit("/", 1)[1]
+                by_type[buffer] = by_type.get(buffer, 0) + value
     if by_type:
         print("overflowed worlds by buffer: " + ", ".join(f"{k} {v:.0f}" for k, v in sorted(by_type.items())))
 

@@ -29,10 +29,10 @@ class EpisodeStats:
         self.scalars[1] += (env.episode_return * m).sum()
         self.scalars[2] += (env.episode_length.float() * m).sum()
 
-    def count_unstable(self, unstable: torch.Tensor, overflow_bits: torch.Tensor) -> None:
-        """unstable: bool (N,); overflow_bits: the fatal overflow bits each world raised (int (N,))."""
+    def count_unstable(self, unstable: torch.Tensor, overflowed: torch.Tensor, overflow_bits: torch.Tensor) -> None:
+        """unstable, overflowed: bool (N,); overflow_bits: the fatal overflow bits each world raised (int (N,))."""
         self.scalars[3] += unstable.sum()
-        self.scalars[4] += (overflow_bits != 0).sum()
+        self.scalars[4] += overflowed.sum()
         self.overflow_counts += ((overflow_bits.unsqueeze(1) & self._overflow_bits) != 0).sum(0)
 
     def pop(self, episode_length_s: float) -> dict[str, float]:

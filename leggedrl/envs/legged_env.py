@@ -289,8 +289,9 @@ class LeggedEnv(EnvBase):
         finite = torch.isfinite(qpos).all(dim=1) & torch.isfinite(qvel).all(dim=1)
         exploding = qvel.abs().amax(dim=1) > 1e3
         overflow_bits = self.sim.take_fatal_overflow()
-        unstable = ~finite | exploding | (overflow_bits != 0)
-        self._stats.count_unstable(unstable, overflow_bits)
+        overflowed = overflow_bits != 0
+        unstable = ~finite | exploding | overflowed
+        self._stats.count_unstable(unstable, overflowed, overflow_bits)
         return unstable
 
     # =========================================================================== resets, randomisation
