@@ -61,6 +61,9 @@ bench_rows() {
       $variant 2>&1 | grep -v Warn | tail -1 | tee -a "$log"
   done
 }
+# newest_checkpoint RUN_DIR: its checkpoint of the highest iteration (model_10 after model_9: not zero-padded),
+# empty if it has none yet
+newest_checkpoint() { ls "$1"/model_*.pt 2>/dev/null | sort -V | tail -1; }
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee -a "$log"
 
 for phase in "$@"; do
@@ -89,7 +92,7 @@ for phase in "$@"; do
       robot=a1 terrain=rough terrain.hfield_chunk_m=1000 2>&1 | grep -v Warn | tail -3 | tee -a "$log" ;;
   train_rough)
     resume=null
-    if ls $runs/a1_rough/model_*.pt >/dev/null 2>&1; then resume=$runs/a1_rough
+    if [ -n "$(newest_checkpoint $runs/a1_rough)" ]; then resume=$runs/a1_rough
     elif [ -n "${ROUGH_CKPT:-}" ]; then resume=$ROUGH_CKPT; fi
     extra=${TRAIN_EXTRA:-}  # auto: the CUDA-graph update only where its GPU test passed in this call
     if [ "${ROUGH_GRAPHED_UPDATE:-}" = auto ] && grep -q "PASSED.*test_graph_captured_ppo_update" /tmp/tests_gpu.log 2>/dev/null; then
@@ -100,7 +103,7 @@ for phase in "$@"; do
       $extra resume=$resume hydra.run.dir=$runs/a1_rough >> "$OUT/train_rough.log" 2>&1
     tail -5 "$OUT/train_rough.log" | tee -a "$log"
     cp $runs/a1_rough/metrics.jsonl "$OUT/metrics_rough.jsonl" 2>/dev/null
-    last=$(ls $runs/a1_rough/model_*.pt 2>/dev/null | sort -V | tail -1); [ -n "$last" ] && cp "$last" "$OUT/model_rough.pt"
+    last=$(newest_checkpoint $runs/a1_rough); [ -n "$last" ] && cp "$last" "$OUT/model_rough.pt"
     cp $(ls $runs/a1_rough/curriculum/robots_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null
     cp $(ls $runs/a1_rough/curriculum/levels_*.png 2>/dev/null | tail -1) "$OUT/" 2>/dev/null ;;
   train_flat)
@@ -114,7 +117,7 @@ for phase in "$@"; do
     robots=${ROBOTS:-anymal_c anymal_b anymal_c_arm go1 cassie}
     for robot in $robots; do
       dir=$runs/${robot}_$terrain; resume=null  # a run cut by an earlier call's box goes on from its checkpoint,
-      ls $dir/model_*.pt >/dev/null 2>&1 && resume=$dir  # else from one carried from an earlier session
+      [ -n "$(newest_checkpoint $dir)" ] && resume=$dir  # else from one carried from an earlier session
       [ $resume = null ] && [ -f "${ROBOTS_CKPT_DIR:-/nonexistent}/${robot}_$terrain.pt" ] && resume=$ROBOTS_CKPT_DIR/${robot}_$terrain.pt
       box ${ROBOTS_S:-500} python -m leggedrl.train robot=$robot terrain=$terrain num_envs=${NUM_ENVS:-4096} max_iterations=$iters \
         save_interval=100 curriculum_image_interval=0 logger=none ${ROBOTS_EXTRA:-} resume=$resume hydra.run.dir=$dir \
@@ -131,7 +134,7 @@ for phase in "$@"; do
       $(for robot in $robots; do ls -d ${robot}_$terrain/metrics.jsonl ${robot}_$terrain.log; done 2>/dev/null))
     if [ "${ROBOTS_BRING_CKPT:-0}" = 1 ]; then
       for robot in $robots; do
-        last=$(ls $runs/${robot}_$terrain/model_*.pt 2>/dev/null | sort -V | tail -1)
+        last=$(newest_checkpoint $runs/${robot}_$terrain)
         [ -n "$last" ] && cp "$last" "$OUT/${robot}_$terrain.pt"
       done
     fi ;;
