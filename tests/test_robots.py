@@ -123,10 +123,12 @@ def test_model_matches_yaml(path: Path):
     base = _id(model, mujoco.mjtObj.mjOBJ_BODY, robot.get("base_body", "base"))
     assert base == 1 and model.body_jntnum[base] == 1
     assert _id(model, mujoco.mjtObj.mjOBJ_SITE, "imu") >= 0
-    # robot geoms collide with the ground only (no self-collisions)
+    # robot geoms collide with the ground only (no self-collisions); visual-only geoms with nothing
     robot_geoms = model.geom_bodyid != 0
-    assert np.all(model.geom_contype[robot_geoms] == 2)
-    assert np.all(model.geom_conaffinity[robot_geoms] == 1)
+    visual = (model.geom_contype == 0) & (model.geom_conaffinity == 0)
+    assert np.any(robot_geoms & ~visual)
+    assert np.all(model.geom_contype[robot_geoms & ~visual] == 2)
+    assert np.all(model.geom_conaffinity[robot_geoms & ~visual] == 1)
     # total mass
     ref = REFERENCE[robot["name"]]["mass"]
     mass = model.body_mass.sum()

@@ -46,8 +46,10 @@
     toes    capsule r 0.02, half-len 0.0625, centred at (0.03, 0, -0.03) in the toe frame along
             (-0.66, 0, -0.751) (legged_gym's cylinder, simulated as a capsule like Isaac Gym does;
             the axis's 0.0008 y component is dropped)                              -> foot contact
-  No leg shapes: like legged_gym (which penalizes no Cassie bodies), the legs pass through the ground;
-  only the toes touch it. Menagerie's leg capsules (FACTS.md 6.5) fit these frames if ever needed.
+  No leg collision shapes: like legged_gym (which penalizes no Cassie bodies), the legs pass through
+  the ground; only the toes touch it. Menagerie's leg capsules (FACTS.md 6.5) fit these frames if ever
+  needed. The legs do get visual capsules (class "visual": contype/conaffinity 0, density 0), so that
+  videos show them; they collide with nothing and add no mass.
 
   Collision filtering: robot geoms are contype 2 / conaffinity 1 and the ground is contype 1 /
   conaffinity 2 (legged_gym: self collisions off). Joint damping and friction are 0.
@@ -79,6 +81,9 @@
     <default class="toe_joint">
       <joint axis="0 -1 0" range="-2.443 -0.5236" actuatorfrcrange="-45 45" armature="0.01225"/>
     </default>
+    <default class="visual">
+      <geom type="capsule" size="0.025" contype="0" conaffinity="0" group="1" rgba="0.45 0.45 0.5 1"/>
+    </default>
     <default class="toe">
       <geom type="capsule" size="0.02" fromto="-0.01125 0 -0.07694 0.07125 0 0.01694"/>
     </default>
@@ -96,6 +101,7 @@
         <inertial pos="0.0257 0.0001 0.0179" mass="1.82"
                   fullinertia="0.002135 0.003793 0.003431 3.99e-06 0.00084 6.65e-07"/>
         <joint name="hip_abduction_left" class="hip_abduction" range="-0.2618 0.3927"/>
+        <geom class="visual" fromto="0 0 0 0 0 -0.09"/>
         <body name="left_hip" pos="0 0 -0.09">
           <inertial pos="0 0 0.0557" mass="1.17"
                     fullinertia="0.002443 0.002803 0.000842 -4e-08 2.462e-07 -2.71e-08"/>
@@ -104,14 +110,17 @@
             <inertial pos="0.0001 0.0358 -0.0598" mass="5.52"
                       fullinertia="0.029714 0.030257 0.010898 -9.17e-06 0.0002669 -5.721e-05"/>
             <joint name="hip_flexion_left" class="hip_flexion"/>
+            <geom class="visual" fromto="0 0 0 0 -0.0045 -0.12"/>
             <body name="left_shin" pos="0 -0.0045 -0.12">
               <inertial pos="0.0012 -0.0002 -0.1834" mass="0.577"
                         fullinertia="0.014728 0.014707 0.00035939 1.2e-07 0.00020981 2.266e-05"/>
               <joint name="thigh_joint_left" class="thigh_joint"/>
+              <geom class="visual" fromto="0 0 0 0.02 0 -0.4348"/>
               <body name="left_tarsus" pos="0.02 0 -0.4348">
                 <inertial pos="-0.0306 0.0013 -0.1105" mass="0.782"
                           fullinertia="0.013595 0.013674 0.00039238 4.82e-06 -0.000236505 -4.987e-05"/>
                 <joint name="ankle_joint_left" class="ankle_joint"/>
+                <geom class="visual" fromto="0 0 0 -0.04 0 -0.408"/>
                 <body name="left_toe" pos="-0.04 0 -0.408">
                   <inertial pos="0.0275 0.0001 -0.0047" mass="0.15"
                             fullinertia="0.00016793 0.00033261 0.00017388 4e-07 -0.00011814 1.36e-06"/>
@@ -128,6 +137,7 @@
         <inertial pos="0.0257 -0.0001 0.0179" mass="1.82"
                   fullinertia="0.002135 0.003793 0.003431 -3.99e-06 0.00084 -6.65e-07"/>
         <joint name="hip_abduction_right" class="hip_abduction" range="-0.3927 0.2618"/>
+        <geom class="visual" fromto="0 0 0 0 0 -0.09"/>
         <body name="right_hip" pos="0 0 -0.09">
           <inertial pos="0 0 0.0557" mass="1.17"
                     fullinertia="0.002443 0.002803 0.000842 4e-08 2.462e-07 2.71e-08"/>
@@ -136,14 +146,17 @@
             <inertial pos="0.0001 -0.0358 -0.0598" mass="5.52"
                       fullinertia="0.029714 0.030257 0.010898 9.17e-06 0.0002669 5.721e-05"/>
             <joint name="hip_flexion_right" class="hip_flexion"/>
+            <geom class="visual" fromto="0 0 0 0 0.0045 -0.12"/>
             <body name="right_shin" pos="0 0.0045 -0.12">
               <inertial pos="0.0012 0.0002 -0.1834" mass="0.577"
                         fullinertia="0.014728 0.014707 0.00035939 -1.2e-07 0.00020981 -2.266e-05"/>
               <joint name="thigh_joint_right" class="thigh_joint"/>
+              <geom class="visual" fromto="0 0 0 0.02 0 -0.4348"/>
               <body name="right_tarsus" pos="0.02 0 -0.4348">
                 <inertial pos="-0.0306 -0.0013 -0.1105" mass="0.782"
                           fullinertia="0.013595 0.013674 0.00039238 -4.82e-06 -0.000236505 4.987e-05"/>
                 <joint name="ankle_joint_right" class="ankle_joint"/>
+                <geom class="visual" fromto="0 0 0 -0.04 0 -0.408"/>
                 <body name="right_toe" pos="-0.04 0 -0.408">
                   <inertial pos="0.0275 -0.0001 -0.0047" mass="0.15"
                             fullinertia="0.00016793 0.00033261 0.00017388 -4e-07 -0.00011814 -1.36e-06"/>
