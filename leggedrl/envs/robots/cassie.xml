@@ -82,7 +82,7 @@
       <joint axis="0 -1 0" range="-2.443 -0.5236" actuatorfrcrange="-45 45" armature="0.01225"/>
     </default>
     <default class="visual">
-      <geom type="capsule" size="0.025" contype="0" conaffinity="0" group="1" rgba="0.45 0.45 0.5 1"/>
+      <geom type="capsule" size="0.025" contype="0" conaffinity="0" group="1"/>
     </default>
     <default class="toe">
       <geom type="capsule" size="0.02" fromto="-0.01125 0 -0.07694 0.07125 0 0.01694"/>
