@@ -19,8 +19,8 @@ import torch
 from hydra import compose, initialize_config_dir
 from torch.profiler import ProfilerActivity, profile
 
-from leggedrl.build import make_collector, make_env, make_training_graph
-from leggedrl.utils import resolve_device, seed_everything, synchronize
+from leggedrl.runtime.build import make_collector, make_env, make_training_graph
+from leggedrl.runtime.utils import resolve_device, seed_everything, synchronize
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 

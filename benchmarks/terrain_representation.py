@@ -25,8 +25,8 @@ import numpy as np
 import torch
 from hydra import compose, initialize_config_dir
 
-from leggedrl.envs.terrain import generate_terrain
-from leggedrl.utils import resolve_device
+from leggedrl.envs.terrain.generation import generate_terrain
+from leggedrl.runtime.utils import resolve_device
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
@@ -72,7 +72,7 @@ def face_profile(scale: float) -> tuple[float, float, float]:
 
 def physics_rate(overrides: list[str], num_envs: int, steps: int) -> tuple[float, float]:
     """(raw MJWarp policy steps/s, mean contacts per world) of the A1 for the given terrain config."""
-    from leggedrl.build import make_env
+    from leggedrl.runtime.build import make_env
 
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         cfg = compose("train", overrides=overrides)

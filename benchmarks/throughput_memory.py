@@ -29,8 +29,8 @@ import torch
 import warp as wp
 from hydra import compose, initialize_config_dir
 
-from leggedrl.build import make_env, make_training_graph
-from leggedrl.utils import resolve_device, seconds_per_call, seed_everything
+from leggedrl.runtime.build import make_env, make_training_graph
+from leggedrl.runtime.utils import resolve_device, seconds_per_call, seed_everything
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 GIB = 2**30

@@ -17,7 +17,7 @@ from torchrl.objectives import KLAdaptiveLR
 
 from leggedrl.models import make_actor, make_critic
 from leggedrl.objectives import PPOUpdate, RslClipPPOLoss
-from leggedrl.utils import seconds_per_call
+from leggedrl.runtime.utils import seconds_per_call
 
 
 def ms_per_minibatch(samples: int, hidden: tuple[int, ...], device: torch.device) -> float:

@@ -21,7 +21,7 @@ from torchrl.objectives import KLAdaptiveLR
 
 from leggedrl.models import make_actor, make_critic
 from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate, RslClipPPOLoss
-from leggedrl.utils import seconds_per_call, synchronize
+from leggedrl.runtime.utils import seconds_per_call, synchronize
 
 OBS, ACT, HIDDEN = 48, 12, [512, 256, 128]
 

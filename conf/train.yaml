@@ -99,7 +99,7 @@ sync_free_reset: false
 # line, e.g. +env_transforms.clip='{_target_: torchrl.envs.transforms.ClipTransform, ...}'.
 env_transforms:
   observation_noise:
-    _target_: leggedrl.build.observation_noise
+    _target_: leggedrl.runtime.build.observation_noise
     _partial_: true
     enabled: ${noise.enabled}
     scales: ${noise.scales}

@@ -25,12 +25,12 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from leggedrl import checkpoint as ckpt
-from leggedrl import distributed
-from leggedrl.build import make_collector, make_env, make_training_graph, validate
-from leggedrl.run_logger import RunLogger
-from leggedrl.stop_signal import StopSignal
-from leggedrl.utils import seed_everything, synchronize
+from leggedrl.runtime import checkpoint as ckpt
+from leggedrl.runtime import distributed
+from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate
+from leggedrl.runtime.run_logger import RunLogger
+from leggedrl.runtime.stop_signal import StopSignal
+from leggedrl.runtime.utils import seed_everything, synchronize
 
 
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
@@ -221,7 +221,7 @@ def save_curriculum_pictures(env, run_dir: Path, iteration: int, logger: RunLogg
     ground = env.base_env.ground
     if not hasattr(ground, "level_histogram"):
         return  # flat ground: no levels
-    from leggedrl.render_terrain import render_level_distribution, render_terrain
+    from leggedrl.envs.terrain.render import render_level_distribution, render_terrain
 
     out = run_dir / "curriculum"
     out.mkdir(parents=True, exist_ok=True)

@@ -26,7 +26,7 @@ def cfg():
 @pytest.fixture(scope="session")
 def env(cfg):
     """A bare LeggedEnv (no transforms) with 4 worlds; tests reset it as they need."""
-    from leggedrl.build import make_env
+    from leggedrl.runtime.build import make_env
 
     return make_env(cfg, torch.device("cpu"), noise=False).base_env
 

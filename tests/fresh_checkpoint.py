@@ -7,7 +7,7 @@ from pathlib import Path
 import torch
 
 from conftest import compose_cfg
-from leggedrl.build import make_env, make_training_graph
+from leggedrl.runtime.build import make_env, make_training_graph
 from leggedrl.train import save
 
 

@@ -11,7 +11,7 @@ pytestmark = pytest.mark.gpu
 
 
 def _rollout(graphs: bool, robot: str = "a1", steps: int = 5, *extra: str):
-    from leggedrl.build import make_env
+    from leggedrl.runtime.build import make_env
 
     cfg = compose_cfg("device=cuda", "num_envs=16", f"robot={robot}", f"env.physics.cuda_graphs={graphs}", *extra)
     env = make_env(cfg, torch.device("cuda"), noise=False).base_env
@@ -102,7 +102,7 @@ def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
     A CPU run cannot catch this: there every tensor lies on the CPU anyway. Loading the checkpoint
     onto the GPU made the 2026-12-13 rough run fail on an H100 before its first resumed iteration.
     """
-    from leggedrl import checkpoint as ckpt
+    from leggedrl.runtime import checkpoint as ckpt
     from leggedrl.train import train
 
     monkeypatch.setenv("WANDB_MODE", "disabled")
@@ -117,7 +117,7 @@ def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
 def test_sync_free_rollout_never_waits_for_the_gpu(terrain):
     """sync_free_reset=true: once warmed up (graphs captured), a whole rollout with resets, the policy
     and the curriculum runs without one device-to-host synchronisation."""
-    from leggedrl.build import make_collector, make_env, make_training_graph
+    from leggedrl.runtime.build import make_collector, make_env, make_training_graph
 
     extra = ("terrain.num_rows=2", "terrain.num_cols=5", "terrain.level_range=[0,1]",
              "terrain.max_init_level=1") if terrain == "rough" else ()

@@ -8,8 +8,8 @@ import pytest
 import torch
 
 from conftest import compose_cfg
-from leggedrl import checkpoint as ckpt
-from leggedrl.build import make_env, make_training_graph
+from leggedrl.runtime import checkpoint as ckpt
+from leggedrl.runtime.build import make_env, make_training_graph
 from leggedrl.train import restore, train
 
 TINY = ("device=cpu", "num_envs=4", "num_steps_per_env=4", "algo.update.num_minibatches=2",
@@ -84,7 +84,7 @@ def test_sigterm_finishes_the_iteration_writes_a_checkpoint_and_stops(tmp_path, 
     import os
     import signal
 
-    from leggedrl.run_logger import RunLogger
+    from leggedrl.runtime.run_logger import RunLogger
 
     append = RunLogger.append_jsonl
 
@@ -105,7 +105,7 @@ def test_stop_signal_flag_and_second_sigint():
     import os
     import signal
 
-    from leggedrl.stop_signal import StopSignal
+    from leggedrl.runtime.stop_signal import StopSignal
 
     with StopSignal() as stop:
         assert not stop.requested(torch.device("cpu"))

@@ -22,7 +22,7 @@ from torchrl.envs import EnvBase
 from leggedrl.envs import observations as obs_lib
 from leggedrl.envs.commands import VelocityCommands
 from leggedrl.envs.episode_stats import EpisodeStats
-from leggedrl.envs.ground import make_ground
+from leggedrl.envs.terrain.ground import make_ground
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
 from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
@@ -340,9 +340,9 @@ class LeggedEnv(EnvBase):
         if robot.get("actuator", "pd") != "lstm":
             return None
         from leggedrl.envs.actuators import load_lstm_actuator
-        from leggedrl.envs.scene import ROBOTS_DIR
+        from leggedrl.envs.actuators import ACTUATORS_DIR
 
-        net = load_lstm_actuator(self.num_envs, self.num_joints, ROBOTS_DIR / robot["actuator_net"], self.device)
+        net = load_lstm_actuator(self.num_envs, self.num_joints, ACTUATORS_DIR / robot["actuator_net"], self.device)
         net.requires_grad_(False)
         qpos, qvel, ctrl = self.sim.qpos, self.sim.qvel, self.sim.ctrl
         qpos_idx, qvel_idx, targets = self._qpos_idx, self._qvel_idx, self.joint_targets
@@ -382,14 +382,14 @@ class LeggedEnv(EnvBase):
         self.num_height_points = 0
         if not self.has_height_scan:
             return
-        from leggedrl.envs.terrain import height_scan_points
+        from leggedrl.envs.terrain.generation import height_scan_points
 
         pts = height_scan_points(tuple(cfg["x_range"]), tuple(cfg["y_range"]), float(cfg["step"]))
         self.height_points = torch.as_tensor(pts, dtype=torch.float32, device=self.device)
         self.num_height_points = self.height_points.shape[0]
 
     def _measure_heights(self) -> None:
-        from leggedrl.envs.terrain import scan_points_world
+        from leggedrl.envs.terrain.generation import scan_points_world
 
         world = scan_points_world(self.height_points, self.base_pos, self.base_quat)
         self.measured_heights.copy_(self.ground.heights(world))

@@ -1,3 +1,3 @@
 # leggedrl's preallocated rollout loop (leggedrl/collect.py).
-_target_: leggedrl.collect.LeanCollector
+_target_: leggedrl.collectors.LeanCollector
 _partial_: true

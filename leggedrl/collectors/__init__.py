@@ -1,0 +1,5 @@
+"""Rollout collectors with TorchRL's `Collector` contract (iterate for [num_envs, time] batches)."""
+
+from leggedrl.collectors.lean import LeanCollector
+
+__all__ = ["LeanCollector"]

@@ -1,0 +1,1 @@
+"""After training: the policy outside training, export, play, video, evaluation, reports, studies."""

@@ -1,0 +1,181 @@
+"""A trained policy outside training: the actor restored from a checkpoint, its deterministic action
+(the Gaussian's mean, what a robot runs), and the env under nominal conditions to run it in.
+
+Export, play and evaluate all start here, so they agree on what "the policy" is and on what
+"nominal" means: no observation noise, no pushes, no friction or mass randomisation, the default
+pose at rest as the initial state, commands chosen by the caller and never resampled within an
+episode, and terrain levels that never move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import torch
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictSequential
+from torch import nn
+
+from leggedrl.runtime import checkpoint as ckpt
+from leggedrl.envs import LeggedEnv
+from leggedrl.envs.observations import observation_layout
+from leggedrl.envs.terrain.generation import height_scan_points
+
+COMMAND_KEYS = ("lin_vel_x", "lin_vel_y", "ang_vel_yaw")
+
+
+class ActionMean(nn.Module):
+    """observation -> action mean: the actor's network without its std head.
+
+    The actor's state-independent std head passes the mean through unchanged, so dropping it leaves
+    exactly the mean network: deterministic, tensor in / tensor out, traceable to TorchScript and
+    ONNX. It shares the actor's parameters (no copy).
+    """
+
+    def __init__(self, actor: nn.Module):
+        super().__init__()
+        self.net = _mean_network(actor)
+
+    def forward(self, observation: torch.Tensor) -> torch.Tensor:
+        return self.net(observation)
+
+
+def _mean_network(actor: nn.Module) -> nn.Module:
+    """The layers of the actor's `loc`-writing network before its AddStateIndependentNormalScale."""
+    for module in actor.modules():
+        if (isinstance(module, TensorDictModule) and not isinstance(module, TensorDictSequential)
+                and "loc" in module.out_keys):
+            net = module.module
+            if isinstance(net, nn.Sequential) and isinstance(net[-1], AddStateIndependentNormalScale):
+                return net[:-1]
+            raise TypeError(f"the actor's loc network must end with AddStateIndependentNormalScale (as "
+                            f"leggedrl.models.make_actor builds it), got {type(net).__name__}")
+    raise TypeError(f"{type(actor).__name__} has no TensorDictModule writing 'loc'")
+
+
+@dataclass
+class CheckpointPolicy:
+    path: Path
+    iteration: int
+    config: DictConfig  # the run's resolved config
+    actor: nn.Module  # the full ProbabilisticActor, eval mode
+    mean: ActionMean
+    obs_dim: int
+    action_dim: int
+
+
+def policy_dims(config: DictConfig) -> tuple[int, int]:
+    """(observation size, action size) the run's env produced, from its config alone."""
+    layout = observation_layout_of(config)
+    return max(s.stop for s in layout.values()), len(config.env.robot.default_joint_angles)
+
+
+def observation_layout_of(config: DictConfig) -> dict[str, slice]:
+    """The observation layout of the run's env (proprioception + the height scan if enabled)."""
+    return observation_layout(len(config.env.robot.default_joint_angles), len(scan_points_of(config)))
+
+
+def scan_points_of(config: DictConfig) -> list[list[float]]:
+    """Base-frame (x, y) height-scan points of the run's env, [] for a blind policy."""
+    scan = config.env.get("height_scan")
+    if not scan or not scan.get("enabled", False):
+        return []
+    return height_scan_points(tuple(scan.x_range), tuple(scan.y_range), float(scan.step)).tolist()
+
+
+def load_policy(checkpoint: str | Path, device: torch.device | str = "cpu") -> CheckpointPolicy:
+    """Rebuild the actor from a training checkpoint (a file or a run directory: the newest one)."""
+    path = ckpt.resolve_checkpoint(checkpoint)
+    state = ckpt.load(path, map_location=device)
+    missing = sorted({"actor", "config"} - set(state))
+    if missing:
+        raise ValueError(f"{path} is not a leggedrl training checkpoint: it lacks {missing}")
+    config = OmegaConf.create(state["config"])
+    obs_dim, action_dim = policy_dims(config)
+    actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim)
+    actor.load_state_dict(state["actor"])
+    actor.to(device).eval()
+    return CheckpointPolicy(path, int(state.get("iteration", 0)), config, actor, ActionMean(actor), obs_dim,
+                            action_dim)
+
+
+def nominal_env_config(config: DictConfig, num_envs: int, terrain: Mapping[str, Any] | None = None,
+                       commands: Mapping[str, tuple[float, float]] | None = None,
+                       seed: int | None = None) -> DictConfig:
+    """The run's config changed to run its policy under nominal conditions (see the module docstring).
+
+    `terrain` (a preset as a dict) replaces the run's terrain; the observation keeps the run's height
+    scan setting, since it is part of the policy. `commands` maps lin_vel_x / lin_vel_y / ang_vel_yaw
+    to the (low, high) range each world's command is drawn from at reset; (v, v) fixes it. Without
+    it the run's ranges stay. Heading mode is off: the yaw-rate command is used as given. `seed`
+    replaces the env's seed (initial commands, terrain assignment).
+    """
+    if num_envs < 1:
+        raise ValueError(f"num_envs={num_envs} is invalid: it must be >= 1")
+    cfg = OmegaConf.create(OmegaConf.to_container(config, resolve=True))
+    env = cfg.env
+    cfg.num_envs = env.num_envs = int(num_envs)
+    if seed is not None:
+        env.seed = int(seed)
+    if terrain is not None:
+        cfg.terrain = env.terrain = dict(terrain)
+        env.buffers.update({k: terrain[k] for k in ("nconmax", "njmax") if k in terrain})
+    cfg.noise.enabled = False
+    env.random_initial_episode_length = False
+    env.domain_rand.push_robots = False
+    env.domain_rand.randomize_friction = False
+    env.domain_rand.added_mass_range = None
+    env.init_state.joint_pos_scale_range = [1.0, 1.0]
+    env.init_state.base_vel_range = 0.0
+    env.commands.heading_command = False
+    env.commands.resampling_time_s = 2.0 * float(env.episode_length_s)  # never within an episode
+    if commands is not None:
+        unknown = sorted(set(commands) - set(COMMAND_KEYS))
+        if unknown:
+            raise ValueError(f"unknown command(s) {unknown}; valid: {list(COMMAND_KEYS)}")
+        for key, (low, high) in commands.items():
+            if low > high:
+                raise ValueError(f"command range {key}=[{low}, {high}] has low > high")
+            env.commands.ranges[key] = [float(low), float(high)]
+        env.commands.zero_threshold = 0.0  # a small command is meant, not noise to zero
+    return cfg
+
+
+def fixed_commands(command: list[float] | tuple[float, ...]) -> dict[str, tuple[float, float]]:
+    """[vx, vy, yaw rate] -> command ranges that always draw exactly these values."""
+    values = [float(v) for v in command]
+    if len(values) != 3:
+        raise ValueError(f"command={list(command)} must be [vx, vy, yaw_rate] (3 numbers)")
+    return {key: (v, v) for key, v in zip(COMMAND_KEYS, values)}
+
+
+def place_on_tiles(env: LeggedEnv, rows: torch.Tensor, cols: torch.Tensor) -> None:
+    """Put world i exactly at the centre of terrain tile (rows[i], cols[i]) from the next reset on,
+    and switch the curriculum off so that no reset moves it."""
+    ground = _heightfield(env)
+    grid = ground.grid
+    rows, cols = rows.to(ground.device, torch.long), cols.to(ground.device, torch.long)
+    if rows.shape != (env.num_envs,) or cols.shape != (env.num_envs,):
+        raise ValueError(f"rows/cols must have shape ({env.num_envs},), got {tuple(rows.shape)}/{tuple(cols.shape)}")
+    if rows.min() < 0 or rows.max() >= grid.num_rows or cols.min() < 0 or cols.max() >= grid.num_cols:
+        raise ValueError(f"tiles must lie in rows [0, {grid.num_rows}) and cols [0, {grid.num_cols})")
+    ground.curriculum = False
+    ground.levels, ground.cols = rows, cols
+    ground.origins = ground.tile_origins[rows, cols]
+    ground.spawn_xy_noise = 0.0
+
+
+def freeze_terrain_levels(env: LeggedEnv) -> None:
+    """Keep every robot on its current terrain level across resets (no curriculum)."""
+    if env.ground.has_heights:
+        env.ground.curriculum = False
+
+
+def _heightfield(env: LeggedEnv):
+    if not env.ground.has_heights:
+        raise ValueError("this env stands on the flat plane, which has no terrain tiles; choose a heightfield "
+                         "terrain preset (e.g. terrain=stairs_up)")
+    return env.ground

@@ -1,0 +1,87 @@
+"""Game-inspired terrain curriculum rules on synthetic distances and commands."""
+
+from __future__ import annotations
+
+import torch
+
+from leggedrl.envs.terrain.curriculum import (assign_columns, initial_levels, level_histogram,
+                                      update_terrain_levels)
+
+TILE_LENGTH, EPISODE_S, NUM_ROWS = 8.0, 20.0, 10
+
+
+def update(levels, distance, command, reset=None, generator=None):
+    """Apply the rule with legged_gym's constants; all worlds reset unless told otherwise."""
+    levels = torch.as_tensor(levels)
+    reset = torch.ones_like(levels, dtype=torch.bool) if reset is None else torch.as_tensor(reset)
+    return update_terrain_levels(levels, None, torch.as_tensor(distance),
+                                 torch.as_tensor(command), EPISODE_S, TILE_LENGTH, NUM_ROWS,
+                                 reset, generator)
+
+
+def test_promote_when_walking_past_half_a_tile():
+    # 4.5 m > 4 m: up, even though a 1 m/s command asked for 10 m (up wins over down)
+    new = update([3, 3], [4.5, 4.5], [0.0, 1.0])
+    assert new.tolist() == [4, 4]
+
+
+def test_demote_when_covering_less_than_half_the_commanded_distance():
+    # command 0.5 m/s for 20 s = 10 m; half of that is 5 m > 2 m walked
+    new = update([3], [2.0], [0.5])
+    assert new.tolist() == [2]
+
+
+def test_neither_rule_keeps_the_level():
+    # 3 m walked: not past 4 m; command 0.25 m/s -> threshold 2.5 m, so not demoted either
+    new = update([3, 6], [3.0, 4.0], [0.25, 0.0])
+    assert new.tolist() == [3, 6]
+
+
+def test_demotion_stops_at_level_zero():
+    new = update([0], [0.0], [1.0])
+    assert new.tolist() == [0]
+
+
+def test_loop_back_to_random_level_in_range():
+    generator = torch.Generator().manual_seed(0)
+    num = 2000
+    new = update(torch.full((num,), NUM_ROWS - 1), torch.full((num,), 5.0), torch.zeros(num),
+                 generator=generator)
+    assert int(new.min()) >= 0 and int(new.max()) < NUM_ROWS
+    assert set(new.tolist()) == set(range(NUM_ROWS))  # uniform over all levels
+    again = update(torch.full((num,), NUM_ROWS - 1), torch.full((num,), 5.0), torch.zeros(num),
+                   generator=torch.Generator().manual_seed(0))
+    assert torch.equal(new, again)
+
+
+def test_non_reset_worlds_unchanged():
+    levels = torch.tensor([0, 3, 5, 9, 9])
+    reset = torch.tensor([False, True, False, False, True])
+    new = update(levels, [5.0, 5.0, 0.0, 5.0, 0.0], [0.0, 0.0, 1.0, 0.0, 1.0], reset)
+    assert new.tolist() == [0, 4, 5, 9, 8]
+    assert new.dtype == levels.dtype and new.shape == levels.shape
+
+
+def test_initial_levels_inclusive_range():
+    levels = initial_levels(5000, 5, torch.Generator().manual_seed(1))
+    assert levels.dtype == torch.int64
+    assert set(levels.tolist()) == set(range(6))
+
+
+def test_assign_columns_contiguous_even_blocks():
+    assert assign_columns(10, 4).tolist() == [0, 0, 0, 1, 1, 2, 2, 2, 3, 3]
+    cols = assign_columns(4096, 20)
+    counts = torch.bincount(cols, minlength=20)
+    assert counts.min() >= 204 and counts.max() <= 205 and int(counts.sum()) == 4096
+    assert bool((cols[1:] >= cols[:-1]).all())
+
+
+def test_level_histogram_counts_per_type_and_level():
+    col_type = torch.tensor([0, 0, 1, 2])  # columns 0-1 are type 0
+    cols = torch.tensor([0, 1, 1, 2, 3, 3, 3])
+    levels = torch.tensor([0, 0, 4, 2, 1, 1, 9])
+    hist = level_histogram(levels, cols, col_type, num_types=3, num_rows=NUM_ROWS)
+    expected = torch.zeros(3, NUM_ROWS, dtype=torch.int64)
+    for c, level in zip(cols.tolist(), levels.tolist()):
+        expected[col_type[c], level] += 1
+    assert torch.equal(hist, expected)

@@ -1,0 +1,137 @@
+"""LeggedEnv on a small procedural heightfield: 235-d observation, height scan, curriculum at reset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from conftest import compose_cfg
+from leggedrl.envs.terrain.generation import scan_points_world
+
+SMALL = ("device=cpu", "num_envs=4", "terrain=rough", "terrain.num_rows=3", "terrain.num_cols=5",
+         "terrain.border_size=2.0", "terrain.level_range=[0,2]", "terrain.max_init_level=1")
+
+
+@pytest.fixture(scope="module")
+def rough_env():
+    from leggedrl.runtime.build import make_env
+
+    return make_env(compose_cfg(*SMALL), torch.device("cpu"), noise=False).base_env
+
+
+def test_observation_has_the_187_point_height_scan(rough_env):
+    env = rough_env
+    td = env.reset()
+    assert td["observation"].shape == (4, 235)
+    assert env.obs_layout["height_scan"] == slice(48, 235)
+    world = scan_points_world(env.height_points, env.base_pos, env.base_quat)
+    direct = env.ground.sampler.sample(world)
+    expected = (env.base_pos[:, 2:3] - 0.5 - direct).clamp(-1, 1) * 5.0
+    torch.testing.assert_close(td["observation"][:, 48:], expected)
+
+
+def test_robots_spawn_on_their_tiles_above_the_surface(rough_env):
+    env = rough_env
+    env.reset()
+    origins = env.ground.tile_origins[env.ground.levels, env.ground.cols]
+    assert torch.all((env.base_pos[:, :2] - origins[:, :2]).abs() <= 1.0 + 1e-5)
+    height = env.base_pos[:, 2] - env.ground.heights(env.base_pos[:, :2])
+    assert torch.all(height > 0.3), height
+    assert set(env.ground.levels.tolist()) <= {0, 1}
+
+
+def test_curriculum_promotes_robots_that_walked_far_and_demotes_idle_ones(rough_env):
+    env = rough_env
+    env.reset()
+    levels = env.ground.levels.clone()
+    origins = env.ground.origins.clone()
+    env.commands.values[:, :2] = torch.tensor([1.0, 0.0])  # asked for 20 m: walking < 10 m is "too little"
+    env.sim.qpos[0, :2] = origins[0, :2] + torch.tensor([5.0, 0.0])  # walked 5 m > 4 m: promote
+    env.sim.qpos[1, :2] = origins[1, :2]  # stayed: demote (clipped at 0)
+    mask = torch.tensor([[True], [True], [False], [False]])
+    env.reset(TensorDict({"_reset": mask}, batch_size=[4]))
+    new = env.ground.levels
+    assert new[0] == min(levels[0] + 1, 2) or (levels[0] == 2 and 0 <= new[0] <= 2)
+    assert new[1] == max(levels[1] - 1, 0)
+    assert torch.equal(new[2:], levels[2:])
+    assert "terrain_level" in env.pop_episode_stats()
+
+
+def test_a_foot_pressed_into_the_full_size_terrain_gets_a_shallow_contact_everywhere():
+    """MJWarp collides with each heightfield prism by float32 GJK/EPA in the field's frame. With the
+    whole 130 m x 210 m terrain as one field, a 2 cm foot sphere pressed 2.7 cm into flat ground
+    tens of metres from the field centre got contacts up to metres deep (those worlds blew up)."""
+    import mujoco
+    import mujoco_warp as mjw
+    import warp as wp
+
+    from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
+
+    cfg = compose_cfg("terrain=rough").terrain  # the full-size terrain of the GPU runs
+    ground = HeightfieldGround(cfg, 1, torch.device("cpu"), torch.Generator())
+    spec = mujoco.MjSpec()
+    ground.add_to_spec(spec)
+    foot = spec.worldbody.add_body(name="foot")
+    foot.add_freejoint()
+    foot.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02, 0, 0], mass=0.1, contype=2, conaffinity=1)
+    model = spec.compile()
+    n = 64
+    xy = torch.rand(n, 2, generator=torch.Generator().manual_seed(0)) * 22.0 - 24.0  # in the flat border
+    xy[:, 1] += torch.arange(n) * 3.0  # ... spread along y: -24 ... 190 m
+    qpos = torch.zeros(n, 7)
+    qpos[:, :2], qpos[:, 2], qpos[:, 3] = xy, 0.02 - 0.027, 1.0
+    with wp.ScopedDevice("cpu"):
+        m, d = mjw.put_model(model), mjw.make_data(model, nworld=n, nconmax=8, njmax=32)
+        wp.to_torch(d.qpos).copy_(qpos)
+        mjw.kinematics(m, d)
+        mjw.collision(m, d)
+    dist = d.contact.dist.numpy()[: int(d.nacon.numpy()[0])]
+    assert len(dist) >= n
+    assert dist.min() > -0.03, f"contacts {np.sort(dist)[:5]} m deep for a 2.7 cm penetration"
+
+
+def test_curriculum_levels_survive_a_checkpoint_round_trip(capsys):
+    """A resumed rough run keeps its robots' levels (and tiles); a mismatched save is refused clearly."""
+    from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
+    from leggedrl.train import _restore_ground
+
+    cfg = compose_cfg(*SMALL).terrain
+    trained = HeightfieldGround(cfg, 6, torch.device("cpu"), torch.Generator().manual_seed(0))
+    trained.levels = torch.tensor([2, 2, 1, 0, 2, 1])
+    fresh = HeightfieldGround(cfg, 6, torch.device("cpu"), torch.Generator().manual_seed(1))
+    assert not torch.equal(fresh.levels, trained.levels)
+    _restore_ground(trained.state_dict(), fresh)
+    assert torch.equal(fresh.levels, trained.levels)
+    assert torch.equal(fresh.origins, fresh.tile_origins[trained.levels, fresh.cols])
+
+    with pytest.raises(ValueError, match=r"outside this terrain's 0..2"):
+        fresh.load_state_dict({"levels": torch.tensor([0, 1, 3, 0, 0, 0])})
+    other = HeightfieldGround(cfg, 4, torch.device("cpu"), torch.Generator().manual_seed(1))
+    before = other.levels.clone()
+    _restore_ground(trained.state_dict(), other)  # another num_envs: fresh levels, said so
+    assert torch.equal(other.levels, before)
+    assert "terrain curriculum not restored" in capsys.readouterr().out
+    _restore_ground(None, other)  # a checkpoint from before the levels were saved: said so too
+    assert torch.equal(other.levels, before)
+    assert "holds no terrain levels" in capsys.readouterr().out
+
+
+def test_a_checkpoint_holds_the_levels_and_resume_puts_them_back(rough_env, tmp_path):
+    """train.save writes the curriculum's levels; train.restore loads them into the env (before its reset)."""
+    from types import SimpleNamespace
+
+    from leggedrl.runtime import checkpoint as ckpt
+    from leggedrl.runtime.build import make_training_graph
+    from leggedrl.train import restore, save
+
+    cfg = compose_cfg(*SMALL)
+    env = SimpleNamespace(base_env=rough_env)  # save/restore reach the env through base_env
+    graph = make_training_graph(cfg, rough_env, torch.device("cpu"))
+    saved = rough_env.ground.levels.clone()
+    save(tmp_path / "model_1.pt", graph, env, cfg, 1)
+    rough_env.ground.levels = (saved + 1) % 3  # what a fresh env would start from instead
+    restore(ckpt.load(tmp_path / "model_1.pt"), graph, env)
+    assert torch.equal(rough_env.ground.levels, saved)
+    assert torch.equal(rough_env.ground.origins, rough_env.ground.tile_origins[saved, rough_env.ground.cols])

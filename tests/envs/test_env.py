@@ -1,0 +1,224 @@
+"""LeggedEnv on Warp's CPU backend: specs, observation layout, terminations, masked resets."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.envs.utils import check_env_specs
+
+from leggedrl.envs.math_utils import quat_rotate_inverse
+
+
+def full_reset(env):
+    td = env.reset()
+    env.episode_length.zero_()  # undo the random initial episode lengths for deterministic tests
+    return td
+
+
+def step(env, td, action=None):
+    td["action"] = torch.zeros(env.num_envs, env.num_joints) if action is None else action
+    return env.step_and_maybe_reset(td)
+
+
+def test_specs(env):
+    check_env_specs(env)
+    assert env.observation_spec["observation"].shape == (4, 48)
+    assert env.action_spec.shape == (4, 12)
+    assert set(env.full_done_spec.keys()) == {"done", "terminated", "truncated"}
+
+
+def test_observation_layout_and_scales_on_known_state(env):
+    full_reset(env)
+    q = torch.tensor([0.9238795, 0.0, 0.0, 0.3826834])  # 45 deg yaw
+    env.sim.qpos[:, 3:7] = q
+    env.sim.qpos[:, 7:] = env.default_joint_pos + 0.1
+    env.sim.qvel[:, 0:3] = torch.tensor([1.0, 0.0, 0.2])  # world frame
+    env.sim.qvel[:, 3:6] = torch.tensor([0.1, -0.2, 0.3])  # body frame
+    env.sim.qvel[:, 6:] = 2.0
+    env.actions.fill_(0.5)
+    env.commands.values[:, :3] = torch.tensor([0.5, -0.25, 0.8])
+    env._refresh_state()
+    from leggedrl.envs.observations import write_observation
+
+    obs = write_observation(env, env.obs_buf).clone()
+    c = math.cos(math.pi / 4)
+    np.testing.assert_allclose(obs[0, 0:3], [2.0 * c, -2.0 * c, 0.4], atol=1e-5)  # R^T v * 2.0
+    np.testing.assert_allclose(obs[0, 3:6], [0.025, -0.05, 0.075], atol=1e-6)  # * 0.25
+    np.testing.assert_allclose(obs[0, 6:9], [0.0, 0.0, -1.0], atol=1e-6)  # level base
+    np.testing.assert_allclose(obs[0, 9:12], [1.0, -0.5, 0.2], atol=1e-6)  # (2, 2, 0.25)
+    np.testing.assert_allclose(obs[0, 12:24], 0.1, atol=1e-6)
+    np.testing.assert_allclose(obs[0, 24:36], 0.1, atol=1e-6)  # 2.0 * 0.05
+    np.testing.assert_allclose(obs[0, 36:48], 0.5, atol=1e-6)
+    assert list(env.obs_layout) == [
+        "base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "joint_pos", "joint_vel", "actions"
+    ]
+
+
+def test_base_velocities_match_mujoco_local_frame(env):
+    """The free joint's angular velocity is already in the body frame; linear is rotated."""
+    full_reset(env)
+    rng = np.random.default_rng(0)
+    quat = rng.normal(size=4)
+    quat /= np.linalg.norm(quat)
+    qvel6 = rng.normal(size=6)
+    env.sim.qpos[:, 3:7] = torch.tensor(quat, dtype=torch.float32)
+    env.sim.qvel[:, :6] = torch.tensor(qvel6, dtype=torch.float32)
+    env._refresh_state()
+    m = env.sim.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = env.sim.qpos[0].numpy()
+    d.qvel[:] = env.sim.qvel[0].numpy()
+    mujoco.mj_forward(m, d)
+    local = np.zeros(6)
+    # XBODY: the body's regular frame (BODY would be its inertial frame)
+    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, env.info.base_body_id, local, 1)
+    np.testing.assert_allclose(env.base_ang_vel[0].numpy(), local[:3], atol=1e-5)
+    np.testing.assert_allclose(env.base_lin_vel[0].numpy(), local[3:], atol=1e-5)
+    g = quat_rotate_inverse(torch.tensor(quat, dtype=torch.float32), torch.tensor([0.0, 0.0, -1.0]))
+    np.testing.assert_allclose(env.projected_gravity[0].numpy(), g.numpy(), atol=1e-6)
+
+
+def test_robot_stands_on_default_pose_and_feet_carry_its_weight(env):
+    td = full_reset(env)
+    env.sim.qvel.zero_()
+    for _ in range(100):  # 2 s: the drop from the spawn height has settled
+        _, td = step(env, td)
+    assert torch.all(env.base_pos[:, 2] > 0.2), env.base_pos[:, 2]
+    weight = float(env.sim.mj_model.body_subtreemass[1]) * 9.81
+    total_fz = env.foot_forces[..., 2].abs().sum(dim=1)
+    np.testing.assert_allclose(total_fz.numpy(), weight, rtol=0.15)
+    assert not env.terminated.any()
+
+
+def test_truncated_at_time_out_and_true_final_observation(env):
+    td = full_reset(env)
+    env.episode_length[:] = torch.tensor([env.max_episode_length - 1, 0, 0, 0])
+    out, nxt = step(env, td)
+    assert out["next", "truncated"].squeeze(-1).tolist() == [True, False, False, False]
+    assert not out["next", "terminated"].any()
+    assert out["next", "done"].squeeze(-1).tolist() == [True, False, False, False]
+    # "next" holds the final observation of world 0; the next root holds its reset observation
+    assert torch.equal(out["next", "observation"][1:], nxt["observation"][1:])
+    assert not torch.equal(out["next", "observation"][0], nxt["observation"][0])
+    assert env.episode_length[0] == 0 and env.episode_length[1] == 1
+
+
+def test_terminated_on_base_contact(env):
+    td = full_reset(env)
+    # world 2 starts upside down just above the ground: its base touches down at once
+    env.sim.qpos[2, 2] = 0.07
+    env.sim.qpos[2, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])
+    env.sim.qvel.zero_()
+    done_seen = False
+    for _ in range(10):
+        out, td = step(env, td)
+        term = out["next", "terminated"].squeeze(-1)
+        if term[2]:
+            done_seen = True
+            assert not out["next", "truncated"][2]
+            break
+    assert done_seen
+    assert not term[[0, 1, 3]].any()
+
+
+def test_masked_reset_leaves_other_worlds_untouched(env):
+    td = full_reset(env)
+    for _ in range(3):
+        _, td = step(env, td, torch.randn(4, 12) * 0.3)
+    before = env.sim.qpos.clone(), env.sim.qvel.clone(), env.commands.values.clone(), env.episode_length.clone()
+    mask = torch.tensor([[False], [True], [False], [False]])
+    env.reset(TensorDict({"_reset": mask}, batch_size=[4]))
+    after = env.sim.qpos, env.sim.qvel, env.commands.values, env.episode_length
+    keep = [0, 2, 3]
+    for b, a in zip(before, after):
+        assert torch.equal(b[keep], a[keep])
+    assert env.episode_length[1] == 0
+    assert abs(float(env.sim.qpos[1, 2]) - env.init_height) < 1e-6
+    assert not torch.equal(before[0][1], env.sim.qpos[1])
+
+
+def test_blow_up_is_detected_reset_and_counted(env):
+    td = full_reset(env)
+    env.pop_episode_stats()
+    env.sim.qvel[3, 0] = float("nan")
+    env.sim.qvel[2, 6] = 5e3  # finite but exploding
+    out, td = step(env, td)
+    assert out["next", "terminated"].squeeze(-1).tolist() == [False, False, True, True]
+    assert torch.isfinite(out["next", "observation"]).all()
+    assert torch.isfinite(out["next", "reward"]).all() and torch.all(out["next", "reward"][2:] == 0)
+    assert torch.isfinite(env.sim.qvel).all() and env.sim.qvel.abs().max() < 1e3  # both were reset
+    stats = env.pop_episode_stats()
+    assert stats["unstable_worlds"] == 2.0
+    assert all(abs(v) < 1.0 for k, v in stats.items() if k.startswith("rew_"))  # no absurd term rates
+
+
+def test_friction_is_randomised_per_world(env, cfg):
+    lo, hi = cfg.env.domain_rand.friction_range
+    geoms = torch.as_tensor(env.info.robot_geom_ids)
+    f = env.sim.geom_friction[:, geoms, 0]
+    assert torch.all((f >= lo) & (f <= hi))
+    assert torch.all(f == f[:, :1])  # one coefficient per robot
+    assert len(torch.unique(f[:, 0])) == 4
+    ground = int(np.setdiff1d(np.arange(env.sim.mj_model.ngeom), env.info.robot_geom_ids)[0])
+    assert torch.all(env.sim.geom_friction[:, ground, 0] == 1.0)
+
+
+def test_pushes_set_base_velocity_at_the_interval(env):
+    td = full_reset(env)
+    env.episode_length[:] = torch.tensor([env.push_interval - 1, 0, 0, 0])
+    step(env, td)
+    v = env.sim.qvel[:, :2]
+    assert torch.all(v[0].abs() <= env.domain_rand["max_push_vel_xy"])
+    assert not torch.allclose(v[0], env.base_lin_vel[0, :2], atol=1e-4)
+
+
+def test_commands_zero_small_and_respect_ranges(env):
+    env.commands.resample(torch.ones(4, dtype=torch.bool))
+    for _ in range(50):
+        env.commands.resample(torch.ones(4, dtype=torch.bool))
+        v = env.commands.values
+        norm = torch.linalg.vector_norm(v[:, :2], dim=1)
+        assert torch.all((norm == 0) | (norm > env.commands.zero_threshold))
+        assert torch.all(v[:, :2].abs() <= 1.0) and torch.all(v[:, 3].abs() <= 3.14)
+    keep = env.commands.values.clone()
+    env.commands.resample(torch.tensor([True, False, False, False]))
+    assert torch.equal(keep[1:], env.commands.values[1:])
+
+
+def test_state_attributes_are_fixed_buffers_updated_in_place(env):
+    """A reference to the env's state stays current across steps and resets (needed by graph mode)."""
+    td = full_reset(env)
+    held = env.base_lin_vel, env.joint_pos, env.foot_forces
+    for _ in range(2):
+        _, td = step(env, td, torch.randn(4, 12) * 0.3)
+    env.reset(TensorDict({"_reset": torch.tensor([[True], [False], [False], [False]])}, batch_size=[4]))
+    assert all(a is b for a, b in zip(held, (env.base_lin_vel, env.joint_pos, env.foot_forces)))
+    expected = quat_rotate_inverse(env.sim.qpos[:, 3:7], env.sim.qvel[:, 0:3])
+    torch.testing.assert_close(env.base_lin_vel, expected)
+    torch.testing.assert_close(env.joint_pos, env.sim.qpos[:, 7:])
+
+
+def test_buffer_overflow_is_detected_reset_and_counted_by_type():
+    """Too few constraint rows for a standing A1's foot contacts: MJWarp flags NEFC in every world; the env
+    terminates and resets those worlds and counts them, in total and per overflow type."""
+    from conftest import compose_cfg
+    from leggedrl.runtime.build import make_env
+
+    env = make_env(compose_cfg("device=cpu", "num_envs=2", "env.buffers.njmax=4"), torch.device("cpu")).base_env
+    td = full_reset(env)
+    env.pop_episode_stats()
+    terminated = torch.zeros(2, dtype=torch.bool)
+    for _ in range(10):  # from the spawn height to the ground
+        out, td = step(env, td)
+        ended = out["next", "terminated"].squeeze(-1)
+        assert torch.all(out["next", "reward"].squeeze(-1)[ended] == 0)  # no reward from a wrong state
+        terminated |= ended
+    assert terminated.all()
+    stats = env.pop_episode_stats()
+    assert stats["overflow_worlds"] >= 2 and stats["overflow_worlds/nefc"] == stats["overflow_worlds"]
+    assert stats["unstable_worlds"] == stats["overflow_worlds"]
+    assert stats["overflow_worlds/hfield"] == 0  # the other types are counted apart

@@ -1,0 +1,122 @@
+"""The evaluation machinery on a tiny terrain with a fresh (untrained) policy: robots on their tiles with the
+paper's commands, levels that never move, one table row per type x level with the generator's parameter,
+the tracking bins, and the files of the command."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from conftest import CONF
+from fresh_checkpoint import write_fresh_checkpoint
+from leggedrl.tools.evaluate import evaluate, run_traversability, tracking_table, traversability_env
+from leggedrl.tools.policy import load_policy
+
+TINY_ROUGH = ("terrain=rough", "terrain.num_rows=2", "terrain.num_cols=5", "terrain.border_size=2.0",
+              "terrain.level_range=[0,1]", "terrain.max_init_level=1")
+# rough's columns for num_cols=5 (choice = col / 5 + 0.001 against the cumulative proportions)
+COLUMN_TYPES = ["slope_up", "stairs_up", "stairs_up", "stairs_down", "obstacles"]
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    return write_fresh_checkpoint(tmp_path_factory.mktemp("run"), *TINY_ROUGH)
+
+
+def test_traversability_places_robots_and_keeps_levels_fixed(checkpoint):
+    policy = load_policy(checkpoint)
+    terrain = dict(policy.config.terrain)
+    env = traversability_env(policy, terrain, robots_per_tile=1, forward=0.75, lateral=[-0.1, 0.1],
+                             device=torch.device("cpu"), seed=0)
+    assert env.num_envs == 10
+    assert env.ground.grid.tile_type_names == COLUMN_TYPES
+    levels, cols = env.ground.levels.clone(), env.ground.cols.clone()
+    assert levels.tolist() == [0] * 5 + [1] * 5 and cols.tolist() == list(range(5)) * 2
+
+    table = run_traversability(env, policy, steps=2)
+
+    # levels fixed, robots started at the exact tile centres, commands as the paper's and never resampled
+    assert torch.equal(env.ground.levels, levels) and torch.equal(env.ground.cols, cols)
+    torch.testing.assert_close(env.ground.origins, env.ground.tile_origins[levels, cols])
+    values = env.commands.values
+    assert torch.all(values[:, 0] == 0.75) and torch.all(values[:, 1].abs() <= 0.1) and torch.all(values[:, 2] == 0)
+    assert values[:, 1].unique().numel() > 1  # each robot drew its own lateral command
+
+    assert [(r["terrain"], r["level"]) for r in table] == [
+        (t, level) for t in ("slope_up", "stairs_up", "stairs_down", "obstacles") for level in (0, 1)]
+    assert sum(r["robots"] for r in table) == 10
+    assert all(0.0 <= r["success_rate"] <= 1.0 and 0.0 <= r["fall_rate"] <= 1.0 for r in table)
+    assert all(r["difficulty"] == r["level"] / 2 for r in table)
+
+    heights, grid = env.ground.grid.heights, env.ground.grid
+    hs, px, border = grid.horizontal_scale, grid.tile_px, grid.border_px
+
+    def tile(level: int, col: int) -> np.ndarray:
+        x0, y0 = border + level * px, border + col * px
+        return heights[x0:x0 + px, y0:y0 + px]
+
+    by_key = {(r["terrain"], r["level"]): r for r in table}
+    for level in (0, 1):
+        # stairs: the first ring is one step above (stairs_down) or below (stairs_up) the tile edge
+        step_px = round(0.30 / hs)
+        for name, col in (("stairs_up", 1), ("stairs_down", 3)):
+            t = tile(level, col)
+            assert by_key[(name, level)]["parameter"] == "step height"
+            assert by_key[(name, level)]["value"] == pytest.approx(abs(t[step_px, px // 2] - t[0, px // 2]), abs=1e-6)
+        # slope: the gradient along the tile's centre line
+        t = tile(level, 0)
+        gradient = abs(t[5, px // 2] - t[0, px // 2]) / (5 * hs)
+        assert by_key[("slope_up", level)]["value"] == pytest.approx(math.degrees(math.atan(gradient)), abs=0.05)
+        # obstacles: every block is +-H or +-H/2
+        t = tile(level, 4)
+        h = by_key[("obstacles", level)]["value"]
+        half = round(math.floor(h / 0.005 / 2) * 0.005, 4)
+        assert {round(float(v), 4) for v in np.unique(np.abs(t))} <= {0.0, round(h, 4), half}
+        assert np.abs(t).max() == pytest.approx(h, abs=1e-6)
+
+
+def test_tracking_table_bins_by_command_speed():
+    per_robot = {
+        "command_vx": np.array([-1.0, -0.5, 0.0, 0.5, 1.0]),
+        "mean_vx": np.array([-0.9, -0.5, 0.0, 0.4, 0.0]),
+        "vx_abs_error": np.array([0.1, 0.0, 0.0, 0.1, 1.0]),
+        "vy_abs_error": np.full(5, 0.05),
+        "yaw_rate_abs_error": np.full(5, 0.02),
+        "fell": np.array([False, False, False, False, True]),
+    }
+    table = tracking_table(per_robot, [0.0, 0.5, 1.0])
+    assert [(r["abs_vx_from"], r["abs_vx_to"], r["robots"]) for r in table] == [(0.0, 0.5, 1), (0.5, 1.0, 4)]
+    assert table[1]["fall_rate"] == 0.25
+    assert table[1]["vx_abs_error"] == pytest.approx(0.2 / 3)  # the fallen robot is not scored
+    with pytest.raises(ValueError, match="do not cover"):
+        tracking_table(per_robot, [0.0, 0.5])
+    with pytest.raises(ValueError, match="increasing"):
+        tracking_table(per_robot, [0.0, 1.0, 0.5])
+
+
+def test_evaluate_command_writes_tables_and_plots(checkpoint, tmp_path):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("evaluate", overrides=[
+            f"checkpoint={checkpoint}", "device=cpu", f"out={tmp_path}", "terrain=stairs_up", "terrain.num_rows=2",
+            "terrain.num_cols=1", "terrain.border_size=2.0", "terrain.level_range=[0,1]",
+            "traversability.robots_per_tile=2", "traversability.steps=2", "tracking.num_commands=3",
+            "tracking.repeats=1", "tracking.steps=3", "tracking.settle_steps=1"])
+    tables = evaluate(cfg)
+    assert [(r["terrain"], r["level"], r["robots"]) for r in tables["traversability"]] == [
+        ("stairs_up", 0, 2), ("stairs_up", 1, 2)]
+    assert [r["value"] for r in tables["traversability"]] == [0.05, 0.14]  # 0.05 + 0.18 * difficulty, in 5 mm units
+    assert len(tables["tracking"]) == 2  # |vx| = 0 and 1: the bins [0, 0.25) and [0.75, 1]
+    for name in ("traversability", "tracking"):
+        for suffix in (".csv", ".md", ".png"):
+            assert (tmp_path / f"{name}{suffix}").stat().st_size > 0
+    assert (tmp_path / "traversability.csv").read_text().splitlines()[0] == \
+        "terrain,level,difficulty,parameter,value,unit,robots,success_rate,fall_rate"
+
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        flat = compose("evaluate", overrides=[f"checkpoint={checkpoint}", "device=cpu", "terrain=flat"])
+    with pytest.raises(ValueError, match="has no tiles"):
+        evaluate(flat)
