@@ -35,8 +35,10 @@ def profiled(name: str, fn, device, rows: int) -> None:
         wall = time.perf_counter() - t
     events = prof.key_averages()
     device_us = sum(e.self_device_time_total for e in events) if device.type == "cuda" else 0.0
-    print(f"\n## {name}: wall {wall * 1e3:.1f} ms (under the profiler), device busy {device_us / 1e3:.1f} ms "
-          f"({device_us / 1e6 / wall:.0%} of wall)")
+    print(
+        f"\n## {name}: wall {wall * 1e3:.1f} ms (under the profiler), device busy {device_us / 1e3:.1f} ms "
+        f"({device_us / 1e6 / wall:.0%} of wall)"
+    )
     print(events.table(sort_by="self_cpu_time_total", row_limit=rows, max_name_column_width=60))
     if device.type == "cuda":
         print(events.table(sort_by="self_device_time_total", row_limit=rows, max_name_column_width=60))
@@ -62,8 +64,10 @@ def main() -> None:
         graph.value_estimator(batch)
         graph.update(batch.reshape(-1))
     synchronize(device)
-    print(f"# {torch.cuda.get_device_name(device) if device.type == 'cuda' else 'cpu'}; "
-          f"robot={cfg.robot.name} terrain={cfg.terrain.name} num_envs={args.num_envs}")
+    print(
+        f"# {torch.cuda.get_device_name(device) if device.type == 'cuda' else 'cpu'}; "
+        f"robot={cfg.robot.name} terrain={cfg.terrain.name} num_envs={args.num_envs}"
+    )
 
     holder = {}
     profiled("rollout (collector batch)", lambda: holder.update(batch=next(batches)), device, args.rows)

@@ -34,8 +34,14 @@ CONF = str(Path(__file__).resolve().parents[1] / "conf")
 def stairs_cfg(scale: float) -> dict:
     """One top-level stairs tile with a small border: enough to look at one step edge."""
     return {
-        "tile_length": 8.0, "num_rows": 1, "num_cols": 1, "horizontal_scale": scale, "vertical_scale": 0.005,
-        "border_size": 1.0, "curriculum": False, "level_range": [0, 0],
+        "tile_length": 8.0,
+        "num_rows": 1,
+        "num_cols": 1,
+        "horizontal_scale": scale,
+        "vertical_scale": 0.005,
+        "border_size": 1.0,
+        "curriculum": False,
+        "level_range": [0, 0],
         "types": {"stairs": {"fn": "stairs", "proportion": 1.0, "sign": 1}},
     }
 
@@ -44,13 +50,30 @@ def face_profile(scale: float) -> tuple[float, float, float]:
     """(step height, face width, face angle in degrees) of the outermost step in MuJoCo's physics."""
     cfg = stairs_cfg(scale)
     cfg["curriculum"] = True  # one row at difficulty 0: use a fixed step instead
-    grid = generate_terrain(cfg | {"types": {"stairs": {"fn": "stairs", "proportion": 1.0, "sign": 1,
-                                                        "step_height_base_m": 0.21,
-                                                        "step_height_per_difficulty": 0.0}}}, 0)
+    grid = generate_terrain(
+        cfg
+        | {
+            "types": {
+                "stairs": {
+                    "fn": "stairs",
+                    "proportion": 1.0,
+                    "sign": 1,
+                    "step_height_base_m": 0.21,
+                    "step_height_per_difficulty": 0.0,
+                }
+            }
+        },
+        0,
+    )
     hf = grid.to_mujoco_hfield()
     spec = mujoco.MjSpec()
-    spec.add_hfield(name="t", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size),
-                    userdata=hf.elevation.ravel().astype(np.float32).tolist())
+    spec.add_hfield(
+        name="t",
+        nrow=hf.nrow,
+        ncol=hf.ncol,
+        size=list(hf.size),
+        userdata=hf.elevation.ravel().astype(np.float32).tolist(),
+    )
     spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="t", pos=list(hf.pos))
     model = spec.compile()
     data = mujoco.MjData(model)
@@ -107,17 +130,20 @@ def main() -> None:
         step, width, angle = face_profile(scale)
         row = {"scale": scale, "step": step, "width": width, "angle": angle}
         if base is not None:
-            rate, contacts = physics_rate([*args.overrides, "terrain=stairs_down", f"terrain.horizontal_scale={scale}"],
-                                          args.num_envs, args.steps)
+            rate, contacts = physics_rate(
+                [*args.overrides, "terrain=stairs_down", f"terrain.horizontal_scale={scale}"], args.num_envs, args.steps
+            )
             row.update(rate=rate, contacts=contacts, cost=base[0] / rate)
         rows.append(row)
         print(row, flush=True)
-    print("\n| heightfield resolution | step | face width in the physics | face angle | raw MJWarp steps/s | "
-          "contacts/world | cost vs plane |\n|---|---|---|---|---|---|---|")
+    print(
+        "\n| heightfield resolution | step | face width in the physics | face angle | raw MJWarp steps/s | "
+        "contacts/world | cost vs plane |\n|---|---|---|---|---|---|---|"
+    )
     if base is not None:
         print(f"| plane | - | - | - | {base[0]:,.0f} | {base[1]:.1f} | 1.00 |")
     for r in rows:
-        phys = (f"{r['rate']:,.0f} | {r['contacts']:.1f} | {r['cost']:.2f}" if "rate" in r else "- | - | -")
+        phys = f"{r['rate']:,.0f} | {r['contacts']:.1f} | {r['cost']:.2f}" if "rate" in r else "- | - | -"
         print(f"| {r['scale']} m | {r['step']:.3f} m | {r['width'] * 100:.1f} cm | {r['angle']:.0f} deg | {phys} |")
 
 

@@ -91,8 +91,10 @@ def main() -> None:
     device = resolve_device(cfg.device)
     seed_everything(int(cfg.seed))
     card = torch.cuda.get_device_name(device) if device.type == "cuda" else "cpu"
-    print(f"# device: {card}; robot={cfg.robot.name} terrain={cfg.terrain.name} "
-          f"decimation={cfg.env.decimation} dt={cfg.env.physics.dt} collector={cfg.algo.collector._target_}")
+    print(
+        f"# device: {card}; robot={cfg.robot.name} terrain={cfg.terrain.name} "
+        f"decimation={cfg.env.decimation} dt={cfg.env.physics.dt} collector={cfg.algo.collector._target_}"
+    )
     # Compile every kernel once (MJWarp JIT: tens of seconds on a cold cache) so that it is reported
     # as the cold-start cost and not hidden in the first row.
     t = time.perf_counter()
@@ -108,15 +110,24 @@ def main() -> None:
     for n in args.num_envs:
         rows.append(bench(cfg, n, device, args.steps, args.iterations))
         r = rows[-1]
-        print(f"num_envs={n}: raw {r['raw']:,.0f}  env {r['env']:,.0f} ({r['env/raw']:.2f})  "
-              f"collect {r['collect']:,.0f} ({r['collect/raw']:.2f})  update {r['update_ms']:.1f} ms  "
-              f"train {r['train']:,.0f} ({r['train/raw']:.2f})", flush=True)
+        print(
+            f"num_envs={n}: raw {r['raw']:,.0f}  env {r['env']:,.0f} ({r['env/raw']:.2f})  "
+            f"collect {r['collect']:,.0f} ({r['collect/raw']:.2f})  update {r['update_ms']:.1f} ms  "
+            f"train {r['train']:,.0f} ({r['train/raw']:.2f})",
+            flush=True,
+        )
         torch.cuda.empty_cache() if device.type == "cuda" else None
-    header = "| num_envs | raw MJWarp steps/s | env step steps/s (÷raw) | collect steps/s (÷raw) | PPO update ms | train steps/s (÷raw) |"
+    header = (
+        "| num_envs | raw MJWarp steps/s | env step steps/s (÷raw) | collect steps/s (÷raw) | PPO update ms "
+        "| train steps/s (÷raw) |"
+    )
     print("\n" + header + "\n|" + "---|" * 6)
     for r in rows:
-        print(f"| {r['num_envs']} | {r['raw']:,.0f} | {r['env']:,.0f} ({r['env/raw']:.2f}) | "
-              f"{r['collect']:,.0f} ({r['collect/raw']:.2f}) | {r['update_ms']:.1f} | {r['train']:,.0f} ({r['train/raw']:.2f}) |")
+        print(
+            f"| {r['num_envs']} | {r['raw']:,.0f} | {r['env']:,.0f} ({r['env/raw']:.2f}) | "
+            f"{r['collect']:,.0f} ({r['collect/raw']:.2f}) | {r['update_ms']:.1f} | "
+            f"{r['train']:,.0f} ({r['train/raw']:.2f}) |"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps({"device": card, "rows": rows}, indent=1))
 

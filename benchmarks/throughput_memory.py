@@ -65,13 +65,21 @@ def measure(cfg, num_envs: int, device: torch.device, steps: int) -> dict[str, f
     with mock.patch.object(base.sim, "step", lambda: None):  # the env step's own work, physics left out
         obs_rewards = ms_per_call(env_step, steps, device)
     inference = ms_per_call(policy, steps, device)
-    row = {"num_envs": num_envs, "physics_ms": physics, "obs_rewards_ms": obs_rewards, "env_step_ms": step,
-           "policy_ms": inference, "steps_per_s": num_envs / ((step + inference) / 1e3)}
+    row = {
+        "num_envs": num_envs,
+        "physics_ms": physics,
+        "obs_rewards_ms": obs_rewards,
+        "env_step_ms": step,
+        "policy_ms": inference,
+        "steps_per_s": num_envs / ((step + inference) / 1e3),
+    }
     if device.type == "cuda":
         free, total = torch.cuda.mem_get_info(device)
-        row.update(torch_peak_gib=torch.cuda.max_memory_allocated(device) / GIB,
-                   warp_pool_gib=wp.get_mempool_used_mem_current(base.sim.wp_device) / GIB,
-                   device_used_gib=(total - free) / GIB)
+        row.update(
+            torch_peak_gib=torch.cuda.max_memory_allocated(device) / GIB,
+            warp_pool_gib=wp.get_mempool_used_mem_current(base.sim.wp_device) / GIB,
+            device_used_gib=(total - free) / GIB,
+        )
     return row
 
 
@@ -106,13 +114,24 @@ def main() -> None:
         gc.collect()  # the last size's worlds go before the next size is measured
         if device.type == "cuda":
             torch.cuda.empty_cache()
-        print(", ".join(f"{k}={v:,.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in rows[-1].items()),
-              flush=True)
+        print(
+            ", ".join(f"{k}={v:,.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in rows[-1].items()), flush=True
+        )
     print("\n" + markdown(rows))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"device": card, "robot": str(cfg.robot.name), "terrain": str(cfg.terrain.name),
-                                        "decimation": int(cfg.env.decimation), "rows": rows}, indent=1))
+        args.out.write_text(
+            json.dumps(
+                {
+                    "device": card,
+                    "robot": str(cfg.robot.name),
+                    "terrain": str(cfg.terrain.name),
+                    "decimation": int(cfg.env.decimation),
+                    "rows": rows,
+                },
+                indent=1,
+            )
+        )
         print(f"wrote {args.out}")
 
 

@@ -22,8 +22,15 @@ from leggedrl.runtime.utils import seconds_per_call
 
 def ms_per_minibatch(samples: int, hidden: tuple[int, ...], device: torch.device) -> float:
     actor, critic = make_actor(48, 12, hidden).to(device), make_critic(48, hidden).to(device)
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     opt = torch.optim.Adam(loss.parameters(), lr=1e-3)
     update = PPOUpdate(loss, opt, KLAdaptiveLR(opt, 0.01))
     td = TensorDict({"observation": torch.randn(samples, 48, device=device)}, [samples], device=device)

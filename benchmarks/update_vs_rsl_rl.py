@@ -30,11 +30,25 @@ def rsl_rl_update(num_envs: int, steps: int, device: torch.device):
     from rsl_rl.algorithms import PPO
     from rsl_rl.modules import ActorCritic
 
-    policy = ActorCritic(OBS, OBS, ACT, actor_hidden_dims=HIDDEN, critic_hidden_dims=HIDDEN, activation="elu",
-                         init_noise_std=1.0).to(device)
-    ppo = PPO(policy, num_learning_epochs=5, num_mini_batches=4, clip_param=0.2, gamma=0.99, lam=0.95,
-              value_loss_coef=1.0, entropy_coef=0.01, learning_rate=1e-3, max_grad_norm=1.0,
-              use_clipped_value_loss=True, schedule="adaptive", desired_kl=0.01, device=str(device))
+    policy = ActorCritic(
+        OBS, OBS, ACT, actor_hidden_dims=HIDDEN, critic_hidden_dims=HIDDEN, activation="elu", init_noise_std=1.0
+    ).to(device)
+    ppo = PPO(
+        policy,
+        num_learning_epochs=5,
+        num_mini_batches=4,
+        clip_param=0.2,
+        gamma=0.99,
+        lam=0.95,
+        value_loss_coef=1.0,
+        entropy_coef=0.01,
+        learning_rate=1e-3,
+        max_grad_norm=1.0,
+        use_clipped_value_loss=True,
+        schedule="adaptive",
+        desired_kl=0.01,
+        device=str(device),
+    )
     ppo.init_storage("rl", num_envs, steps, [OBS], [OBS], [ACT])
     g = torch.Generator(device).manual_seed(0)
 
@@ -77,11 +91,24 @@ def our_batch(num_envs: int, steps: int, device: torch.device, actor) -> TensorD
 
 def our_update(update_class, num_envs: int, steps: int, device: torch.device):
     actor, critic = make_actor(OBS, ACT, HIDDEN).to(device), make_critic(OBS, HIDDEN).to(device)
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=device.type == "cuda")
-    update = update_class(loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=5, num_minibatches=4,
-                          generator=torch.Generator(device).manual_seed(0))
+    update = update_class(
+        loss,
+        opt,
+        KLAdaptiveLR(opt, 0.01),
+        num_epochs=5,
+        num_minibatches=4,
+        generator=torch.Generator(device).manual_seed(0),
+    )
     batch = our_batch(num_envs, steps, device, actor)
     return lambda: update(batch)
 

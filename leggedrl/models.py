@@ -8,7 +8,7 @@ Unlike rsl_rl, the std is clamped at a small positive floor, so it can never tur
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import torch
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
@@ -44,8 +44,12 @@ def make_actor(
         raise ValueError(f"std_parameterization {std_parameterization!r} is not one of {sorted(mappings)}")
     scale_mapping, init_value = mappings[std_parameterization]
     net = nn.Sequential(
-        MLP(in_features=obs_dim, out_features=action_dim, num_cells=list(hidden_dims),
-            activation_class=_activation(activation)),
+        MLP(
+            in_features=obs_dim,
+            out_features=action_dim,
+            num_cells=list(hidden_dims),
+            activation_class=_activation(activation),
+        ),
         AddStateIndependentNormalScale(action_dim, scale_mapping=scale_mapping, init_value=init_value),
     )
     module = TensorDictModule(net, in_keys=[obs_key], out_keys=["loc", "scale"])
@@ -64,5 +68,7 @@ def make_critic(
     obs_key: str = "observation",
 ) -> ValueOperator:
     """V(s) written to `state_value`."""
-    net = MLP(in_features=obs_dim, out_features=1, num_cells=list(hidden_dims), activation_class=_activation(activation))
+    net = MLP(
+        in_features=obs_dim, out_features=1, num_cells=list(hidden_dims), activation_class=_activation(activation)
+    )
     return ValueOperator(net, in_keys=[obs_key])

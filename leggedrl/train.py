@@ -42,8 +42,11 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     seed_everything(seed)
 
     env = make_env(cfg, device, seed=int(cfg.env.seed) + rank)
-    sync = dict(grad_sync=distributed.average_gradients, kl_sync=distributed.all_reduce_mean_) \
-        if distributed.active() else {}
+    sync = (
+        dict(grad_sync=distributed.average_gradients, kl_sync=distributed.all_reduce_mean_)
+        if distributed.active()
+        else {}
+    )
     graph = make_training_graph(cfg, env, device, seed=seed, **sync)
     start_iteration = 0
     if cfg.resume:
@@ -54,8 +57,14 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             reseed(graph, env, seed + distributed.world_size() * start_iteration)
     distributed.broadcast_parameters(graph.loss)  # every rank starts from rank 0's parameters
     collector = make_collector(cfg, env, graph.actor, device)
-    logger = RunLogger(cfg.logger, run_dir, OmegaConf.to_container(cfg, resolve=True),
-                       int(cfg.max_iterations), start_iteration, enabled=main_rank)
+    logger = RunLogger(
+        cfg.logger,
+        run_dir,
+        OmegaConf.to_container(cfg, resolve=True),
+        int(cfg.max_iterations),
+        start_iteration,
+        enabled=main_rank,
+    )
 
     frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs) * distributed.world_size()
     metrics: dict[str, float] = {}
@@ -63,8 +72,9 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     with StopSignal() as stop:
         try:
             for iteration in range(start_iteration, int(cfg.max_iterations)):
-                metrics = run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device,
-                                        frames_per_iteration, iteration)
+                metrics = run_iteration(
+                    cfg, env, graph, collector, batches, logger, run_dir, device, frames_per_iteration, iteration
+                )
                 last = iteration == int(cfg.max_iterations) - 1
                 stopping = not last and stop.requested(device)
                 if main_rank and ((iteration + 1) % int(cfg.save_interval) == 0 or last or stopping):
@@ -94,8 +104,11 @@ def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, 
     if iteration % int(cfg.log_interval) == 0 or last:
         logger.log(iteration, metrics)
     logger.append_jsonl(iteration, metrics)
-    if distributed.is_main() and cfg.curriculum_image_interval and (
-            (iteration + 1) % int(cfg.curriculum_image_interval) == 0 or last):
+    if (
+        distributed.is_main()
+        and cfg.curriculum_image_interval
+        and ((iteration + 1) % int(cfg.curriculum_image_interval) == 0 or last)
+    ):
         save_curriculum_pictures(env, run_dir, iteration + 1, logger)
     return metrics
 
@@ -112,8 +125,9 @@ def _per_episode(key: str) -> bool:
 def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration) -> dict[str, float]:
     stats = env.base_env.pop_episode_stats()
     overflow_types = tuple(k for k in stats if k.startswith("overflow_worlds/"))
-    stats = distributed.reduce_stats(stats, sum_keys=SUMMED_STATS + overflow_types, count_key="finished_episodes",
-                                     counted=_per_episode)
+    stats = distributed.reduce_stats(
+        stats, sum_keys=SUMMED_STATS + overflow_types, count_key="finished_episodes", counted=_per_episode
+    )
     losses = distributed.reduce_stats(losses)  # mean over the ranks
     metrics = {
         "perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
@@ -200,8 +214,11 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
 def _restore_ground(saved: dict | None, ground) -> None:
     if not saved:  # a plane, or a checkpoint from before the levels were saved
         if ground.state_dict():
-            print("the checkpoint holds no terrain levels (saved before they were kept); "
-                  "the robots start from fresh levels", flush=True)
+            print(
+                "the checkpoint holds no terrain levels (saved before they were kept); "
+                "the robots start from fresh levels",
+                flush=True,
+            )
         return
     try:
         ground.load_state_dict(saved)
@@ -226,10 +243,18 @@ def save_curriculum_pictures(env, run_dir: Path, iteration: int, logger: RunLogg
     out = run_dir / "curriculum"
     out.mkdir(parents=True, exist_ok=True)
     xy = env.base_env.sim.qpos[:, :2].cpu().numpy()  # the sim's own state (valid in every step mode)
-    positions = render_terrain(ground.grid, out / f"robots_{iteration:05d}.png", robot_xy=xy,
-                               title=f"{len(xy)} robots after {iteration} iterations")
-    levels = render_level_distribution(ground.level_histogram(), ground.grid.type_names,
-                                       out / f"levels_{iteration:05d}.png", title=f"iteration {iteration}")
+    positions = render_terrain(
+        ground.grid,
+        out / f"robots_{iteration:05d}.png",
+        robot_xy=xy,
+        title=f"{len(xy)} robots after {iteration} iterations",
+    )
+    levels = render_level_distribution(
+        ground.level_histogram(),
+        ground.grid.type_names,
+        out / f"levels_{iteration:05d}.png",
+        title=f"iteration {iteration}",
+    )
     logger.log_image(iteration, "curriculum/robots", positions)
     logger.log_image(iteration, "curriculum/levels", levels)
 

@@ -15,11 +15,16 @@ import argparse
 import json
 import statistics
 
-COLUMNS = [("train/mean_reward", "mean reward", "{:.2f}"), ("train/mean_episode_length", "ep. length", "{:.0f}"),
-           ("episode/rew_tracking_lin_vel", "tracking_lin_vel /s", "{:.3f}"),
-           ("episode/rew_tracking_ang_vel", "tracking_ang_vel /s", "{:.3f}"),
-           ("episode/terrain_level", "terrain level", "{:.2f}"), ("perf/iteration_time", "s/iteration", "{:.3f}"),
-           ("perf/total_fps", "steps/s", "{:,.0f}"), ("sim/unstable_worlds", "unstable", "{:.0f}")]
+COLUMNS = [
+    ("train/mean_reward", "mean reward", "{:.2f}"),
+    ("train/mean_episode_length", "ep. length", "{:.0f}"),
+    ("episode/rew_tracking_lin_vel", "tracking_lin_vel /s", "{:.3f}"),
+    ("episode/rew_tracking_ang_vel", "tracking_ang_vel /s", "{:.3f}"),
+    ("episode/terrain_level", "terrain level", "{:.2f}"),
+    ("perf/iteration_time", "s/iteration", "{:.3f}"),
+    ("perf/total_fps", "steps/s", "{:,.0f}"),
+    ("sim/unstable_worlds", "unstable", "{:.0f}"),
+]
 
 
 def main() -> None:
@@ -43,9 +48,11 @@ def main() -> None:
             cells = [fmt.format(records[i][k]) if k in records[i] else "" for k, _, fmt in present]
             print(f"| {i + 1} | " + " | ".join(cells) + " |")
     times = [records[i]["perf/iteration_time"] for i in its]
-    print(f"\n{len(its)} iterations ({its[0] + 1}..{its[-1] + 1}); sum of iteration times {sum(times):.1f} s, "
-          f"median {statistics.median(times):.3f} s/iteration (first: {times[0]:.1f} s); "
-          f"unstable worlds in total {sum(records[i].get('sim/unstable_worlds', 0) for i in its):.0f}")
+    print(
+        f"\n{len(its)} iterations ({its[0] + 1}..{its[-1] + 1}); sum of iteration times {sum(times):.1f} s, "
+        f"median {statistics.median(times):.3f} s/iteration (first: {times[0]:.1f} s); "
+        f"unstable worlds in total {sum(records[i].get('sim/unstable_worlds', 0) for i in its):.0f}"
+    )
     by_type = {}
     for i in its:
         for key, value in records[i].items():

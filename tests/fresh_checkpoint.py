@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import torch
-
 from conftest import compose_cfg
+
 from leggedrl.runtime.build import make_env, make_training_graph
 from leggedrl.train import save
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import pytest
 import torch
-
 from conftest import compose_cfg
 
 pytestmark = pytest.mark.gpu
@@ -57,11 +56,24 @@ def _ppo_update_on_cuda(update_class, batches):
 
     torch.manual_seed(0)
     actor, critic = make_actor(48, 12).cuda(), make_critic(48).cuda()
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=True)
-    update = update_class(loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=5, num_minibatches=4,
-                          generator=torch.Generator("cuda").manual_seed(0))
+    update = update_class(
+        loss,
+        opt,
+        KLAdaptiveLR(opt, 0.01),
+        num_epochs=5,
+        num_minibatches=4,
+        generator=torch.Generator("cuda").manual_seed(0),
+    )
     logs = [update(b.clone()) for b in batches]
     return loss, opt, logs, update
 
@@ -80,11 +92,21 @@ def test_graph_captured_ppo_update_matches_eager():
         scale = torch.ones(n, 12, device="cuda")
         action = loc + scale * torch.randn(n, 12, device="cuda", generator=g)
         log_prob = torch.distributions.Normal(loc, scale).log_prob(action).sum(-1)
-        batches.append(TensorDict({"observation": torch.randn(n, 48, device="cuda", generator=g), "action": action,
-                                   "loc": loc, "scale": scale, "action_log_prob": log_prob,
-                                   "advantage": torch.randn(n, 1, device="cuda", generator=g),
-                                   "value_target": torch.randn(n, 1, device="cuda", generator=g),
-                                   "state_value": torch.randn(n, 1, device="cuda", generator=g)}, [n]))
+        batches.append(
+            TensorDict(
+                {
+                    "observation": torch.randn(n, 48, device="cuda", generator=g),
+                    "action": action,
+                    "loc": loc,
+                    "scale": scale,
+                    "action_log_prob": log_prob,
+                    "advantage": torch.randn(n, 1, device="cuda", generator=g),
+                    "value_target": torch.randn(n, 1, device="cuda", generator=g),
+                    "state_value": torch.randn(n, 1, device="cuda", generator=g),
+                },
+                [n],
+            )
+        )
     eager_loss, eager_opt, eager_logs, _ = _ppo_update_on_cuda(PPOUpdate, batches)
     graph_loss, graph_opt, graph_logs, graphed = _ppo_update_on_cuda(GraphedPPOUpdate, batches)
     assert isinstance(graphed._graph, torch.cuda.CUDAGraph) and graph_opt.param_groups[0]["capturable"]
@@ -106,8 +128,15 @@ def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
     from leggedrl.train import train
 
     monkeypatch.setenv("WANDB_MODE", "disabled")
-    tiny = ("device=cuda", "num_envs=16", "num_steps_per_env=4", "algo.update.num_minibatches=2",
-            "algo.update.num_epochs=1", "logger=none", "save_interval=1")
+    tiny = (
+        "device=cuda",
+        "num_envs=16",
+        "num_steps_per_env=4",
+        "algo.update.num_minibatches=2",
+        "algo.update.num_epochs=1",
+        "logger=none",
+        "save_interval=1",
+    )
     train(compose_cfg(*tiny, "max_iterations=1"), tmp_path / "run")
     train(compose_cfg(*tiny, "max_iterations=2", f"resume={tmp_path / 'run'}"), tmp_path / "resumed")
     assert ckpt.load(tmp_path / "resumed")["iteration"] == 2
@@ -119,10 +148,14 @@ def test_sync_free_rollout_never_waits_for_the_gpu(terrain):
     and the curriculum runs without one device-to-host synchronisation."""
     from leggedrl.runtime.build import make_collector, make_env, make_training_graph
 
-    extra = ("terrain.num_rows=2", "terrain.num_cols=5", "terrain.level_range=[0,1]",
-             "terrain.max_init_level=1") if terrain == "rough" else ()
-    cfg = compose_cfg("device=cuda", "num_envs=64", f"terrain={terrain}", "sync_free_reset=true",
-                      "env.episode_length_s=0.2", *extra)  # 10-step episodes: resets in every rollout
+    extra = (
+        ("terrain.num_rows=2", "terrain.num_cols=5", "terrain.level_range=[0,1]", "terrain.max_init_level=1")
+        if terrain == "rough"
+        else ()
+    )
+    cfg = compose_cfg(
+        "device=cuda", "num_envs=64", f"terrain={terrain}", "sync_free_reset=true", "env.episode_length_s=0.2", *extra
+    )  # 10-step episodes: resets in every rollout
     device = torch.device("cuda")
     env = make_env(cfg, device)
     graph = make_training_graph(cfg, env, device)

@@ -6,14 +6,13 @@ import json
 
 import pytest
 import torch
-
 from conftest import compose_cfg
+
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime.build import make_env, make_training_graph
 from leggedrl.train import restore, train
 
-TINY = ("device=cpu", "num_envs=4", "num_steps_per_env=4", "algo.update.num_minibatches=2",
-        "algo.update.num_epochs=2")
+TINY = ("device=cpu", "num_envs=4", "num_steps_per_env=4", "algo.update.num_minibatches=2", "algo.update.num_epochs=2")
 
 
 @pytest.mark.slow

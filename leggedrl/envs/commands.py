@@ -7,7 +7,8 @@ yaw-rate command follows 0.5 * heading error, clipped to the yaw-rate range.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 
@@ -28,8 +29,9 @@ class VelocityCommands:
         self.generator = generator
         # columns: vx, vy, yaw rate (what the policy sees), heading target
         self.values = torch.zeros(num_envs, 4, device=device)
-        bounds = torch.tensor([self.ranges[k] for k in ("lin_vel_x", "lin_vel_y", "ang_vel_yaw", "heading")],
-                              device=device)
+        bounds = torch.tensor(
+            [self.ranges[k] for k in ("lin_vel_x", "lin_vel_y", "ang_vel_yaw", "heading")], device=device
+        )
         self._low, self._span = bounds[:, 0], bounds[:, 1] - bounds[:, 0]
 
     @property

@@ -22,7 +22,7 @@ class EpisodeStats:
         self._overflow_bits = torch.tensor(list(overflow_bits.values()), dtype=torch.int32, device=device)
         self.overflow_counts = torch.zeros(len(overflow_bits), device=device)
 
-    def record(self, mask: torch.Tensor, env: "LeggedEnv") -> None:
+    def record(self, mask: torch.Tensor, env: LeggedEnv) -> None:
         m = mask.float()
         self.term_sums += (env.reward_fn.episode_sums * m.unsqueeze(1)).sum(0)
         self.scalars[0] += m.sum()
@@ -38,7 +38,7 @@ class EpisodeStats:
     def pop(self, episode_length_s: float) -> dict[str, float]:
         values = torch.cat([self.term_sums, self.overflow_counts, self.scalars]).tolist()
         n_terms, n_types = len(self.term_names), len(self.overflow_names)
-        terms, by_type = values[:n_terms], values[n_terms:n_terms + n_types]
+        terms, by_type = values[:n_terms], values[n_terms : n_terms + n_types]
         count, ret, length, unstable, overflow = values[-5:]
         out = {"unstable_worlds": unstable, "overflow_worlds": overflow, "finished_episodes": count}
         out.update({f"overflow_worlds/{name}": v for name, v in zip(self.overflow_names, by_type)})

@@ -11,7 +11,8 @@ The env owns no policy and knows nothing of learning.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import torch
@@ -22,11 +23,11 @@ from torchrl.envs import EnvBase
 from leggedrl.envs import observations as obs_lib
 from leggedrl.envs.commands import VelocityCommands
 from leggedrl.envs.episode_stats import EpisodeStats
-from leggedrl.envs.terrain.ground import make_ground
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
 from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
+from leggedrl.envs.terrain.ground import make_ground
 
 
 class LeggedEnv(EnvBase):
@@ -70,8 +71,14 @@ class LeggedEnv(EnvBase):
         mj_model, info = build_scene(robot, physics, self.ground.add_to_spec)
         self.decimation = int(decimation)
         self.dt = self.decimation * float(physics["dt"])
-        self.sim = Simulation(mj_model, num_envs, device, self.decimation, BufferSizes(**buffers),
-                              cuda_graphs=bool(physics.get("cuda_graphs", True)))
+        self.sim = Simulation(
+            mj_model,
+            num_envs,
+            device,
+            self.decimation,
+            BufferSizes(**buffers),
+            cuda_graphs=bool(physics.get("cuda_graphs", True)),
+        )
         self.info = info
         self.max_episode_length = math.ceil(episode_length_s / self.dt)
         self.episode_length_s = float(episode_length_s)
@@ -137,9 +144,7 @@ class LeggedEnv(EnvBase):
     # =========================================================================== TorchRL API
     def _make_specs(self, obs_dim: int) -> None:
         n, dev = self.num_envs, self.device
-        self.observation_spec = Composite(
-            observation=Unbounded(shape=(n, obs_dim), device=dev), shape=(n,), device=dev
-        )
+        self.observation_spec = Composite(observation=Unbounded(shape=(n, obs_dim), device=dev), shape=(n,), device=dev)
         self.action_spec = Bounded(
             low=-self.clip_actions, high=self.clip_actions, shape=(n, self.num_joints), device=dev
         )
@@ -339,8 +344,7 @@ class LeggedEnv(EnvBase):
         """legged_gym's actuator network: torque = net(target - q, qdot) at every physics substep."""
         if robot.get("actuator", "pd") != "lstm":
             return None
-        from leggedrl.envs.actuators import load_lstm_actuator
-        from leggedrl.envs.actuators import ACTUATORS_DIR
+        from leggedrl.envs.actuators import ACTUATORS_DIR, load_lstm_actuator
 
         net = load_lstm_actuator(self.num_envs, self.num_joints, ACTUATORS_DIR / robot["actuator_net"], self.device)
         net.requires_grad_(False)

@@ -17,7 +17,8 @@ slices the env writes.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Mapping
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import torch
 
@@ -61,7 +62,7 @@ def command_scale(obs_scales: Mapping[str, Any]) -> torch.Tensor:
     return torch.tensor([obs_scales["lin_vel"], obs_scales["lin_vel"], obs_scales["ang_vel"]])
 
 
-def write_observation(env: "LeggedEnv", out: torch.Tensor) -> torch.Tensor:
+def write_observation(env: LeggedEnv, out: torch.Tensor) -> torch.Tensor:
     """Fill the preallocated (N, D) buffer `out` from the env state and clip it."""
     s, lay = env.obs_scales, env.obs_layout
     out[:, lay["base_lin_vel"]] = env.base_lin_vel * s["lin_vel"]

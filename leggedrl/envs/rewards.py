@@ -11,7 +11,8 @@ collision, feet_air_time; plus termination.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
 
 import torch
 
@@ -19,65 +20,65 @@ if TYPE_CHECKING:  # pragma: no cover
     from leggedrl.envs.legged_env import LeggedEnv
 
 
-def tracking_lin_vel(env: "LeggedEnv") -> torch.Tensor:
+def tracking_lin_vel(env: LeggedEnv) -> torch.Tensor:
     """exp(-|v*_xy - v_xy|^2 / sigma): follow the commanded planar velocity (base frame)."""
     error = torch.sum(torch.square(env.commands.velocity[:, :2] - env.base_lin_vel[:, :2]), dim=1)
     return torch.exp(-error / env.reward_cfg["tracking_sigma"])
 
 
-def tracking_ang_vel(env: "LeggedEnv") -> torch.Tensor:
+def tracking_ang_vel(env: LeggedEnv) -> torch.Tensor:
     """exp(-(w*_z - w_z)^2 / sigma): follow the commanded yaw rate."""
     error = torch.square(env.commands.velocity[:, 2] - env.base_ang_vel[:, 2])
     return torch.exp(-error / env.reward_cfg["tracking_sigma"])
 
 
-def lin_vel_z(env: "LeggedEnv") -> torch.Tensor:
+def lin_vel_z(env: LeggedEnv) -> torch.Tensor:
     """v_z^2: no bouncing of the base."""
     return torch.square(env.base_lin_vel[:, 2])
 
 
-def ang_vel_xy(env: "LeggedEnv") -> torch.Tensor:
+def ang_vel_xy(env: LeggedEnv) -> torch.Tensor:
     """|w_xy|^2: no rolling or pitching rates."""
     return torch.sum(torch.square(env.base_ang_vel[:, :2]), dim=1)
 
 
-def orientation(env: "LeggedEnv") -> torch.Tensor:
+def orientation(env: LeggedEnv) -> torch.Tensor:
     """|g_xy|^2 of the projected gravity: keep the base level."""
     return torch.sum(torch.square(env.projected_gravity[:, :2]), dim=1)
 
 
-def torques(env: "LeggedEnv") -> torch.Tensor:
+def torques(env: LeggedEnv) -> torch.Tensor:
     """|tau|^2 of the last physics substep."""
     return torch.sum(torch.square(env.torques), dim=1)
 
 
-def dof_vel(env: "LeggedEnv") -> torch.Tensor:
+def dof_vel(env: LeggedEnv) -> torch.Tensor:
     """|qdot|^2 (first half of the paper's joint-motion term)."""
     return torch.sum(torch.square(env.joint_vel), dim=1)
 
 
-def dof_acc(env: "LeggedEnv") -> torch.Tensor:
+def dof_acc(env: LeggedEnv) -> torch.Tensor:
     """|qddot|^2 by finite difference over one policy step (second half of joint motion)."""
     return torch.sum(torch.square((env.last_joint_vel - env.joint_vel) / env.dt), dim=1)
 
 
-def action_rate(env: "LeggedEnv") -> torch.Tensor:
+def action_rate(env: LeggedEnv) -> torch.Tensor:
     """|a_t - a_{t-1}|^2: smooth actions."""
     return torch.sum(torch.square(env.last_actions - env.actions), dim=1)
 
 
-def collision(env: "LeggedEnv") -> torch.Tensor:
+def collision(env: LeggedEnv) -> torch.Tensor:
     """Number of penalized bodies (thighs, calves) touching anything with more than 0.1 N."""
     force = torch.linalg.vector_norm(env.penalized_forces, dim=-1)
     return torch.sum((force > 0.1).float(), dim=1)
 
 
-def termination(env: "LeggedEnv") -> torch.Tensor:
+def termination(env: LeggedEnv) -> torch.Tensor:
     """1 when the episode ended by a failure, not by the time limit."""
     return env.terminated.float()
 
 
-def dof_pos_limits(env: "LeggedEnv") -> torch.Tensor:
+def dof_pos_limits(env: LeggedEnv) -> torch.Tensor:
     """Sum of joint-position excursions beyond the soft limits."""
     low, high = env.soft_joint_limits[:, 0], env.soft_joint_limits[:, 1]
     below = (low - env.joint_pos).clamp(min=0.0)
@@ -85,47 +86,62 @@ def dof_pos_limits(env: "LeggedEnv") -> torch.Tensor:
     return torch.sum(below + above, dim=1)
 
 
-def torque_limits(env: "LeggedEnv") -> torch.Tensor:
+def torque_limits(env: LeggedEnv) -> torch.Tensor:
     """Sum of torques beyond soft_torque_limit times the limit."""
     excess = env.torques.abs() - env.torque_limits * env.reward_cfg["soft_torque_limit"]
     return torch.sum(excess.clamp(min=0.0), dim=1)
 
 
-def base_height(env: "LeggedEnv") -> torch.Tensor:
+def base_height(env: LeggedEnv) -> torch.Tensor:
     """(h - h*)^2 of the base above the terrain."""
     return torch.square(env.base_height - env.reward_cfg["base_height_target"])
 
 
-def feet_air_time(env: "LeggedEnv") -> torch.Tensor:
+def feet_air_time(env: LeggedEnv) -> torch.Tensor:
     """Sum over feet of (air time - 0.5 s) at touchdown: rewards long steps (zero when standing)."""
     moving = torch.linalg.vector_norm(env.commands.velocity[:, :2], dim=1) > 0.1
     return torch.sum((env.feet_air_time - 0.5) * env.first_contact, dim=1) * moving
 
 
-def feet_contact_forces(env: "LeggedEnv") -> torch.Tensor:
+def feet_contact_forces(env: LeggedEnv) -> torch.Tensor:
     """Foot contact force beyond max_contact_force (hard landings)."""
     force = torch.linalg.vector_norm(env.foot_forces, dim=-1)
     return torch.sum((force - env.reward_cfg["max_contact_force"]).clamp(min=0.0), dim=1)
 
 
-def stand_still(env: "LeggedEnv") -> torch.Tensor:
+def stand_still(env: LeggedEnv) -> torch.Tensor:
     """Joint deviation from the default pose while the command is (near) zero."""
     still = torch.linalg.vector_norm(env.commands.velocity[:, :2], dim=1) < 0.1
     return torch.sum(torch.abs(env.joint_pos - env.default_joint_pos), dim=1) * still
 
 
-def no_fly(env: "LeggedEnv") -> torch.Tensor:
+def no_fly(env: LeggedEnv) -> torch.Tensor:
     """Bipeds: 1 when exactly one foot is in contact (legged_gym's Cassie term)."""
     contact = env.foot_forces[..., 2].abs() > 0.1
     return (torch.sum(contact.int(), dim=1) == 1).float()
 
 
-REWARD_TERMS: dict[str, Callable[["LeggedEnv"], torch.Tensor]] = {
+REWARD_TERMS: dict[str, Callable[[LeggedEnv], torch.Tensor]] = {
     f.__name__: f
     for f in (
-        tracking_lin_vel, tracking_ang_vel, lin_vel_z, ang_vel_xy, orientation, torques, dof_vel,
-        dof_acc, action_rate, collision, termination, dof_pos_limits, torque_limits, base_height,
-        feet_air_time, feet_contact_forces, stand_still, no_fly,
+        tracking_lin_vel,
+        tracking_ang_vel,
+        lin_vel_z,
+        ang_vel_xy,
+        orientation,
+        torques,
+        dof_vel,
+        dof_acc,
+        action_rate,
+        collision,
+        termination,
+        dof_pos_limits,
+        torque_limits,
+        base_height,
+        feet_air_time,
+        feet_contact_forces,
+        stand_still,
+        no_fly,
     )
 }
 
@@ -146,7 +162,7 @@ class RewardFunction:
         self.all_names = self.names + (["termination"] if self.termination_scale else [])
         self.episode_sums = torch.zeros(num_envs, len(self.all_names), device=device)
 
-    def __call__(self, env: "LeggedEnv", valid: torch.Tensor) -> torch.Tensor:
+    def __call__(self, env: LeggedEnv, valid: torch.Tensor) -> torch.Tensor:
         """Total reward per world; worlds not `valid` (blown up: reset and counted by the env) get
         zero for every term, so their huge or non-finite values never reach the episode sums."""
         values = torch.stack([term(env) for term in self.terms], dim=1) * self.scales

@@ -8,9 +8,10 @@ the rewards and terminations need.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -94,7 +95,9 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         raise ValueError(f"robot {robot['name']!r}: every joint needs actuatorfrcrange (torque limit)")
 
     robot_geoms = [
-        i for i in range(model.ngeom) if model.geom_bodyid[i] != 0  # everything not on the world body
+        i
+        for i in range(model.ngeom)
+        if model.geom_bodyid[i] != 0  # everything not on the world body
     ]
     base_body = robot.get("base_body", "base")
     _check_names(model, mujoco.mjtObj.mjOBJ_BODY, [base_body], model.nbody, "body")

@@ -77,9 +77,7 @@ class Simulation:
             self.model = mjw.put_model(mj_model, batch_sizes={f: num_envs for f in batched_fields})
             # Overflows are counted and handled by the env; MJWarp's per-kernel printing would flood.
             self.model.opt.warn_overflow = 0
-            self.data = mjw.make_data(
-                mj_model, nworld=num_envs, nconmax=buffers.nconmax, njmax=buffers.njmax
-            )
+            self.data = mjw.make_data(mj_model, nworld=num_envs, nconmax=buffers.nconmax, njmax=buffers.njmax)
         self._wp_stream = None
         if device.type == "cuda":
             # One stream for Warp and torch: kernels of both stay ordered without syncs, and graph
@@ -141,7 +139,9 @@ class Simulation:
                 fn()
                 return
             if graph is _WARMED_UP:
-                torch_work = any(h is not None for h in (self.before_substep, self.before_substeps, self.after_substeps))
+                torch_work = any(
+                    h is not None for h in (self.before_substep, self.before_substeps, self.after_substeps)
+                )
                 graph = self._capture(fn, with_torch=torch_work and graph_attr == "_step_graph")
                 setattr(self, graph_attr, graph)
             if isinstance(graph, torch.cuda.CUDAGraph):
@@ -196,10 +196,7 @@ class Simulation:
         i = mujoco.mj_name2id(self.mj_model, objtype, name)
         if i < 0:
             kind = mujoco.mjtObj(objtype).name.removeprefix("mjOBJ_").lower()
-            valid = [
-                mujoco.mj_id2name(self.mj_model, objtype, k)
-                for k in range(_count(self.mj_model, objtype))
-            ]
+            valid = [mujoco.mj_id2name(self.mj_model, objtype, k) for k in range(_count(self.mj_model, objtype))]
             raise ValueError(f"unknown {kind} {name!r}; the model has: {valid}")
         return i
 

@@ -26,8 +26,10 @@ from torchrl.envs import TransformedEnv
 class SyncFreeResetEnv(TransformedEnv):
     def maybe_reset(self, tensordict: TensorDictBase) -> TensorDictBase:
         if not self._simple_done:
-            raise ValueError(f"{type(self).__name__} needs root 'done' and 'terminated' entries; "
-                             f"this env's done keys are {self.done_keys}")
+            raise ValueError(
+                f"{type(self).__name__} needs root 'done' and 'terminated' entries; "
+                f"this env's done keys are {self.done_keys}"
+            )
         done = tensordict.get("done")
         request = TensorDict({"_reset": done.clone()}, batch_size=self.batch_size, device=self.device)
         fresh = self._reset(request)

@@ -30,11 +30,13 @@ from tensordict import TensorDictBase
 from leggedrl.objectives.update import LOSS_KEYS, PPOUpdate
 
 
-def kl_adaptive_lr_(lr: torch.Tensor, kl: torch.Tensor, target_kl: float, factor: float, min_lr: float,
-                    max_lr: float) -> torch.Tensor:
+def kl_adaptive_lr_(
+    lr: torch.Tensor, kl: torch.Tensor, target_kl: float, factor: float, min_lr: float, max_lr: float
+) -> torch.Tensor:
     """rsl_rl's KL-adaptive learning-rate rule on device tensors, in place (a non-finite KL keeps the LR)."""
-    scale = torch.where(kl > 2.0 * target_kl, 1.0 / factor,
-                        torch.where((kl > 0.0) & (kl < 0.5 * target_kl), factor, 1.0))
+    scale = torch.where(
+        kl > 2.0 * target_kl, 1.0 / factor, torch.where((kl > 0.0) & (kl < 0.5 * target_kl), factor, 1.0)
+    )
     return lr.copy_(torch.clamp(lr * scale, min_lr, max_lr))
 
 
@@ -44,9 +46,12 @@ class GraphedPPOUpdate(PPOUpdate):
         if self.grad_sync is not None or self.kl_sync is not None:
             raise ValueError("algo.update.cuda_graph=true is single-process only; under torchrun set it to false")
         if self.lr_scheduler is not None and not all(
-                hasattr(self.lr_scheduler, k) for k in ("target_kl", "factor", "min_lr", "max_lr")):
-            raise ValueError(f"algo.update.cuda_graph=true runs the KL-adaptive rule on the device: it takes "
-                             f"torchrl.objectives.KLAdaptiveLR or no scheduler, got {type(self.lr_scheduler).__name__}")
+            hasattr(self.lr_scheduler, k) for k in ("target_kl", "factor", "min_lr", "max_lr")
+        ):
+            raise ValueError(
+                f"algo.update.cuda_graph=true runs the KL-adaptive rule on the device: it takes "
+                f"torchrl.objectives.KLAdaptiveLR or no scheduler, got {type(self.lr_scheduler).__name__}"
+            )
         self._rollout: TensorDictBase | None = None
         self._graph: torch.cuda.CUDAGraph | None = None
 
@@ -67,9 +72,11 @@ class GraphedPPOUpdate(PPOUpdate):
 
     def _check_batch(self, batch: TensorDictBase) -> None:
         if batch.shape != self._rollout.shape or set(batch.keys(True, True)) != set(self._rollout.keys(True, True)):
-            raise ValueError(f"the CUDA-graph update was captured for a batch of {tuple(self._rollout.shape)} with keys "
-                             f"{sorted(self._rollout.keys(True, True))}; got {tuple(batch.shape)} with "
-                             f"{sorted(batch.keys(True, True))} (num_envs and num_steps_per_env must stay fixed)")
+            raise ValueError(
+                f"the CUDA-graph update was captured for a batch of {tuple(self._rollout.shape)} with keys "
+                f"{sorted(self._rollout.keys(True, True))}; got {tuple(batch.shape)} with "
+                f"{sorted(batch.keys(True, True))} (num_envs and num_steps_per_env must stay fixed)"
+            )
 
     # ------------------------------------------------------------------------------- one minibatch
     def _adapt_lr(self, kl: torch.Tensor) -> None:

@@ -21,17 +21,33 @@ from torch import nn
 LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
 # What the clipped PPO loss reads from a minibatch (the rest of a rollout, e.g. the next-step
 # observations used by GAE, need not be gathered 20 times per update).
-MINIBATCH_KEYS = ("observation", "action", "action_log_prob", "loc", "scale", "advantage", "value_target",
-                  "state_value")
+MINIBATCH_KEYS = (
+    "observation",
+    "action",
+    "action_log_prob",
+    "loc",
+    "scale",
+    "advantage",
+    "value_target",
+    "state_value",
+)
 
 
 class PPOUpdate:
-    def __init__(self, loss_module: nn.Module, optimizer: torch.optim.Optimizer, lr_scheduler=None,
-                 num_epochs: int = 5, num_minibatches: int = 4, max_grad_norm: float = 1.0,
-                 reshuffle_each_epoch: bool = False, generator: torch.Generator | None = None,
-                 minibatch_keys: tuple = MINIBATCH_KEYS,
-                 grad_sync: Callable[[list[nn.Parameter]], None] | None = None,
-                 kl_sync: Callable[[torch.Tensor], torch.Tensor] | None = None):
+    def __init__(
+        self,
+        loss_module: nn.Module,
+        optimizer: torch.optim.Optimizer,
+        lr_scheduler=None,
+        num_epochs: int = 5,
+        num_minibatches: int = 4,
+        max_grad_norm: float = 1.0,
+        reshuffle_each_epoch: bool = False,
+        generator: torch.Generator | None = None,
+        minibatch_keys: tuple = MINIBATCH_KEYS,
+        grad_sync: Callable[[list[nn.Parameter]], None] | None = None,
+        kl_sync: Callable[[torch.Tensor], torch.Tensor] | None = None,
+    ):
         if num_epochs < 1 or num_minibatches < 1:
             raise ValueError(f"num_epochs and num_minibatches must be >= 1, got {num_epochs}, {num_minibatches}")
         self.loss_module = loss_module
@@ -46,8 +62,11 @@ class PPOUpdate:
         self.kl_sync = kl_sync
         self.params = [p for g in optimizer.param_groups for p in g["params"]]
         # plus whatever the actor and critic read (e.g. another observation key)
-        model_keys = [k for net in ("actor_network", "critic_network")
-                      for k in getattr(getattr(loss_module, net, None), "in_keys", [])]
+        model_keys = [
+            k
+            for net in ("actor_network", "critic_network")
+            for k in getattr(getattr(loss_module, net, None), "in_keys", [])
+        ]
         self.minibatch_keys = tuple(dict.fromkeys([*minibatch_keys, *model_keys]))
 
     @property
@@ -77,7 +96,7 @@ class PPOUpdate:
             if self.reshuffle_each_epoch:
                 perm = self._permutation(n, device)
             for k in range(self.num_minibatches):
-                yield perm[k * size:(k + 1) * size]
+                yield perm[k * size : (k + 1) * size]
 
     def _minibatch_step(self, minibatch: TensorDictBase, totals: torch.Tensor, zero_grad: bool = True) -> None:
         """Loss -> learning rate from this minibatch's KL -> backward -> clip -> step; adds to `totals`."""
@@ -94,8 +113,9 @@ class PPOUpdate:
             self.grad_sync(self.params)
         nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
         self.optimizer.step()
-        totals += torch.stack([*(out.get(key).detach() for key in LOSS_KEYS), kl,
-                               out.get("clip_fraction").detach().mean()])
+        totals += torch.stack(
+            [*(out.get(key).detach() for key in LOSS_KEYS), kl, out.get("clip_fraction").detach().mean()]
+        )
 
     def _adapt_lr(self, kl: torch.Tensor) -> None:
         if self.lr_scheduler is not None:

@@ -20,16 +20,27 @@ TIMEOUT_MODES = ("exact", "rsl_rl", "none")
 class TimeoutAwareGAE(torch.nn.Module):
     """GAE(gamma, lambda) over a [num_envs, time] batch, advantages normalised over the batch."""
 
-    def __init__(self, critic: TensorDictModule, gamma: float = 0.99, lmbda: float = 0.95,
-                 timeout_bootstrap: str = "exact", average_gae: bool = True):
+    def __init__(
+        self,
+        critic: TensorDictModule,
+        gamma: float = 0.99,
+        lmbda: float = 0.95,
+        timeout_bootstrap: str = "exact",
+        average_gae: bool = True,
+    ):
         super().__init__()
         if timeout_bootstrap not in TIMEOUT_MODES:
             raise ValueError(f"timeout_bootstrap={timeout_bootstrap!r} is not one of {TIMEOUT_MODES}")
         if not (0.0 <= gamma <= 1.0 and 0.0 <= lmbda <= 1.0):
             raise ValueError(f"gamma and lmbda must be in [0, 1], got gamma={gamma}, lmbda={lmbda}")
         self.mode = timeout_bootstrap
-        self.gae = GAE(gamma=gamma, lmbda=lmbda, value_network=critic, average_gae=average_gae,
-                       auto_reset_env=(timeout_bootstrap == "rsl_rl"))
+        self.gae = GAE(
+            gamma=gamma,
+            lmbda=lmbda,
+            value_network=critic,
+            average_gae=average_gae,
+            auto_reset_env=(timeout_bootstrap == "rsl_rl"),
+        )
 
     @torch.no_grad()
     def forward(self, batch: TensorDictBase) -> TensorDictBase:

@@ -21,8 +21,10 @@ from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
 from leggedrl.transforms import UniformObservationNoise
 
-def make_env(cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True,
-             seed: int | None = None) -> TransformedEnv:
+
+def make_env(
+    cfg: DictConfig, device: torch.device, num_envs: int | None = None, noise: bool = True, seed: int | None = None
+) -> TransformedEnv:
     """The leggedrl env wrapped in the TorchRL transforms of `cfg.env_transforms`, in order
     (in a `SyncFreeResetEnv` with `cfg.sync_free_reset`).
 
@@ -70,8 +72,9 @@ class TrainingGraph:
 MATMUL_PRECISIONS = ("highest", "high", "medium")
 
 
-def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device, seed: int | None = None,
-                        grad_sync=None, kl_sync=None) -> TrainingGraph:
+def make_training_graph(
+    cfg: DictConfig, env: EnvBase, device: torch.device, seed: int | None = None, grad_sync=None, kl_sync=None
+) -> TrainingGraph:
     """`seed` (default `cfg.seed`) seeds the update's minibatch generator; `grad_sync` / `kl_sync` are
     PPOUpdate's data-parallel hooks (leggedrl/distributed.py), None for a single process."""
     algo = cfg.algo
@@ -91,8 +94,9 @@ def make_training_graph(cfg: DictConfig, env: EnvBase, device: torch.device, see
     generator.manual_seed(int(cfg.seed if seed is None else seed))
     update_cfg = OmegaConf.to_container(algo["update"])
     update_class = GraphedPPOUpdate if update_cfg.pop("cuda_graph", False) else PPOUpdate
-    update = update_class(loss, optimizer, lr_scheduler, generator=generator, grad_sync=grad_sync, kl_sync=kl_sync,
-                          **update_cfg)
+    update = update_class(
+        loss, optimizer, lr_scheduler, generator=generator, grad_sync=grad_sync, kl_sync=kl_sync, **update_cfg
+    )
     return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
 
 

@@ -13,7 +13,7 @@ NCCL's own settings (NVLink multicast included) are left as the environment give
 from __future__ import annotations
 
 import os
-from typing import Callable, Collection, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 
 import torch
 import torch.distributed as dist
@@ -97,7 +97,7 @@ def average_gradients(params: Iterable[torch.nn.Parameter]) -> None:
     offset = 0
     for p in params:
         n = p.grad.numel()
-        p.grad.copy_(bucket[offset:offset + n].view_as(p.grad))
+        p.grad.copy_(bucket[offset : offset + n].view_as(p.grad))
         offset += n
 
 
@@ -110,8 +110,12 @@ def broadcast_parameters(module: torch.nn.Module, src: int = 0) -> None:
             dist.broadcast(tensor.data, src=src)
 
 
-def reduce_stats(stats: Mapping[str, float], sum_keys: Collection[str] = (), count_key: str | None = None,
-                 counted: Callable[[str], bool] = lambda key: False) -> dict[str, float]:
+def reduce_stats(
+    stats: Mapping[str, float],
+    sum_keys: Collection[str] = (),
+    count_key: str | None = None,
+    counted: Callable[[str], bool] = lambda key: False,
+) -> dict[str, float]:
     """Combine one dict of float statistics per rank into the statistics of all ranks together.
 
     - a key in `sum_keys` is a total: summed over the ranks;

@@ -11,8 +11,9 @@ import json
 import os
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from tqdm import tqdm
 
@@ -28,8 +29,15 @@ def write_config(config: Mapping[str, Any], path: Path) -> None:
 
 
 class RunLogger:
-    def __init__(self, cfg: Mapping[str, Any], run_dir: Path, config: dict, total_iterations: int,
-                 start_iteration: int = 0, enabled: bool = True):
+    def __init__(
+        self,
+        cfg: Mapping[str, Any],
+        run_dir: Path,
+        config: dict,
+        total_iterations: int,
+        start_iteration: int = 0,
+        enabled: bool = True,
+    ):
         mode = cfg.get("mode", "offline")
         if mode not in MODES:
             raise ValueError(f"logger.mode={mode!r} is not one of {MODES}")
@@ -44,12 +52,25 @@ class RunLogger:
 
             os.environ.setdefault("WANDB_SILENT", "true")
             self.wandb = wandb.init(
-                project=cfg.get("project", "leggedrl"), entity=cfg.get("entity"), group=cfg.get("group"),
-                tags=list(cfg.get("tags") or []), name=config.get("run_name"), dir=str(self.run_dir),
-                mode=mode, config=config, reinit="finish_previous",
+                project=cfg.get("project", "leggedrl"),
+                entity=cfg.get("entity"),
+                group=cfg.get("group"),
+                tags=list(cfg.get("tags") or []),
+                name=config.get("run_name"),
+                dir=str(self.run_dir),
+                mode=mode,
+                config=config,
+                reinit="finish_previous",
             )
-        self.bar = tqdm(total=total_iterations, initial=start_iteration, desc="training", unit="it",
-                        dynamic_ncols=True, disable=None if enabled else True, file=sys.stderr)  # None: off when not a TTY
+        self.bar = tqdm(
+            total=total_iterations,
+            initial=start_iteration,
+            desc="training",
+            unit="it",
+            dynamic_ncols=True,
+            disable=None if enabled else True,
+            file=sys.stderr,
+        )  # None: off when not a TTY
         self.start_time = time.perf_counter()
         self.start_iteration = start_iteration
 
@@ -60,10 +81,14 @@ class RunLogger:
         if self.wandb is not None:
             self.wandb.log(dict(metrics), step=iteration)
         elapsed = time.perf_counter() - self.start_time
-        self.bar.write(format_summary(iteration, self.bar.total, metrics, elapsed, iteration + 1 - self.start_iteration))
+        self.bar.write(
+            format_summary(iteration, self.bar.total, metrics, elapsed, iteration + 1 - self.start_iteration)
+        )
         self.bar.update(1)
-        self.bar.set_postfix(reward=f"{metrics.get('train/mean_reward', float('nan')):.2f}",
-                             fps=f"{metrics.get('perf/total_fps', 0):.0f}")
+        self.bar.set_postfix(
+            reward=f"{metrics.get('train/mean_reward', float('nan')):.2f}",
+            fps=f"{metrics.get('perf/total_fps', 0):.0f}",
+        )
 
     def append_jsonl(self, iteration: int, metrics: Mapping[str, float]) -> None:
         """One JSON object per iteration in run_dir/metrics.jsonl (what the studies read)."""
@@ -92,12 +117,21 @@ def format_summary(iteration: int, total: int, m: Mapping[str, float], elapsed_s
     def row(label: str, value: Any) -> None:
         lines.append(f"{label:>40s}: {value}")
 
-    row("Computation", f"{m.get('perf/total_fps', 0):.0f} steps/s (collection: "
-        f"{m.get('perf/collection_time', 0):.3f}s, learning {m.get('perf/learning_time', 0):.3f}s)")
-    for key, label in (("loss/value_function", "Value function loss"), ("loss/surrogate", "Surrogate loss"),
-                       ("loss/entropy", "Entropy loss"), ("policy/kl", "Mean KL"),
-                       ("policy/learning_rate", "Learning rate"), ("policy/mean_std", "Mean action noise std"),
-                       ("train/mean_reward", "Mean reward"), ("train/mean_episode_length", "Mean episode length")):
+    row(
+        "Computation",
+        f"{m.get('perf/total_fps', 0):.0f} steps/s (collection: "
+        f"{m.get('perf/collection_time', 0):.3f}s, learning {m.get('perf/learning_time', 0):.3f}s)",
+    )
+    for key, label in (
+        ("loss/value_function", "Value function loss"),
+        ("loss/surrogate", "Surrogate loss"),
+        ("loss/entropy", "Entropy loss"),
+        ("policy/kl", "Mean KL"),
+        ("policy/learning_rate", "Learning rate"),
+        ("policy/mean_std", "Mean action noise std"),
+        ("train/mean_reward", "Mean reward"),
+        ("train/mean_episode_length", "Mean episode length"),
+    ):
         if key in m:
             row(label, f"{m[key]:.4g}")
     for key in sorted(k for k in m if k.startswith("episode/")):

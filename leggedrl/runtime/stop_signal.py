@@ -24,7 +24,7 @@ class StopSignal:
         self._flag = False
         self._previous: dict[int, object] = {}
 
-    def __enter__(self) -> "StopSignal":
+    def __enter__(self) -> StopSignal:
         if threading.current_thread() is threading.main_thread():  # signal handlers live there only
             for sig in self.SIGNALS:
                 self._previous[sig] = signal.signal(sig, self._handle)

@@ -16,8 +16,9 @@ Writes <out>/traversability.{csv,md,png} and <out>/tracking.{csv,md,png}.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import hydra
 import numpy as np
@@ -25,27 +26,36 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict
 
-from leggedrl.tools import report as eval_report
-from leggedrl.runtime.build import make_env
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import write_observation
 from leggedrl.envs.terrain.generation import parse_terrain_types
-from leggedrl.tools.policy import CheckpointPolicy, load_policy, nominal_env_config, place_on_tiles
-from leggedrl.envs.terrain.render import load_preset
 from leggedrl.envs.terrain.levels import level_parameter
+from leggedrl.envs.terrain.render import load_preset
+from leggedrl.runtime.build import make_env
 from leggedrl.runtime.utils import resolve_device
+from leggedrl.tools import report as eval_report
+from leggedrl.tools.policy import CheckpointPolicy, load_policy, nominal_env_config, place_on_tiles
 
 # ---------------------------------------------------------------------------------------------- traversability
 
 
-def traversability_env(policy: CheckpointPolicy, terrain: Mapping[str, Any], robots_per_tile: int,
-                       forward: float, lateral: Sequence[float], device: torch.device, seed: int) -> LeggedEnv:
+def traversability_env(
+    policy: CheckpointPolicy,
+    terrain: Mapping[str, Any],
+    robots_per_tile: int,
+    forward: float,
+    lateral: Sequence[float],
+    device: torch.device,
+    seed: int,
+) -> LeggedEnv:
     """An env with `robots_per_tile` robots at the centre of every tile of `terrain`, tile by tile."""
     if robots_per_tile < 1:
         raise ValueError(f"robots_per_tile={robots_per_tile} is invalid: it must be >= 1")
     if terrain.get("kind") != "heightfield":
-        raise ValueError(f"terrain {terrain.get('name')!r} (kind={terrain.get('kind')!r}) has no tiles to cross; "
-                         "choose a heightfield preset (terrain=stairs_up, rough, ...) or traversability.enabled=false")
+        raise ValueError(
+            f"terrain {terrain.get('name')!r} (kind={terrain.get('kind')!r}) has no tiles to cross; "
+            "choose a heightfield preset (terrain=stairs_up, rough, ...) or traversability.enabled=false"
+        )
     if not terrain.get("curriculum", True):
         raise ValueError("terrain.curriculum=false lays difficulties out at random: rows are not levels")
     num_rows, num_cols = int(terrain["num_rows"]), int(terrain["num_cols"])
@@ -88,19 +98,28 @@ def traversability_table(env: LeggedEnv, crossed: np.ndarray, fell: np.ndarray) 
                 continue
             difficulty = float(grid.difficulty[level])
             parameter = level_parameter(terrain_types[type_index], difficulty, grid.vertical_scale)
-            table.append({
-                "terrain": name, "level": level, "difficulty": difficulty, "parameter": parameter.name,
-                "value": round(parameter.value, 4), "unit": parameter.unit, "robots": int(robots.sum()),
-                "success_rate": float(crossed[robots].mean()), "fall_rate": float(fell[robots].mean()),
-            })
+            table.append(
+                {
+                    "terrain": name,
+                    "level": level,
+                    "difficulty": difficulty,
+                    "parameter": parameter.name,
+                    "value": round(parameter.value, 4),
+                    "unit": parameter.unit,
+                    "robots": int(robots.sum()),
+                    "success_rate": float(crossed[robots].mean()),
+                    "fall_rate": float(fell[robots].mean()),
+                }
+            )
     return table
 
 
 # ---------------------------------------------------------------------------------------------- tracking
 
 
-def tracking_env(policy: CheckpointPolicy, num_commands: int, repeats: int, device: torch.device,
-                 seed: int) -> tuple[LeggedEnv, torch.Tensor]:
+def tracking_env(
+    policy: CheckpointPolicy, num_commands: int, repeats: int, device: torch.device, seed: int
+) -> tuple[LeggedEnv, torch.Tensor]:
     """Flat ground, one robot per (vx command, repeat); vx spans the training range."""
     if num_commands < 1 or repeats < 1:
         raise ValueError(f"tracking.num_commands={num_commands} and tracking.repeats={repeats} must be >= 1")
@@ -113,16 +132,18 @@ def tracking_env(policy: CheckpointPolicy, num_commands: int, repeats: int, devi
     return env, commands
 
 
-def run_tracking(env: LeggedEnv, policy: CheckpointPolicy, commands: torch.Tensor, steps: int,
-                 settle_steps: int) -> dict[str, np.ndarray]:
+def run_tracking(
+    env: LeggedEnv, policy: CheckpointPolicy, commands: torch.Tensor, steps: int, settle_steps: int
+) -> dict[str, np.ndarray]:
     """Per robot: its command and the mean base-frame velocities / absolute errors after settling."""
     steps = _episode_steps(env, steps)
     if not 0 <= settle_steps < steps:
         raise ValueError(f"tracking.settle_steps={settle_steps} must be in [0, steps={steps})")
     env.reset()
     env.commands.values[:, :3] = commands
-    td = TensorDict({"observation": write_observation(env, env.obs_buf).clone()}, batch_size=env.batch_size,
-                    device=env.device)  # the reset's observation, with these commands in it
+    td = TensorDict(
+        {"observation": write_observation(env, env.obs_buf).clone()}, batch_size=env.batch_size, device=env.device
+    )  # the reset's observation, with these commands in it
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
     sums = torch.zeros(env.num_envs, 4, device=env.device)  # vx, |vx error|, |vy error|, |yaw rate error|
     for t in range(steps):
@@ -132,12 +153,19 @@ def run_tracking(env: LeggedEnv, policy: CheckpointPolicy, commands: torch.Tenso
         alive &= ~td["terminated"].view(-1)
         if t >= settle_steps:
             vx, vy, wz = env.base_lin_vel[:, 0], env.base_lin_vel[:, 1], env.base_ang_vel[:, 2]
-            sample = torch.stack([vx, (vx - commands[:, 0]).abs(), (vy - commands[:, 1]).abs(),
-                                  (wz - commands[:, 2]).abs()], dim=1)
+            sample = torch.stack(
+                [vx, (vx - commands[:, 0]).abs(), (vy - commands[:, 1]).abs(), (wz - commands[:, 2]).abs()], dim=1
+            )
             sums += sample * alive.unsqueeze(1)
     means = (sums / (steps - settle_steps)).cpu().numpy()
-    return {"command_vx": commands[:, 0].cpu().numpy(), "mean_vx": means[:, 0], "vx_abs_error": means[:, 1],
-            "vy_abs_error": means[:, 2], "yaw_rate_abs_error": means[:, 3], "fell": (~alive).cpu().numpy()}
+    return {
+        "command_vx": commands[:, 0].cpu().numpy(),
+        "mean_vx": means[:, 0],
+        "vx_abs_error": means[:, 1],
+        "vy_abs_error": means[:, 2],
+        "yaw_rate_abs_error": means[:, 3],
+        "fell": (~alive).cpu().numpy(),
+    }
 
 
 def tracking_table(per_robot: Mapping[str, np.ndarray], bins: Sequence[float]) -> list[dict[str, Any]]:
@@ -156,8 +184,12 @@ def tracking_table(per_robot: Mapping[str, np.ndarray], bins: Sequence[float]) -
         if not robots.any():
             continue
         standing = robots & ~per_robot["fell"]
-        row = {"abs_vx_from": float(edges[b]), "abs_vx_to": float(edges[b + 1]), "robots": int(robots.sum()),
-               "fall_rate": float(per_robot["fell"][robots].mean())}
+        row = {
+            "abs_vx_from": float(edges[b]),
+            "abs_vx_to": float(edges[b + 1]),
+            "robots": int(robots.sum()),
+            "fall_rate": float(per_robot["fell"][robots].mean()),
+        }
         for key in ("vx_abs_error", "vy_abs_error", "yaw_rate_abs_error"):
             row[key] = float(per_robot[key][standing].mean()) if standing.any() else float("nan")
         table.append(row)
@@ -186,12 +218,20 @@ def evaluate(cfg: DictConfig) -> dict[str, list[dict[str, Any]]]:
     tables: dict[str, list[dict[str, Any]]] = {}
     if cfg.traversability.enabled:
         t = cfg.traversability
-        env = traversability_env(policy, terrain, int(t.robots_per_tile), float(t.forward_command),
-                                 list(t.lateral_command), device, int(cfg.seed))
+        env = traversability_env(
+            policy,
+            terrain,
+            int(t.robots_per_tile),
+            float(t.forward_command),
+            list(t.lateral_command),
+            device,
+            int(cfg.seed),
+        )
         tables["traversability"] = run_traversability(env, policy, t.steps)
         eval_report.write_table(tables["traversability"], out / "traversability")
-        eval_report.plot_traversability(tables["traversability"], out / "traversability.png",
-                                        f"traversability on '{terrain['name']}': {label}")
+        eval_report.plot_traversability(
+            tables["traversability"], out / "traversability.png", f"traversability on '{terrain['name']}': {label}"
+        )
     if cfg.tracking.enabled:
         t = cfg.tracking
         env, commands = tracking_env(policy, int(t.num_commands), int(t.repeats), device, int(cfg.seed))

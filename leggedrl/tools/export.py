@@ -54,11 +54,19 @@ def export(policy: CheckpointPolicy, out: Path) -> dict[str, Path]:
     with torch.no_grad():
         torch.jit.save(torch.jit.trace(mean, example), paths["torchscript"])
         # The TorchScript-based exporter needs no extra package (the torch.export one needs onnxscript).
-        torch.onnx.export(mean, (example,), str(paths["onnx"]), input_names=[INPUT_NAME], output_names=[OUTPUT_NAME],
-                          dynamic_axes={INPUT_NAME: {0: "batch"}, OUTPUT_NAME: {0: "batch"}},
-                          opset_version=ONNX_OPSET, dynamo=False)
-    OmegaConf.save(OmegaConf.create(sidecar(policy, {k: p.name for k, p in paths.items() if k != "sidecar"})),
-                   paths["sidecar"])
+        torch.onnx.export(
+            mean,
+            (example,),
+            str(paths["onnx"]),
+            input_names=[INPUT_NAME],
+            output_names=[OUTPUT_NAME],
+            dynamic_axes={INPUT_NAME: {0: "batch"}, OUTPUT_NAME: {0: "batch"}},
+            opset_version=ONNX_OPSET,
+            dynamo=False,
+        )
+    OmegaConf.save(
+        OmegaConf.create(sidecar(policy, {k: p.name for k, p in paths.items() if k != "sidecar"})), paths["sidecar"]
+    )
     return paths
 
 
@@ -76,10 +84,18 @@ def sidecar(policy: CheckpointPolicy, files: dict[str, str]) -> dict[str, Any]:
         "files": files,
         "input": {"name": INPUT_NAME, "size": policy.obs_dim},
         "output": {"name": OUTPUT_NAME, "size": policy.action_dim},
-        "robot": {"name": str(robot.name), "mjcf": str(robot.mjcf), "actuator": str(robot.get("actuator", "pd")),
-                  "actuator_net": robot.get("actuator_net")},
-        "control": {"physics_dt": physics_dt, "decimation": decimation, "policy_dt": physics_dt * decimation,
-                    "policy_hz": 1.0 / (physics_dt * decimation)},
+        "robot": {
+            "name": str(robot.name),
+            "mjcf": str(robot.mjcf),
+            "actuator": str(robot.get("actuator", "pd")),
+            "actuator_net": robot.get("actuator_net"),
+        },
+        "control": {
+            "physics_dt": physics_dt,
+            "decimation": decimation,
+            "policy_dt": physics_dt * decimation,
+            "policy_hz": 1.0 / (physics_dt * decimation),
+        },
         "joints": {
             "names": list(info.joint_names),
             "default_joint_angles": info.default_joint_pos.tolist(),
@@ -88,8 +104,11 @@ def sidecar(policy: CheckpointPolicy, files: dict[str, str]) -> dict[str, Any]:
             "torque_limits": info.torque_limits.tolist(),
             "position_limits": info.joint_limits.tolist(),
         },
-        "action": {"scale": float(robot.action_scale), "clip": float(env.clip_actions),
-                   "target": "q_target = default_joint_angles + scale * clip(action, -clip, clip)"},
+        "action": {
+            "scale": float(robot.action_scale),
+            "clip": float(env.clip_actions),
+            "target": "q_target = default_joint_angles + scale * clip(action, -clip, clip)",
+        },
         "observation": {
             "size": policy.obs_dim,
             "clip": float(env.clip_observations),
@@ -101,8 +120,10 @@ def sidecar(policy: CheckpointPolicy, files: dict[str, str]) -> dict[str, Any]:
             "height_scan_points": scan_points_of(policy.config),
             "height_scan_frame": "base position, rotated by the base yaw only; x forward, y left [m]",
         },
-        "commands": {"ranges": OmegaConf.to_container(env.commands.ranges),
-                     "heading_command": bool(env.commands.heading_command)},
+        "commands": {
+            "ranges": OmegaConf.to_container(env.commands.ranges),
+            "heading_command": bool(env.commands.heading_command),
+        },
     }
 
 

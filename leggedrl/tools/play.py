@@ -20,9 +20,8 @@ import torch  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
 from leggedrl.runtime.build import make_env  # noqa: E402
-from leggedrl.tools.policy import (fixed_commands, freeze_terrain_levels, load_policy, nominal_env_config,  # noqa: E402
-                             place_on_tiles)
 from leggedrl.runtime.utils import resolve_device  # noqa: E402
+from leggedrl.tools.policy import fixed_commands, freeze_terrain_levels, load_policy, nominal_env_config, place_on_tiles  # noqa: E402
 from leggedrl.tools.video import VideoWriter, WorldCamera, save_png  # noqa: E402
 
 
@@ -47,8 +46,14 @@ def play(cfg: DictConfig) -> dict[str, float]:
     velocity = torch.zeros(3, device=device)
     falls = torch.zeros((), device=device)
     radius = None if cfg.terrain_radius is None else float(cfg.terrain_radius)
-    camera = WorldCamera(base, env_cfg.env.robot, env_cfg.env.physics, width=int(cfg.width), height=int(cfg.height),
-                         terrain_radius=radius)
+    camera = WorldCamera(
+        base,
+        env_cfg.env.robot,
+        env_cfg.env.physics,
+        width=int(cfg.width),
+        height=int(cfg.height),
+        terrain_radius=radius,
+    )
     with camera, VideoWriter(cfg.video, fps=1.0 / base.dt) as video:
         video.add(frame := camera.frame())
         for _ in range(int(cfg.steps)):
@@ -61,17 +66,27 @@ def play(cfg: DictConfig) -> dict[str, float]:
     if cfg.png:
         save_png(frame, cfg.png)
     mean = (velocity / int(cfg.steps)).tolist()
-    return {"frames": video.frames, "fps": 1.0 / base.dt, "mean_vx": mean[0], "mean_vy": mean[1],
-            "mean_yaw_rate": mean[2], "falls": float(falls)}
+    return {
+        "frames": video.frames,
+        "fps": 1.0 / base.dt,
+        "mean_vx": mean[0],
+        "mean_vy": mean[1],
+        "mean_yaw_rate": mean[2],
+        "falls": float(falls),
+    }
 
 
 @hydra.main(config_path="../../conf", config_name="play", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     summary = play(cfg)
-    print(f"wrote {cfg.video}: {summary['frames']} frames at {summary['fps']:g} fps"
-          + (f", last frame {cfg.png}" if cfg.png else ""))
-    print(f"command {list(cfg.command)}; measured mean vx {summary['mean_vx']:.3f} m/s, vy {summary['mean_vy']:.3f}"
-          f" m/s, yaw rate {summary['mean_yaw_rate']:.3f} rad/s over all robots; {summary['falls']:.0f} falls")
+    print(
+        f"wrote {cfg.video}: {summary['frames']} frames at {summary['fps']:g} fps"
+        + (f", last frame {cfg.png}" if cfg.png else "")
+    )
+    print(
+        f"command {list(cfg.command)}; measured mean vx {summary['mean_vx']:.3f} m/s, vy {summary['mean_vy']:.3f}"
+        f" m/s, yaw rate {summary['mean_yaw_rate']:.3f} rad/s over all robots; {summary['falls']:.0f} falls"
+    )
 
 
 if __name__ == "__main__":

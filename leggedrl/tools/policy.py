@@ -9,9 +9,10 @@ episode, and terrain levels that never move.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import torch
 from hydra.utils import instantiate
@@ -19,10 +20,10 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictSequential
 from torch import nn
 
-from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import observation_layout
 from leggedrl.envs.terrain.generation import height_scan_points
+from leggedrl.runtime import checkpoint as ckpt
 
 COMMAND_KEYS = ("lin_vel_x", "lin_vel_y", "ang_vel_yaw")
 
@@ -46,13 +47,18 @@ class ActionMean(nn.Module):
 def _mean_network(actor: nn.Module) -> nn.Module:
     """The layers of the actor's `loc`-writing network before its AddStateIndependentNormalScale."""
     for module in actor.modules():
-        if (isinstance(module, TensorDictModule) and not isinstance(module, TensorDictSequential)
-                and "loc" in module.out_keys):
+        if (
+            isinstance(module, TensorDictModule)
+            and not isinstance(module, TensorDictSequential)
+            and "loc" in module.out_keys
+        ):
             net = module.module
             if isinstance(net, nn.Sequential) and isinstance(net[-1], AddStateIndependentNormalScale):
                 return net[:-1]
-            raise TypeError(f"the actor's loc network must end with AddStateIndependentNormalScale (as "
-                            f"leggedrl.models.make_actor builds it), got {type(net).__name__}")
+            raise TypeError(
+                f"the actor's loc network must end with AddStateIndependentNormalScale (as "
+                f"leggedrl.models.make_actor builds it), got {type(net).__name__}"
+            )
     raise TypeError(f"{type(actor).__name__} has no TensorDictModule writing 'loc'")
 
 
@@ -98,13 +104,16 @@ def load_policy(checkpoint: str | Path, device: torch.device | str = "cpu") -> C
     actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim)
     actor.load_state_dict(state["actor"])
     actor.to(device).eval()
-    return CheckpointPolicy(path, int(state.get("iteration", 0)), config, actor, ActionMean(actor), obs_dim,
-                            action_dim)
+    return CheckpointPolicy(path, int(state.get("iteration", 0)), config, actor, ActionMean(actor), obs_dim, action_dim)
 
 
-def nominal_env_config(config: DictConfig, num_envs: int, terrain: Mapping[str, Any] | None = None,
-                       commands: Mapping[str, tuple[float, float]] | None = None,
-                       seed: int | None = None) -> DictConfig:
+def nominal_env_config(
+    config: DictConfig,
+    num_envs: int,
+    terrain: Mapping[str, Any] | None = None,
+    commands: Mapping[str, tuple[float, float]] | None = None,
+    seed: int | None = None,
+) -> DictConfig:
     """The run's config changed to run its policy under nominal conditions (see the module docstring).
 
     `terrain` (a preset as a dict) replaces the run's terrain; the observation keeps the run's height
@@ -176,6 +185,8 @@ def freeze_terrain_levels(env: LeggedEnv) -> None:
 
 def _heightfield(env: LeggedEnv):
     if not env.ground.has_heights:
-        raise ValueError("this env stands on the flat plane, which has no terrain tiles; choose a heightfield "
-                         "terrain preset (e.g. terrain=stairs_up)")
+        raise ValueError(
+            "this env stands on the flat plane, which has no terrain tiles; choose a heightfield "
+            "terrain preset (e.g. terrain=stairs_up)"
+        )
     return env.ground

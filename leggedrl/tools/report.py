@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import matplotlib
 
@@ -64,15 +65,20 @@ def plot_traversability(rows: Sequence[Mapping[str, Any]], path: Path, title: st
     return save_figure(fig, path)
 
 
-def plot_tracking(per_robot: Mapping[str, np.ndarray], rows: Sequence[Mapping[str, Any]], path: Path,
-                  title: str) -> Path:
+def plot_tracking(
+    per_robot: Mapping[str, np.ndarray], rows: Sequence[Mapping[str, Any]], path: Path, title: str
+) -> Path:
     """Measured vs commanded vx per robot (left) and the mean absolute errors per |vx| bin (right)."""
     fig, (left, right) = plt.subplots(1, 2, figsize=(9.0, 3.8))
     standing = ~per_robot["fell"]
     command, measured = per_robot["command_vx"], per_robot["mean_vx"]
     fallen = int((~standing).sum())
-    left.scatter(command[standing], measured[standing], s=12,
-                 label=f"robots that stayed up ({fallen} fell, not shown)" if fallen else "robots")
+    left.scatter(
+        command[standing],
+        measured[standing],
+        s=12,
+        label=f"robots that stayed up ({fallen} fell, not shown)" if fallen else "robots",
+    )
     span = [float(command.min()), float(command.max())]
     left.plot(span, span, "k--", lw=0.8, label="perfect tracking")
     left.set_xlabel("commanded vx [m/s]")
@@ -82,9 +88,14 @@ def plot_tracking(per_robot: Mapping[str, np.ndarray], rows: Sequence[Mapping[st
 
     labels = [f"{r['abs_vx_from']:.2f}-{r['abs_vx_to']:.2f}" for r in rows]
     x = np.arange(len(rows))
-    for offset, (key, name) in zip((-0.25, 0.0, 0.25), (("vx_abs_error", "|vx error| [m/s]"),
-                                                        ("vy_abs_error", "|vy error| [m/s]"),
-                                                        ("yaw_rate_abs_error", "|yaw rate error| [rad/s]"))):
+    for offset, (key, name) in zip(
+        (-0.25, 0.0, 0.25),
+        (
+            ("vx_abs_error", "|vx error| [m/s]"),
+            ("vy_abs_error", "|vy error| [m/s]"),
+            ("yaw_rate_abs_error", "|yaw rate error| [rad/s]"),
+        ),
+    ):
         values = [r[key] if not math.isnan(r[key]) else 0.0 for r in rows]
         right.bar(x + offset, values, width=0.25, label=name)
     right.set_xticks(x, labels)

@@ -19,9 +19,10 @@ import argparse
 import json
 import sys
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import matplotlib
 
@@ -31,8 +32,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from leggedrl.runtime import checkpoint as ckpt  # noqa: E402
-from leggedrl.tools.report import markdown, save_figure, write_table  # noqa: E402
 from leggedrl.runtime.run_logger import CONFIG_FILE  # noqa: E402
+from leggedrl.tools.report import markdown, save_figure, write_table  # noqa: E402
 
 REWARD, ITERATION_TIME, VALUE_LOSS = "train/mean_reward", "perf/iteration_time", "loss/value_function"
 
@@ -92,7 +93,9 @@ def find_runs(directory: Path) -> list[Run]:
             continue
         runs.append(Run(run_dir, config, read_metrics(run_dir / "metrics.jsonl")))
     if not runs:
-        raise FileNotFoundError(f"none of the {len(run_dirs)} runs under {directory} has a {CONFIG_FILE} or a checkpoint")
+        raise FileNotFoundError(
+            f"none of the {len(run_dirs)} runs under {directory} has a {CONFIG_FILE} or a checkpoint"
+        )
     return runs
 
 
@@ -113,9 +116,17 @@ def parallelism_table(runs: Sequence[Run], window: int) -> list[dict[str, Any]]:
     rows = []
     for run in runs:
         num_envs, steps = int(run.config["num_envs"]), int(run.config["num_steps_per_env"])
-        rows.append({"batch_size": num_envs * steps, "num_envs": num_envs, "num_steps_per_env": steps,
-                     "iterations": len(run.metrics), "final_reward": run.final_reward(window),
-                     "training_time_s": run.training_time_s(), "run": run.path.name})
+        rows.append(
+            {
+                "batch_size": num_envs * steps,
+                "num_envs": num_envs,
+                "num_steps_per_env": steps,
+                "iterations": len(run.metrics),
+                "final_reward": run.final_reward(window),
+                "training_time_s": run.training_time_s(),
+                "run": run.path.name,
+            }
+        )
     return sorted(rows, key=lambda r: (r["batch_size"], r["num_envs"]))
 
 
@@ -162,10 +173,18 @@ def timeout_table(runs: Sequence[Run], window: int) -> list[dict[str, Any]]:
         of_variant = [r for r in runs if timeout_bootstrap(r) == variant]
         scored, reward_mean, reward_std = _mean_and_std([r.final_reward(window) for r in of_variant])
         _, loss_mean, loss_std = _mean_and_std([r.final(VALUE_LOSS, window) for r in of_variant])
-        rows.append({"timeout_bootstrap": variant, "seeds": len(of_variant), "seeds_with_reward": scored,
-                     "iterations": max(len(r.metrics) for r in of_variant),
-                     "final_reward_mean": reward_mean, "final_reward_std": reward_std,
-                     "final_value_loss_mean": loss_mean, "final_value_loss_std": loss_std})
+        rows.append(
+            {
+                "timeout_bootstrap": variant,
+                "seeds": len(of_variant),
+                "seeds_with_reward": scored,
+                "iterations": max(len(r.metrics) for r in of_variant),
+                "final_reward_mean": reward_mean,
+                "final_reward_std": reward_std,
+                "final_value_loss_mean": loss_mean,
+                "final_value_loss_std": loss_std,
+            }
+        )
     return rows
 
 

@@ -11,8 +11,9 @@ with Mesa's EGL on a CPU machine), `osmesa` for Mesa's software renderer (apt-ge
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -34,16 +35,28 @@ class WorldCamera:
     that casts shadows. Its qpos layout is the env's, which is checked.
     """
 
-    def __init__(self, env: LeggedEnv, robot: Mapping[str, Any], physics: Mapping[str, Any], world: int = 0,
-                 width: int = 640, height: int = 480, distance: float = 2.5, azimuth: float = 135.0,
-                 elevation: float = -20.0, terrain_radius: float | None = 16.0):
+    def __init__(
+        self,
+        env: LeggedEnv,
+        robot: Mapping[str, Any],
+        physics: Mapping[str, Any],
+        world: int = 0,
+        width: int = 640,
+        height: int = 480,
+        distance: float = 2.5,
+        azimuth: float = 135.0,
+        elevation: float = -20.0,
+        terrain_radius: float | None = 16.0,
+    ):
         if not 0 <= world < env.num_envs:
             raise ValueError(f"world={world} is not one of the env's {env.num_envs} worlds")
         self.env, self.world = env, world
         self.model, _ = build_scene(robot, physics, lambda spec: _decorated_ground(spec, env.ground))
         if self.model.nq != env.sim.mj_model.nq:
-            raise ValueError(f"render model has nq={self.model.nq}, the env's has {env.sim.mj_model.nq}: "
-                             "pass the env's own robot and physics config")
+            raise ValueError(
+                f"render model has nq={self.model.nq}, the env's has {env.sim.mj_model.nq}: "
+                "pass the env's own robot and physics config"
+            )
         self.model.geom_rgba[self.model.geom_bodyid != 0] = ROBOT_RGBA
         self.model.vis.global_.offwidth = max(width, self.model.vis.global_.offwidth)
         self.model.vis.global_.offheight = max(height, self.model.vis.global_.offheight)
@@ -53,7 +66,8 @@ class WorldCamera:
         except Exception as error:  # the GL backends raise several types; all mean "no offscreen GL"
             raise RuntimeError(
                 f"no offscreen OpenGL context ({type(error).__name__}: {error}); set MUJOCO_GL=egl (GPU or Mesa "
-                "EGL) or MUJOCO_GL=osmesa (apt-get install libosmesa6) before mujoco is imported") from error
+                "EGL) or MUJOCO_GL=osmesa (apt-get install libosmesa6) before mujoco is imported"
+            ) from error
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         self.camera.trackbodyid = env.info.base_body_id
@@ -83,7 +97,7 @@ class WorldCamera:
     def close(self) -> None:
         self.renderer.close()
 
-    def __enter__(self) -> "WorldCamera":
+    def __enter__(self) -> WorldCamera:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -97,8 +111,9 @@ class VideoWriter:
         try:
             import imageio.v2 as imageio
         except ImportError as error:
-            raise RuntimeError("writing MP4 needs imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg") \
-                from error
+            raise RuntimeError(
+                "writing MP4 needs imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg"
+            ) from error
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = imageio.get_writer(self.path, fps=fps, codec="libx264", quality=7, macro_block_size=16)
@@ -111,7 +126,7 @@ class VideoWriter:
     def close(self) -> None:
         self.writer.close()
 
-    def __enter__(self) -> "VideoWriter":
+    def __enter__(self) -> VideoWriter:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -127,19 +142,37 @@ def chunks_within(xy: np.ndarray, centres: np.ndarray, half_sizes: np.ndarray, r
 def _decorated_ground(spec: mujoco.MjSpec, ground) -> None:
     """The env's ground with a checker texture, a sky, and a shadow-casting light from above."""
     ground.add_to_spec(spec)
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                     rgb1=list(SKY[0]), rgb2=list(SKY[1]), width=256, height=256)
-    spec.add_texture(name="checker", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=list(CHECKER[0]), rgb2=list(CHECKER[1]),
-                     width=256, height=256)
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=list(SKY[0]),
+        rgb2=list(SKY[1]),
+        width=256,
+        height=256,
+    )
+    spec.add_texture(
+        name="checker",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=list(CHECKER[0]),
+        rgb2=list(CHECKER[1]),
+        width=256,
+        height=256,
+    )
     material = spec.add_material(name="checker", texrepeat=[1.0, 1.0], texuniform=True)
     material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "checker"
     for geom in spec.worldbody.geoms:  # the ground: a plane or the terrain's heightfield chunks
         geom.material = "checker"
-    spec.worldbody.add_light(name="sun", pos=[0.0, 0.0, 20.0], dir=[0.3, 0.3, -1.0],
-                             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=True,
-                             diffuse=[0.7, 0.7, 0.7], ambient=[0.3, 0.3, 0.3])
+    spec.worldbody.add_light(
+        name="sun",
+        pos=[0.0, 0.0, 20.0],
+        dir=[0.3, 0.3, -1.0],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        castshadow=True,
+        diffuse=[0.7, 0.7, 0.7],
+        ambient=[0.3, 0.3, 0.3],
+    )
 
 
 def save_png(frame: np.ndarray, path: str | Path) -> Path:

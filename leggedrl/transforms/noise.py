@@ -11,7 +11,7 @@ off in training. Turn it off explicitly (`set_enabled(False)`) for evaluation.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import torch
 from tensordict import TensorDictBase
@@ -35,7 +35,7 @@ class UniformObservationNoise(Transform):
         self.generator = generator
         self.enabled = enabled
 
-    def set_enabled(self, enabled: bool) -> "UniformObservationNoise":
+    def set_enabled(self, enabled: bool) -> UniformObservationNoise:
         self.enabled = bool(enabled)
         return self
 
@@ -43,9 +43,7 @@ class UniformObservationNoise(Transform):
         if not self.enabled:
             return obs
         if self.scale.numel() > 1 and self.scale.shape[-1] != obs.shape[-1]:
-            raise ValueError(
-                f"noise scale has {self.scale.shape[-1]} elements but the observation has {obs.shape[-1]}"
-            )
+            raise ValueError(f"noise scale has {self.scale.shape[-1]} elements but the observation has {obs.shape[-1]}")
         u = torch.rand(obs.shape, device=obs.device, dtype=obs.dtype, generator=self.generator)
         return obs + (2.0 * u - 1.0) * self.scale.to(obs.device, obs.dtype)
 

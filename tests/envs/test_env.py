@@ -54,7 +54,13 @@ def test_observation_layout_and_scales_on_known_state(env):
     np.testing.assert_allclose(obs[0, 24:36], 0.1, atol=1e-6)  # 2.0 * 0.05
     np.testing.assert_allclose(obs[0, 36:48], 0.5, atol=1e-6)
     assert list(env.obs_layout) == [
-        "base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "joint_pos", "joint_vel", "actions"
+        "base_lin_vel",
+        "base_ang_vel",
+        "projected_gravity",
+        "commands",
+        "joint_pos",
+        "joint_vel",
+        "actions",
     ]
 
 
@@ -206,6 +212,7 @@ def test_buffer_overflow_is_detected_reset_and_counted_by_type():
     """Too few constraint rows for a standing A1's foot contacts: MJWarp flags NEFC in every world; the env
     terminates and resets those worlds and counts them, in total and per overflow type."""
     from conftest import compose_cfg
+
     from leggedrl.runtime.build import make_env
 
     env = make_env(compose_cfg("device=cpu", "num_envs=2", "env.buffers.njmax=4"), torch.device("cpu")).base_env

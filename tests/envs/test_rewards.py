@@ -34,8 +34,12 @@ def fake_env():
         base_height=torch.tensor([0.3, 0.2]),
         terminated=torch.tensor([False, True]),
         dt=0.02,
-        reward_cfg={"tracking_sigma": 0.25, "soft_torque_limit": 1.0, "base_height_target": 0.25,
-                    "max_contact_force": 100.0},
+        reward_cfg={
+            "tracking_sigma": 0.25,
+            "soft_torque_limit": 1.0,
+            "base_height_target": 0.25,
+            "max_contact_force": 100.0,
+        },
     )
 
 
@@ -72,8 +76,13 @@ def test_term_matches_hand_computation(name):
 
 def test_weighted_sum_scales_by_dt_clips_and_adds_termination_after_clip():
     env = fake_env()
-    fn = RewardFunction({"lin_vel_z": -1.0, "tracking_lin_vel": 0.0, "termination": -10.0}, dt=0.02,
-                        only_positive=True, num_envs=2, device="cpu")
+    fn = RewardFunction(
+        {"lin_vel_z": -1.0, "tracking_lin_vel": 0.0, "termination": -10.0},
+        dt=0.02,
+        only_positive=True,
+        num_envs=2,
+        device="cpu",
+    )
     assert fn.names == ["lin_vel_z"]  # zero scales are dropped
     total = fn(env, valid=torch.tensor([True, True]))
     # -0.02 * v_z^2 clipped at 0, then -10 * 0.02 termination for world 1

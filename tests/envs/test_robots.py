@@ -67,9 +67,7 @@ def _match_gain(joint: str, gains: dict) -> float:
 
 def _compile(robot: dict, integrator: str = "euler") -> mujoco.MjModel:
     spec = mujoco.MjSpec.from_file(str(ROBOTS_DIR / robot["mjcf"]))
-    spec.worldbody.add_geom(
-        name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], contype=1, conaffinity=2
-    )
+    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], contype=1, conaffinity=2)
     spec.option.timestep = DT
     spec.option.integrator = {
         "euler": mujoco.mjtIntegrator.mjINT_EULER,

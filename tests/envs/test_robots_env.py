@@ -6,7 +6,6 @@ from pathlib import Path
 
 import pytest
 import torch
-
 from conftest import compose_cfg
 
 ROBOTS = sorted(p.stem for p in (Path(__file__).resolve().parents[2] / "conf" / "robot").glob("*.yaml"))

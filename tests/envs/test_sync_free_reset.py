@@ -6,15 +6,20 @@ import collections
 
 import pytest
 import torch
+from conftest import compose_cfg
 from torch.utils._python_dispatch import TorchDispatchMode
 
-from conftest import compose_cfg
-from leggedrl.runtime.build import make_collector, make_env
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
+from leggedrl.runtime.build import make_collector, make_env
 
 # 5-step episodes that all end by time-out together: every world finishes 4 episodes in 20 steps
-SHORT = ("device=cpu", "num_envs=4", "num_steps_per_env=20", "env.episode_length_s=0.1",
-         "env.random_initial_episode_length=false")
+SHORT = (
+    "device=cpu",
+    "num_envs=4",
+    "num_steps_per_env=20",
+    "env.episode_length_s=0.1",
+    "env.random_initial_episode_length=false",
+)
 
 
 def build(*overrides: str):
@@ -38,6 +43,7 @@ def count_host_reads(fn) -> int:
         def wrapper(self, *args, **kwargs):
             calls[name] += 1
             return originals[name](self, *args, **kwargs)
+
         return wrapper
 
     try:

@@ -28,11 +28,19 @@ def rollout():
     term = torch.zeros(n, t, 1, dtype=torch.bool)
     trunc = torch.zeros(n, t, 1, dtype=torch.bool)
     term[0, 2], trunc[1, 2] = True, True
-    return TensorDict({
-        "observation": obs,
-        "next": {"observation": next_obs, "reward": torch.randn(n, t, 1, generator=g),
-                 "terminated": term, "truncated": trunc, "done": term | trunc},
-    }, batch_size=[n, t])
+    return TensorDict(
+        {
+            "observation": obs,
+            "next": {
+                "observation": next_obs,
+                "reward": torch.randn(n, t, 1, generator=g),
+                "terminated": term,
+                "truncated": trunc,
+                "done": term | trunc,
+            },
+        },
+        batch_size=[n, t],
+    )
 
 
 def reference(td, value, mode):
@@ -122,8 +130,15 @@ def _ppo_batch(actor, n=64):
 
 def test_loss_reports_analytic_kl_of_the_behaviour_policy():
     actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     td = _ppo_batch(actor)
     old_loc, old_scale = td["loc"].clone(), td["scale"].clone()
     with torch.no_grad():
@@ -137,11 +152,19 @@ def test_loss_reports_analytic_kl_of_the_behaviour_policy():
 
 def test_ppo_update_changes_parameters_and_adapts_lr():
     actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     opt = torch.optim.Adam(loss.parameters(), lr=1e-3)
-    upd = PPOUpdate(loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=2, num_minibatches=4,
-                    generator=torch.Generator().manual_seed(0))
+    upd = PPOUpdate(
+        loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=2, num_minibatches=4, generator=torch.Generator().manual_seed(0)
+    )
     before = [p.clone() for p in loss.parameters()]
     metrics = upd(_ppo_batch(actor))
     assert set(metrics) == {"loss_objective", "loss_critic", "loss_entropy", "kl", "clip_fraction"}
@@ -170,12 +193,20 @@ def test_device_kl_adaptive_lr_rule_equals_torchrl_scheduler():
 def _update_pair(update_class, seed=0):
     torch.manual_seed(seed)
     actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=True)
     gen = torch.Generator().manual_seed(seed)
-    upd = update_class(loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=2, num_minibatches=4, max_grad_norm=1.0,
-                       generator=gen)
+    upd = update_class(
+        loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=2, num_minibatches=4, max_grad_norm=1.0, generator=gen
+    )
     return actor, loss, opt, upd
 
 
@@ -185,7 +216,7 @@ def test_graphed_update_is_the_eager_update_on_cpu():
 
     actor_a, loss_a, opt_a, upd_a = _update_pair(PPOUpdate)
     actor_b, loss_b, opt_b, upd_b = _update_pair(GraphedPPOUpdate)
-    for i in range(3):
+    for _ in range(3):
         batch = _ppo_batch(actor_a, n=64)
         out_a, out_b = upd_a(batch.clone()), upd_b(batch.clone())
         for k in out_a:
@@ -210,8 +241,15 @@ def test_graphed_update_refuses_another_batch_shape_and_torchrun():
 
 def test_loss_entropy_is_the_gaussian_closed_form():
     actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     td = _ppo_batch(actor)
     out = loss(td.clone())
     scale = actor(td.clone())["scale"]
@@ -223,8 +261,15 @@ def test_loss_entropy_is_the_gaussian_closed_form():
 def test_value_clipping_threshold_is_a_python_float_and_still_clips():
     """No GPU read per call for `if self.clip_value:`; the clipped value loss is rsl_rl's."""
     actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     assert isinstance(loss.clip_value, float) and loss.clip_value == pytest.approx(0.2)
     td = _ppo_batch(actor)
     out = loss(td.clone())

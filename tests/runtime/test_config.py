@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 import torch
+from conftest import compose_cfg
 from hydra.errors import MissingConfigException
 
-from conftest import compose_cfg
 from leggedrl.runtime.build import validate
 from leggedrl.runtime.utils import resolve_device
 
@@ -34,9 +34,19 @@ def test_a_robot_can_set_its_own_height_scan():
     """Cassie: legged_gym's 11 x 11 points (169 observations); it follows the terrain's on/off."""
     from leggedrl.runtime.build import make_env
 
-    env = make_env(compose_cfg("device=cpu", "num_envs=2", "robot=cassie", "terrain=rough",
-                               "terrain.num_rows=2", "terrain.num_cols=5", "terrain.level_range=[0,1]",
-                               "terrain.max_init_level=1"), torch.device("cpu"))
+    env = make_env(
+        compose_cfg(
+            "device=cpu",
+            "num_envs=2",
+            "robot=cassie",
+            "terrain=rough",
+            "terrain.num_rows=2",
+            "terrain.num_cols=5",
+            "terrain.level_range=[0,1]",
+            "terrain.max_init_level=1",
+        ),
+        torch.device("cpu"),
+    )
     assert env.base_env.measured_heights.shape == (2, 121)
     assert env.observation_spec["observation"].shape == (2, 169)
     assert not compose_cfg("robot=cassie", "terrain=flat").env.height_scan.enabled
@@ -50,16 +60,21 @@ def test_unknown_group_option_lists_the_available_ones(group):
     assert "Available options" in str(err.value)
 
 
-@pytest.mark.parametrize("override, field", [("num_envs=0", "num_envs"), ("env.physics.dt=-0.005", "env.physics.dt"),
-                                             ("max_iterations=0", "max_iterations")])
+@pytest.mark.parametrize(
+    "override, field",
+    [("num_envs=0", "num_envs"), ("env.physics.dt=-0.005", "env.physics.dt"), ("max_iterations=0", "max_iterations")],
+)
 def test_invalid_numbers_name_the_field(override, field):
     with pytest.raises(ValueError, match=field.replace(".", r"\.")):
         validate(compose_cfg(override))
 
 
 def test_swapping_a_graph_part_from_the_command_line():
-    cfg = compose_cfg("algo/collector=torchrl", "algo.optimizer._target_=torch.optim.AdamW",
-                      "algo.value_estimator.timeout_bootstrap=rsl_rl")
+    cfg = compose_cfg(
+        "algo/collector=torchrl",
+        "algo.optimizer._target_=torch.optim.AdamW",
+        "algo.value_estimator.timeout_bootstrap=rsl_rl",
+    )
     assert cfg.algo.collector._target_ == "torchrl.collectors.Collector"
     assert cfg.algo.optimizer._target_ == "torch.optim.AdamW"
 
@@ -83,9 +98,12 @@ def test_env_transforms_are_composed_from_the_config():
     assert [type(t) for t in env.transform] == [UniformObservationNoise]
     quiet = make_env(compose_cfg("device=cpu", "num_envs=2", "noise.enabled=false"), torch.device("cpu"))
     assert len(quiet.transform) == 0
-    extra = make_env(compose_cfg("device=cpu", "num_envs=2",
-                                 "+env_transforms.reward_sum={_target_: torchrl.envs.transforms.RewardSum}"),
-                     torch.device("cpu"))
+    extra = make_env(
+        compose_cfg(
+            "device=cpu", "num_envs=2", "+env_transforms.reward_sum={_target_: torchrl.envs.transforms.RewardSum}"
+        ),
+        torch.device("cpu"),
+    )
     assert [type(t).__name__ for t in extra.transform] == ["UniformObservationNoise", "RewardSum"]
 
 
@@ -98,8 +116,9 @@ def test_matmul_precision_is_applied_and_checked():
         make_training_graph(cfg, env, torch.device("cpu"))
         assert torch.get_float32_matmul_precision() == "high"
         with pytest.raises(ValueError, match="algo.matmul_precision='tf32' is invalid.*highest"):
-            make_training_graph(compose_cfg("device=cpu", "num_envs=2", "algo.matmul_precision=tf32"), env,
-                                torch.device("cpu"))
+            make_training_graph(
+                compose_cfg("device=cpu", "num_envs=2", "algo.matmul_precision=tf32"), env, torch.device("cpu")
+            )
     finally:
         torch.set_float32_matmul_precision("highest")
 

@@ -17,9 +17,9 @@ from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import KLAdaptiveLR
 
-from leggedrl.runtime import distributed
 from leggedrl.models import make_actor, make_critic
 from leggedrl.objectives import PPOUpdate, RslClipPPOLoss
+from leggedrl.runtime import distributed
 from leggedrl.runtime.stop_signal import StopSignal
 
 N_PER_RANK, OBS, ACT = 32, 8, 3
@@ -49,12 +49,26 @@ class RecordingKLAdaptiveLR(KLAdaptiveLR):
 def _graph(init_seed: int, update_seed: int, **sync):
     torch.manual_seed(init_seed)
     actor, critic = make_actor(OBS, ACT, (16,)), make_critic(OBS, (16,))
-    loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2,
-                          loss_critic_type="l2", critic_coeff=1.0, entropy_coeff=0.01)
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
     opt = torch.optim.Adam(loss.parameters(), lr=1e-3)
     sched = RecordingKLAdaptiveLR(opt, target_kl=0.01, factor=1.5, min_lr=1e-5, max_lr=1e-2)
-    update = PPOUpdate(loss, opt, sched, num_epochs=EPOCHS, num_minibatches=MINIBATCHES,
-                       generator=torch.Generator().manual_seed(update_seed), **sync)
+    update = PPOUpdate(
+        loss,
+        opt,
+        sched,
+        num_epochs=EPOCHS,
+        num_minibatches=MINIBATCHES,
+        generator=torch.Generator().manual_seed(update_seed),
+        **sync,
+    )
     return actor, loss, sched, update
 
 
@@ -76,8 +90,9 @@ def _params(loss) -> list[torch.Tensor]:
 
 
 def _worker(rank: int, world_size: int, port: int, out_dir: str) -> None:
-    os.environ.update(RANK=str(rank), WORLD_SIZE=str(world_size), LOCAL_RANK=str(rank),
-                      MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port))
+    os.environ.update(
+        RANK=str(rank), WORLD_SIZE=str(world_size), LOCAL_RANK=str(rank), MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port)
+    )
     torch.set_num_threads(1)
     device = distributed.init("cpu")
     assert device.type == "cpu" and distributed.world_size() == world_size and distributed.rank() == rank
@@ -90,29 +105,47 @@ def _worker(rank: int, world_size: int, port: int, out_dir: str) -> None:
             return distributed.all_reduce_mean_(kl)
 
         # each rank initialises differently (its own seed); the broadcast makes them rank 0's
-        actor, loss, sched, update = _graph(init_seed=rank, update_seed=UPDATE_SEED + rank,
-                                            grad_sync=distributed.average_gradients, kl_sync=kl_sync)
+        actor, loss, sched, update = _graph(
+            init_seed=rank, update_seed=UPDATE_SEED + rank, grad_sync=distributed.average_gradients, kl_sync=kl_sync
+        )
         distributed.broadcast_parameters(loss)
         initial = _params(loss)
         reference_actor = _graph(init_seed=0, update_seed=0)[0]  # what rank 0 initialised
         batch = _rollout(reference_actor, data_seed=100 + rank)  # rank r's own half of the data
         metrics = update(batch)
 
-        stats = {"finished_episodes": [2.0, 6.0][rank], "unstable_worlds": float(rank),
-                 "mean_return": [10.0, 20.0][rank], "terrain_level": [1.0, 3.0][rank]}
+        stats = {
+            "finished_episodes": [2.0, 6.0][rank],
+            "unstable_worlds": float(rank),
+            "mean_return": [10.0, 20.0][rank],
+            "terrain_level": [1.0, 3.0][rank],
+        }
         if rank == 1:  # a per-episode key rank 0 lacks, as a rank without finished episodes would
             stats["rew_tracking"] = 0.5
-        reduced = distributed.reduce_stats(stats, sum_keys=("finished_episodes", "unstable_worlds"),
-                                           count_key="finished_episodes",
-                                           counted=lambda k: k.startswith("rew_") or k == "mean_return")
+        reduced = distributed.reduce_stats(
+            stats,
+            sum_keys=("finished_episodes", "unstable_worlds"),
+            count_key="finished_episodes",
+            counted=lambda k: k.startswith("rew_") or k == "mean_return",
+        )
         stop = StopSignal()  # one rank asked to stop (e.g. its SIGTERM came first): every rank stops
         stop_seen = [stop.requested(device)]
         if rank == 1:
             stop.request()
         stop_seen.append(stop.requested(device))
-        torch.save({"stop_seen": stop_seen, "initial": initial, "final": _params(loss), "lrs": sched.lrs, "synced_kls": sched.kls,
-                    "local_kls": local_kls, "metrics": metrics, "reduced": reduced},
-                   Path(out_dir) / f"rank{rank}.pt")
+        torch.save(
+            {
+                "stop_seen": stop_seen,
+                "initial": initial,
+                "final": _params(loss),
+                "lrs": sched.lrs,
+                "synced_kls": sched.kls,
+                "local_kls": local_kls,
+                "metrics": metrics,
+                "reduced": reduced,
+            },
+            Path(out_dir) / f"rank{rank}.pt",
+        )
     finally:
         distributed.shutdown()
 
@@ -145,8 +178,9 @@ def test_learning_rate_stays_identical_across_ranks(two_ranks):
     assert r0["synced_kls"] == r1["synced_kls"]  # ... the scheduler sees their mean ...
     assert r0["lrs"] == r1["lrs"]  # ... so the learning rate is the same on every rank
     assert r0["lrs"][-1] != 1e-3
-    torch.testing.assert_close(torch.tensor(r0["synced_kls"]),
-                               (torch.tensor(r0["local_kls"]) + torch.tensor(r1["local_kls"])) / 2)
+    torch.testing.assert_close(
+        torch.tensor(r0["synced_kls"]), (torch.tensor(r0["local_kls"]) + torch.tensor(r1["local_kls"])) / 2
+    )
 
 
 def test_two_ranks_equal_one_rank_on_the_same_data(two_ranks):
@@ -161,7 +195,7 @@ def test_two_ranks_equal_one_rank_on_the_same_data(two_ranks):
     rank_perm = [torch.randperm(N_PER_RANK, generator=torch.Generator().manual_seed(UPDATE_SEED + r)) for r in range(2)]
     full_perm = torch.randperm(2 * N_PER_RANK, generator=torch.Generator().manual_seed(UPDATE_SEED))
     m = N_PER_RANK // MINIBATCHES
-    ordered = torch.cat([halves[r][rank_perm[r][k * m:(k + 1) * m]] for k in range(MINIBATCHES) for r in range(2)])
+    ordered = torch.cat([halves[r][rank_perm[r][k * m : (k + 1) * m]] for k in range(MINIBATCHES) for r in range(2)])
     batch = ordered.clone()
     batch[full_perm] = ordered  # so that batch[full_perm[chunk k]] is the union of the ranks' chunks k
     update(batch)
@@ -200,10 +234,24 @@ def test_helpers_are_no_ops_without_torchrun(monkeypatch):
 def test_torchrun_two_ranks_train_and_only_rank_0_writes(tmp_path):
     run, cwd = tmp_path / "run", tmp_path / "cwd"
     cwd.mkdir()
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", f"--master_port={_free_port()}",
-           "-m", "leggedrl.train", "device=cpu", "num_envs=4", "num_steps_per_env=4", "max_iterations=2",
-           "algo.update.num_minibatches=2", "algo.update.num_epochs=2", "save_interval=1", "logger=none",
-           f"hydra.run.dir={run}"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--nproc_per_node=2",
+        f"--master_port={_free_port()}",
+        "-m",
+        "leggedrl.train",
+        "device=cpu",
+        "num_envs=4",
+        "num_steps_per_env=4",
+        "max_iterations=2",
+        "algo.update.num_minibatches=2",
+        "algo.update.num_epochs=2",
+        "save_interval=1",
+        "logger=none",
+        f"hydra.run.dir={run}",
+    ]
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -9,15 +9,21 @@ import math
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
-
 from conftest import CONF
 from fresh_checkpoint import write_fresh_checkpoint
+from hydra import compose, initialize_config_dir
+
 from leggedrl.tools.evaluate import evaluate, run_traversability, tracking_table, traversability_env
 from leggedrl.tools.policy import load_policy
 
-TINY_ROUGH = ("terrain=rough", "terrain.num_rows=2", "terrain.num_cols=5", "terrain.border_size=2.0",
-              "terrain.level_range=[0,1]", "terrain.max_init_level=1")
+TINY_ROUGH = (
+    "terrain=rough",
+    "terrain.num_rows=2",
+    "terrain.num_cols=5",
+    "terrain.border_size=2.0",
+    "terrain.level_range=[0,1]",
+    "terrain.max_init_level=1",
+)
 # rough's columns for num_cols=5 (choice = col / 5 + 0.001 against the cumulative proportions)
 COLUMN_TYPES = ["slope_up", "stairs_up", "stairs_up", "stairs_down", "obstacles"]
 
@@ -30,8 +36,9 @@ def checkpoint(tmp_path_factory):
 def test_traversability_places_robots_and_keeps_levels_fixed(checkpoint):
     policy = load_policy(checkpoint)
     terrain = dict(policy.config.terrain)
-    env = traversability_env(policy, terrain, robots_per_tile=1, forward=0.75, lateral=[-0.1, 0.1],
-                             device=torch.device("cpu"), seed=0)
+    env = traversability_env(
+        policy, terrain, robots_per_tile=1, forward=0.75, lateral=[-0.1, 0.1], device=torch.device("cpu"), seed=0
+    )
     assert env.num_envs == 10
     assert env.ground.grid.tile_type_names == COLUMN_TYPES
     levels, cols = env.ground.levels.clone(), env.ground.cols.clone()
@@ -47,7 +54,8 @@ def test_traversability_places_robots_and_keeps_levels_fixed(checkpoint):
     assert values[:, 1].unique().numel() > 1  # each robot drew its own lateral command
 
     assert [(r["terrain"], r["level"]) for r in table] == [
-        (t, level) for t in ("slope_up", "stairs_up", "stairs_down", "obstacles") for level in (0, 1)]
+        (t, level) for t in ("slope_up", "stairs_up", "stairs_down", "obstacles") for level in (0, 1)
+    ]
     assert sum(r["robots"] for r in table) == 10
     assert all(0.0 <= r["success_rate"] <= 1.0 and 0.0 <= r["fall_rate"] <= 1.0 for r in table)
     assert all(r["difficulty"] == r["level"] / 2 for r in table)
@@ -57,7 +65,7 @@ def test_traversability_places_robots_and_keeps_levels_fixed(checkpoint):
 
     def tile(level: int, col: int) -> np.ndarray:
         x0, y0 = border + level * px, border + col * px
-        return heights[x0:x0 + px, y0:y0 + px]
+        return heights[x0 : x0 + px, y0 : y0 + px]
 
     by_key = {(r["terrain"], r["level"]): r for r in table}
     for level in (0, 1):
@@ -100,21 +108,38 @@ def test_tracking_table_bins_by_command_speed():
 
 def test_evaluate_command_writes_tables_and_plots(checkpoint, tmp_path):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose("evaluate", overrides=[
-            f"checkpoint={checkpoint}", "device=cpu", f"out={tmp_path}", "terrain=stairs_up", "terrain.num_rows=2",
-            "terrain.num_cols=1", "terrain.border_size=2.0", "terrain.level_range=[0,1]",
-            "traversability.robots_per_tile=2", "traversability.steps=2", "tracking.num_commands=3",
-            "tracking.repeats=1", "tracking.steps=3", "tracking.settle_steps=1"])
+        cfg = compose(
+            "evaluate",
+            overrides=[
+                f"checkpoint={checkpoint}",
+                "device=cpu",
+                f"out={tmp_path}",
+                "terrain=stairs_up",
+                "terrain.num_rows=2",
+                "terrain.num_cols=1",
+                "terrain.border_size=2.0",
+                "terrain.level_range=[0,1]",
+                "traversability.robots_per_tile=2",
+                "traversability.steps=2",
+                "tracking.num_commands=3",
+                "tracking.repeats=1",
+                "tracking.steps=3",
+                "tracking.settle_steps=1",
+            ],
+        )
     tables = evaluate(cfg)
     assert [(r["terrain"], r["level"], r["robots"]) for r in tables["traversability"]] == [
-        ("stairs_up", 0, 2), ("stairs_up", 1, 2)]
+        ("stairs_up", 0, 2),
+        ("stairs_up", 1, 2),
+    ]
     assert [r["value"] for r in tables["traversability"]] == [0.05, 0.14]  # 0.05 + 0.18 * difficulty, in 5 mm units
     assert len(tables["tracking"]) == 2  # |vx| = 0 and 1: the bins [0, 0.25) and [0.75, 1]
     for name in ("traversability", "tracking"):
         for suffix in (".csv", ".md", ".png"):
             assert (tmp_path / f"{name}{suffix}").stat().st_size > 0
-    assert (tmp_path / "traversability.csv").read_text().splitlines()[0] == \
-        "terrain,level,difficulty,parameter,value,unit,robots,success_rate,fall_rate"
+    assert (tmp_path / "traversability.csv").read_text().splitlines()[
+        0
+    ] == "terrain,level,difficulty,parameter,value,unit,robots,success_rate,fall_rate"
 
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         flat = compose("evaluate", overrides=[f"checkpoint={checkpoint}", "device=cpu", "terrain=flat"])

@@ -9,17 +9,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from fresh_checkpoint import write_fresh_checkpoint
 from omegaconf import OmegaConf
 from tensordict import TensorDict
 
-from fresh_checkpoint import write_fresh_checkpoint
 from leggedrl.tools.export import export
 from leggedrl.tools.policy import load_policy
 
 pytest.importorskip("onnx", reason="the ONNX export needs the onnx package (pip install onnx)")
 ROOT = Path(__file__).resolve().parents[2]
-TINY_ROUGH = ("terrain=rough", "terrain.num_rows=2", "terrain.num_cols=5", "terrain.border_size=2.0",
-              "terrain.level_range=[0,1]", "terrain.max_init_level=1")
+TINY_ROUGH = (
+    "terrain=rough",
+    "terrain.num_rows=2",
+    "terrain.num_cols=5",
+    "terrain.border_size=2.0",
+    "terrain.level_range=[0,1]",
+    "terrain.max_init_level=1",
+)
 
 
 def check_exported_outputs(out: Path, checkpoint: Path) -> dict:
@@ -54,8 +60,15 @@ def test_blind_policy_export_matches_the_actor_and_describes_the_robot(tmp_path)
     obs = side["observation"]
     assert obs["clip"] == 100.0 and obs["height_scan_points"] == []
     components = obs["components"]
-    assert list(components) == ["base_lin_vel", "base_ang_vel", "projected_gravity", "commands", "joint_pos",
-                                "joint_vel", "actions"]
+    assert list(components) == [
+        "base_lin_vel",
+        "base_ang_vel",
+        "projected_gravity",
+        "commands",
+        "joint_pos",
+        "joint_vel",
+        "actions",
+    ]
     starts = [c["start"] for c in components.values()]
     stops = [c["stop"] for c in components.values()]
     assert starts == [0, *stops[:-1]] and stops[-1] == 48  # contiguous, covering the whole vector
@@ -68,8 +81,13 @@ def test_blind_policy_export_matches_the_actor_and_describes_the_robot(tmp_path)
 def test_cli_exports_a_perceptive_policy_with_its_height_scan(tmp_path):
     checkpoint = write_fresh_checkpoint(tmp_path, *TINY_ROUGH)
     out = tmp_path / "exported"
-    subprocess.run([sys.executable, "-m", "leggedrl.export", f"checkpoint={tmp_path}", f"out={out}"],
-                   cwd=ROOT, check=True, capture_output=True, timeout=300)
+    subprocess.run(
+        [sys.executable, "-m", "leggedrl.export", f"checkpoint={tmp_path}", f"out={out}"],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     side = check_exported_outputs(out, checkpoint)
     assert side["input"]["size"] == 235
     scan = side["observation"]["components"]["height_scan"]

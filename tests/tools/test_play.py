@@ -13,21 +13,31 @@ from functools import lru_cache
 from pathlib import Path
 
 import pytest
-
 from fresh_checkpoint import write_fresh_checkpoint
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBE = "import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); r.render(); r.close()"
-TINY_STAIRS = ("terrain=stairs_up", "terrain.num_rows=2", "terrain.num_cols=1", "terrain.border_size=2.0",
-               "terrain.level_range=[0,1]", "terrain.max_init_level=1")
+TINY_STAIRS = (
+    "terrain=stairs_up",
+    "terrain.num_rows=2",
+    "terrain.num_cols=1",
+    "terrain.border_size=2.0",
+    "terrain.level_range=[0,1]",
+    "terrain.max_init_level=1",
+)
 
 
 @lru_cache(maxsize=1)
 def offscreen_gl() -> str | None:
     """The first MUJOCO_GL backend that can render here, or None."""
     for backend in ("egl", "osmesa"):
-        probe = subprocess.run([sys.executable, "-c", PROBE], env={**os.environ, "MUJOCO_GL": backend},
-                               capture_output=True, timeout=120, check=False)
+        probe = subprocess.run(
+            [sys.executable, "-c", PROBE],
+            env={**os.environ, "MUJOCO_GL": backend},
+            capture_output=True,
+            timeout=120,
+            check=False,
+        )
         if probe.returncode == 0:
             return backend
     return None
@@ -36,11 +46,20 @@ def offscreen_gl() -> str | None:
 def run_play(*args: str) -> subprocess.CompletedProcess:
     backend = offscreen_gl()
     if backend is None:
-        pytest.skip("no offscreen OpenGL: neither MUJOCO_GL=egl nor MUJOCO_GL=osmesa can create a context "
-                    "(install libegl1 / libosmesa6)")
+        pytest.skip(
+            "no offscreen OpenGL: neither MUJOCO_GL=egl nor MUJOCO_GL=osmesa can create a context "
+            "(install libegl1 / libosmesa6)"
+        )
     pytest.importorskip("imageio_ffmpeg", reason="MP4 writing needs imageio and imageio-ffmpeg")
-    return subprocess.run([sys.executable, "-m", "leggedrl.play", "device=cpu", *args], cwd=ROOT, check=True,
-                          capture_output=True, text=True, timeout=600, env={**os.environ, "MUJOCO_GL": backend})
+    return subprocess.run(
+        [sys.executable, "-m", "leggedrl.play", "device=cpu", *args],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "MUJOCO_GL": backend},
+    )
 
 
 def frame_count(video: Path) -> int:
@@ -59,8 +78,9 @@ def png_shape(path: Path) -> tuple[int, ...]:
 def test_play_records_a_clip_and_a_frame_on_flat_ground(tmp_path):
     checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat")
     video, png = tmp_path / "flat.mp4", tmp_path / "flat.png"
-    result = run_play(f"checkpoint={checkpoint}", "num_envs=1", "steps=9", "command=[0.5,0.0,0.0]",
-                      f"video={video}", f"png={png}")
+    result = run_play(
+        f"checkpoint={checkpoint}", "num_envs=1", "steps=9", "command=[0.5,0.0,0.0]", f"video={video}", f"png={png}"
+    )
     assert video.stat().st_size > 0 and frame_count(video) == 10  # the reset frame + 9 steps
     assert png_shape(png)[:2] == (480, 640)
     assert "10 frames at 50 fps" in result.stdout
@@ -70,8 +90,9 @@ def test_play_records_a_clip_and_a_frame_on_flat_ground(tmp_path):
 def test_play_films_the_heightfield_from_a_chosen_tile(tmp_path):
     checkpoint = write_fresh_checkpoint(tmp_path, *TINY_STAIRS)
     video, png = tmp_path / "stairs.mp4", tmp_path / "stairs.png"
-    run_play(f"checkpoint={checkpoint}", "tile=[1,0]", "steps=2", "width=320", "height=240",
-             f"video={video}", f"png={png}")
+    run_play(
+        f"checkpoint={checkpoint}", "tile=[1,0]", "steps=2", "width=320", "height=240", f"video={video}", f"png={png}"
+    )
     assert frame_count(video) == 3 and png_shape(png)[:2] == (240, 320)
     print(f"frame to look at: {png}")
 
@@ -112,8 +133,15 @@ def test_the_camera_hides_only_the_terrain_chunks_beyond_its_radius(radius):
     if backend is None:
         pytest.skip("no offscreen OpenGL (install libegl1 / libosmesa6)")
     # 2 x 1 tiles of 8 m with a 2 m border: 20 m x 12 m of terrain in 8 m chunks (3 x 2 of them)
-    result = subprocess.run([sys.executable, "-c", CAMERA_GROUPS, radius, *TINY_STAIRS], cwd=ROOT, check=True,
-                            capture_output=True, text=True, timeout=600, env={**os.environ, "MUJOCO_GL": backend})
+    result = subprocess.run(
+        [sys.executable, "-c", CAMERA_GROUPS, radius, *TINY_STAIRS],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "MUJOCO_GL": backend},
+    )
     groups = [int(g) for g in result.stdout.split()]
     assert len(groups) == 6
     if radius == "all":

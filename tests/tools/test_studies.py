@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 import torch
+from conftest import CONF
 from hydra import compose, initialize_config_dir
 
-from conftest import CONF
 from leggedrl.runtime.build import validate
 from leggedrl.runtime.run_logger import RunLogger
 from leggedrl.tools.studies import find_runs, read_metrics, study
@@ -43,8 +43,15 @@ def test_timeout_ablation_sweep_covers_the_three_bootstraps():
     assert params["algo.value_estimator.timeout_bootstrap"].split(",") == ["exact", "rsl_rl", "none"]
 
 
-def write_run(directory: Path, config: dict, rewards: list[float], iteration_time: float = 2.0,
-              checkpoint: bool = True, value_losses: list[float] | None = None, exist_ok: bool = False) -> None:
+def write_run(
+    directory: Path,
+    config: dict,
+    rewards: list[float],
+    iteration_time: float = 2.0,
+    checkpoint: bool = True,
+    value_losses: list[float] | None = None,
+    exist_ok: bool = False,
+) -> None:
     directory.mkdir(parents=True, exist_ok=exist_ok)
     with open(directory / "metrics.jsonl", "w") as f:
         for i, reward in enumerate(rewards):
@@ -58,13 +65,20 @@ def write_run(directory: Path, config: dict, rewards: list[float], iteration_tim
 
 def test_parallelism_study_tables_reward_and_time_per_batch_and_robots(tmp_path, capsys):
     for n, steps, batch in ((512, 96, 49152), (1024, 48, 49152), (512, 192, 98304), (1024, 96, 98304)):
-        write_run(tmp_path / f"run_{n}_{steps}", {"num_envs": n, "num_steps_per_env": steps},
-                  rewards=[0.0, 1.0, n / 100, n / 100 + batch / 1e5])
+        write_run(
+            tmp_path / f"run_{n}_{steps}",
+            {"num_envs": n, "num_steps_per_env": steps},
+            rewards=[0.0, 1.0, n / 100, n / 100 + batch / 1e5],
+        )
     write_run(tmp_path / "crashed_early", {}, rewards=[0.0], checkpoint=False)
     rows = study("parallelism", tmp_path, tmp_path / "out", window=2)
     assert "crashed_early: no config.json and no checkpoint" in capsys.readouterr().err
     assert [(r["batch_size"], r["num_envs"]) for r in rows] == [
-        (49152, 512), (49152, 1024), (98304, 512), (98304, 1024)]
+        (49152, 512),
+        (49152, 1024),
+        (98304, 512),
+        (98304, 1024),
+    ]
     assert rows[0]["final_reward"] == pytest.approx(5.12 + 0.49152 / 2)  # mean of the last 2 iterations
     assert rows[0]["training_time_s"] == 8.0 and rows[0]["iterations"] == 4
     for suffix in (".png", ".csv", ".md"):
@@ -74,11 +88,18 @@ def test_parallelism_study_tables_reward_and_time_per_batch_and_robots(tmp_path,
 def test_timeout_study_groups_seeds_by_bootstrap(tmp_path):
     for variant, offset in (("exact", 2.0), ("rsl_rl", 1.0), ("none", 0.0)):
         for seed in (1, 2):
-            write_run(tmp_path / f"{variant}_{seed}", {"algo": {"value_estimator": {"timeout_bootstrap": variant}}},
-                      rewards=[0.0, offset + seed], value_losses=[1.0, 0.1 * (offset + seed)])
+            write_run(
+                tmp_path / f"{variant}_{seed}",
+                {"algo": {"value_estimator": {"timeout_bootstrap": variant}}},
+                rewards=[0.0, offset + seed],
+                value_losses=[1.0, 0.1 * (offset + seed)],
+            )
     rows = study("timeout_ablation", tmp_path, tmp_path, window=1)
     assert [(r["timeout_bootstrap"], r["seeds"], r["final_reward_mean"]) for r in rows] == [
-        ("exact", 2, 3.5), ("none", 2, 1.5), ("rsl_rl", 2, 2.5)]
+        ("exact", 2, 3.5),
+        ("none", 2, 1.5),
+        ("rsl_rl", 2, 2.5),
+    ]
     assert [r["final_value_loss_mean"] for r in rows] == pytest.approx([0.35, 0.15, 0.25])
     assert [r["final_value_loss_std"] for r in rows] == pytest.approx([0.05, 0.05, 0.05])
     assert (tmp_path / "timeout_ablation.png").exists()
@@ -107,18 +128,57 @@ def test_metrics_reader_keeps_the_last_record_of_a_repeated_iteration(tmp_path):
 @pytest.mark.slow
 def test_a_tiny_timeout_multirun_and_the_throughput_benchmark_feed_the_studies(tmp_path):
     sweep = tmp_path / "sweep"
-    subprocess.run([sys.executable, "-m", "leggedrl.train", "-m", "+sweep=timeout_ablation", "seed=1", "device=cpu",
-                    "num_envs=2", "num_steps_per_env=4", "max_iterations=2", "env.episode_length_s=0.1",
-                    "algo.update.num_minibatches=1", "algo.update.num_epochs=1", f"hydra.sweep.dir={sweep}"],
-                   cwd=ROOT, check=True, capture_output=True, timeout=600)
-    result = subprocess.run([sys.executable, "-m", "leggedrl.studies", "timeout_ablation", str(sweep)], cwd=ROOT,
-                            check=True, capture_output=True, text=True, timeout=300)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "leggedrl.train",
+            "-m",
+            "+sweep=timeout_ablation",
+            "seed=1",
+            "device=cpu",
+            "num_envs=2",
+            "num_steps_per_env=4",
+            "max_iterations=2",
+            "env.episode_length_s=0.1",
+            "algo.update.num_minibatches=1",
+            "algo.update.num_epochs=1",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
+    result = subprocess.run(
+        [sys.executable, "-m", "leggedrl.studies", "timeout_ablation", str(sweep)],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert "| exact | 1 | 1 |" in result.stdout and (sweep / "timeout_ablation.png").exists()
 
     bench = tmp_path / "bench"
-    subprocess.run([sys.executable, "benchmarks/throughput_memory.py", "--num-envs", "1", "2", "--steps", "2",
-                    "--out", str(bench / "cpu.json"), "device=cpu"], cwd=ROOT, check=True, capture_output=True,
-                   timeout=600)
+    subprocess.run(
+        [
+            sys.executable,
+            "benchmarks/throughput_memory.py",
+            "--num-envs",
+            "1",
+            "2",
+            "--steps",
+            "2",
+            "--out",
+            str(bench / "cpu.json"),
+            "device=cpu",
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
     rows = study("throughput", bench, bench, window=1)
     assert [r["num_envs"] for r in rows] == [1, 2]
     assert all(r["physics_ms"] > 0 and r["obs_rewards_ms"] > 0 and r["policy_ms"] > 0 for r in rows)

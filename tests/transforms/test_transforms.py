@@ -24,8 +24,10 @@ class ConstantEnv(EnvBase):
         self.reward_spec = Unbounded((n, 1))
 
     def _obs(self):
-        return TensorDict({"observation": torch.ones(self.n, self.d),
-                           "done": torch.zeros(self.n, 1, dtype=torch.bool)}, self.batch_size)
+        return TensorDict(
+            {"observation": torch.ones(self.n, self.d), "done": torch.zeros(self.n, 1, dtype=torch.bool)},
+            self.batch_size,
+        )
 
     def _reset(self, td=None, **kw):
         return self._obs()

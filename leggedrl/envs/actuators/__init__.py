@@ -14,5 +14,12 @@ from leggedrl.envs.actuators.models import (
 
 ACTUATORS_DIR = Path(__file__).resolve().parent  # shipped actuator nets live beside this file
 
-__all__ = ["ACTUATORS_DIR", "SHIPPED_ANYMAL_NET", "Actuator", "ActuatorNet", "LSTMActuator", "PDActuator",
-           "load_lstm_actuator"]
+__all__ = [
+    "ACTUATORS_DIR",
+    "SHIPPED_ANYMAL_NET",
+    "Actuator",
+    "ActuatorNet",
+    "LSTMActuator",
+    "PDActuator",
+    "load_lstm_actuator",
+]

@@ -90,7 +90,9 @@ def rmse(net: ActuatorNet, x: Tensor, y: Tensor) -> float:
     return float(torch.sqrt(torch.mean((prediction - y) ** 2)))
 
 
-def train_epoch(net: ActuatorNet, optimizer: torch.optim.Optimizer, x: Tensor, y: Tensor, cfg: FitConfig, gen: torch.Generator) -> float:
+def train_epoch(
+    net: ActuatorNet, optimizer: torch.optim.Optimizer, x: Tensor, y: Tensor, cfg: FitConfig, gen: torch.Generator
+) -> float:
     """One pass over the training sequences with truncated BPTT; returns the train RMSE [N m]."""
     net.train()
     scale = float(net.out_scale)
@@ -141,7 +143,11 @@ def fit_actuator_net(data: dict, cfg: FitConfig, net: ActuatorNet | None = None)
             best_val = val_rmse
             best_state = {k: v.clone() for k, v in net.state_dict().items()}
         if epoch % cfg.log_every == 0 or epoch == cfg.epochs:
-            print(f"epoch {epoch:4d}  train RMSE {train_rmse:7.3f} N m  val RMSE {val_rmse:7.3f} N m  ({time.perf_counter() - started:.0f} s)", flush=True)
+            print(
+                f"epoch {epoch:4d}  train RMSE {train_rmse:7.3f} N m  val RMSE {val_rmse:7.3f} N m  "
+                f"({time.perf_counter() - started:.0f} s)",
+                flush=True,
+            )
     net.load_state_dict(best_state)
     report = FitReport(
         initial_val_rmse=initial_val,
@@ -172,7 +178,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--device", default=defaults.device)
     parser.add_argument("--seed", type=int, default=defaults.seed, help="split/init seed, or data seed with --generate")
     parser.add_argument("--sequences", type=int, default=SEADataConfig.num_sequences, help="with --generate")
-    parser.add_argument("--steps", type=int, default=SEADataConfig.num_steps, help="with --generate: samples per sequence")
+    parser.add_argument(
+        "--steps", type=int, default=SEADataConfig.num_steps, help="with --generate: samples per sequence"
+    )
     parser.add_argument("--log-every", type=int, default=defaults.log_every)
     args = parser.parse_args(argv)
     if args.data is not None and args.out is None:
@@ -189,8 +197,14 @@ def main(argv: list[str] | None = None) -> FitReport | None:
         print(f"wrote {args.generate}: {args.sequences} x {args.steps} samples; {describe(data)}")
         return None
     cfg = FitConfig(
-        epochs=args.epochs, seq_len=args.seq_len, batch_size=args.batch_size, lr=args.lr,
-        val_fraction=args.val_fraction, seed=args.seed, device=args.device, log_every=args.log_every,
+        epochs=args.epochs,
+        seq_len=args.seq_len,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        val_fraction=args.val_fraction,
+        seed=args.seed,
+        device=args.device,
+        log_every=args.log_every,
     )
     data = load_dataset(args.data)
     net, report = fit_actuator_net(data, cfg)
@@ -201,8 +215,11 @@ def main(argv: list[str] | None = None) -> FitReport | None:
         f"initial val RMSE {report.initial_val_rmse:.3f} N m; {report.seconds:.0f} s"
     )
     meta = {
-        "train_rmse": report.train_rmse, "val_rmse": report.val_rmse, "val_rmse_true": report.val_rmse_true,
-        "val_torque_std": report.torque_std, "data_file": Path(args.data).name,
+        "train_rmse": report.train_rmse,
+        "val_rmse": report.val_rmse,
+        "val_rmse_true": report.val_rmse_true,
+        "val_torque_std": report.torque_std,
+        "data_file": Path(args.data).name,
         "fit": asdict(cfg),
         "data_params": data.get("params", {}),
     }

@@ -109,7 +109,7 @@ class ActuatorNet(nn.Module):
             raise
 
     @classmethod
-    def load(cls, path: str | os.PathLike, map_location: str | torch.device = "cpu") -> "ActuatorNet":
+    def load(cls, path: str | os.PathLike, map_location: str | torch.device = "cpu") -> ActuatorNet:
         """Rebuild a net written by :meth:`save`; its ``meta`` dict lands in ``net.meta``."""
         payload = torch.load(Path(path), map_location=map_location, weights_only=True)
         if payload.get("format") != _FILE_FORMAT:

@@ -199,12 +199,16 @@ def generate_sequences(cfg: SEADataConfig) -> dict[str, np.ndarray]:
     qd = torch.zeros(s, dtype=torch.float64)
     motor = q.clone()
     motor_vel = torch.zeros(s, dtype=torch.float64)
-    logs = {name: torch.empty((s, cfg.num_steps), dtype=torch.float64) for name in ("pos_error", "joint_vel", "torque_true")}
+    logs = {
+        name: torch.empty((s, cfg.num_steps), dtype=torch.float64) for name in ("pos_error", "joint_vel", "torque_true")
+    }
     for i in range(cfg.num_steps * sea.substeps):
         spring = sea.spring_stiffness * (motor - q) + sea.spring_damping * (motor_vel - qd)
         if i % sea.substeps == 0:
             sample = i // sea.substeps
-            logs["pos_error"][:, sample] = target[:, i] - (q + sea.pos_noise * torch.randn(s, generator=gen, dtype=torch.float64))
+            logs["pos_error"][:, sample] = target[:, i] - (
+                q + sea.pos_noise * torch.randn(s, generator=gen, dtype=torch.float64)
+            )
             logs["joint_vel"][:, sample] = qd + sea.vel_noise * torch.randn(s, generator=gen, dtype=torch.float64)
             logs["torque_true"][:, sample] = spring
         lower, upper = motor_torque_limits(sea, motor_vel)
@@ -216,7 +220,9 @@ def generate_sequences(cfg: SEADataConfig) -> dict[str, np.ndarray]:
         qd = qd + dt * (spring + load_tau) / load_inertia
         motor = motor + dt * motor_vel
         q = q + dt * qd
-    torque = logs["torque_true"] + sea.torque_noise * torch.randn((s, cfg.num_steps), generator=gen, dtype=torch.float64)
+    torque = logs["torque_true"] + sea.torque_noise * torch.randn(
+        (s, cfg.num_steps), generator=gen, dtype=torch.float64
+    )
     out = {name: value.float().numpy() for name, value in logs.items()}
     out["torque"] = torque.float().numpy()
     return out

@@ -14,19 +14,24 @@ from __future__ import annotations
 import torch
 
 
-def _device_of(generator: torch.Generator | None,
-               device: torch.device | str | None) -> torch.device:
+def _device_of(generator: torch.Generator | None, device: torch.device | str | None) -> torch.device:
     """Explicit device, else the generator's device, else CPU."""
     if device is not None:
         return torch.device(device)
     return generator.device if generator is not None else torch.device("cpu")
 
 
-def update_terrain_levels(levels: torch.Tensor, types_unused: torch.Tensor | None,
-                          distance: torch.Tensor, command_xy_norm: torch.Tensor,
-                          episode_length_s: float, tile_length: float, num_rows: int,
-                          reset_mask: torch.Tensor,
-                          generator: torch.Generator | None = None) -> torch.Tensor:
+def update_terrain_levels(
+    levels: torch.Tensor,
+    types_unused: torch.Tensor | None,
+    distance: torch.Tensor,
+    command_xy_norm: torch.Tensor,
+    episode_length_s: float,
+    tile_length: float,
+    num_rows: int,
+    reset_mask: torch.Tensor,
+    generator: torch.Generator | None = None,
+) -> torch.Tensor:
     """New levels [N] after applying the promote/demote rule to the worlds in ``reset_mask``.
 
     Args:
@@ -44,28 +49,30 @@ def update_terrain_levels(levels: torch.Tensor, types_unused: torch.Tensor | Non
     move_up = distance > tile_length / 2.0
     move_down = (distance < command_xy_norm * episode_length_s * 0.5) & ~move_up
     stepped = levels + move_up.long() - move_down.long()
-    random_levels = torch.randint(0, num_rows, levels.shape, generator=generator,
-                                  device=levels.device)
+    random_levels = torch.randint(0, num_rows, levels.shape, generator=generator, device=levels.device)
     looped = torch.where(stepped >= num_rows, random_levels, stepped.clamp_min(0))
     return torch.where(reset_mask, looped, levels)
 
 
-def initial_levels(num_envs: int, max_init_level: int, generator: torch.Generator | None = None,
-                   device: torch.device | str | None = None) -> torch.Tensor:
+def initial_levels(
+    num_envs: int,
+    max_init_level: int,
+    generator: torch.Generator | None = None,
+    device: torch.device | str | None = None,
+) -> torch.Tensor:
     """Starting level per world, uniform in [0, max_init_level] (inclusive, legged_gym)."""
-    return torch.randint(0, max_init_level + 1, (num_envs,), generator=generator,
-                         device=_device_of(generator, device))
+    return torch.randint(0, max_init_level + 1, (num_envs,), generator=generator, device=_device_of(generator, device))
 
 
-def assign_columns(num_envs: int, num_cols: int,
-                   device: torch.device | str | None = None) -> torch.Tensor:
+def assign_columns(num_envs: int, num_cols: int, device: torch.device | str | None = None) -> torch.Tensor:
     """Terrain column per world: floor(i / (num_envs / num_cols)), contiguous even blocks."""
     env_ids = torch.arange(num_envs, device=_device_of(None, device), dtype=torch.float64)
     return torch.div(env_ids, num_envs / num_cols, rounding_mode="floor").long()
 
 
-def level_histogram(levels: torch.Tensor, cols: torch.Tensor, col_type: torch.Tensor,
-                    num_types: int, num_rows: int) -> torch.Tensor:
+def level_histogram(
+    levels: torch.Tensor, cols: torch.Tensor, col_type: torch.Tensor, num_types: int, num_rows: int
+) -> torch.Tensor:
     """Number of worlds per (terrain type, level): int64 [num_types, num_rows].
 
     ``col_type`` [num_cols] maps a column to its type index (``TerrainGrid.col_types``).

@@ -13,8 +13,9 @@ scan-point helpers are batched torch code that runs on any device without Python
 from __future__ import annotations
 
 import inspect
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -101,17 +102,19 @@ class TerrainGrid:
 
     def size_m(self) -> tuple[float, float]:
         """(x, y) extent of the whole heightfield including the border, in metres."""
-        return (self.heights.shape[0] * self.horizontal_scale,
-                self.heights.shape[1] * self.horizontal_scale)
+        return (self.heights.shape[0] * self.horizontal_scale, self.heights.shape[1] * self.horizontal_scale)
 
     def to_mujoco_hfield(self, base_depth_m: float = 1.0) -> MujocoHfield:
         """MuJoCo heightfield data for these heights; see ``heights_to_mujoco_hfield``."""
-        return heights_to_mujoco_hfield(self.heights, self.horizontal_scale,
-                                        (-self.border_size, -self.border_size),
-                                        self.vertical_scale, base_depth_m)
+        return heights_to_mujoco_hfield(
+            self.heights,
+            self.horizontal_scale,
+            (-self.border_size, -self.border_size),
+            self.vertical_scale,
+            base_depth_m,
+        )
 
-    def to_mujoco_hfields(self, chunk_m: float = HFIELD_CHUNK_M,
-                          base_depth_m: float = 1.0) -> list[MujocoHfield]:
+    def to_mujoco_hfields(self, chunk_m: float = HFIELD_CHUNK_M, base_depth_m: float = 1.0) -> list[MujocoHfield]:
         """The heights as a grid of MuJoCo heightfields of at most ``chunk_m`` a side.
 
         MJWarp collides a geom with each heightfield prism by float32 GJK/EPA in the field's own
@@ -121,23 +124,32 @@ class TerrainGrid:
         """
         rows = _chunk_ranges(self.heights.shape[0], metres_to_px(chunk_m, self.horizontal_scale))
         cols = _chunk_ranges(self.heights.shape[1], metres_to_px(chunk_m, self.horizontal_scale))
-        return [heights_to_mujoco_hfield(self.heights[a0:a1 + 1, b0:b1 + 1], self.horizontal_scale,
-                                         (a0 * self.horizontal_scale - self.border_size,
-                                          b0 * self.horizontal_scale - self.border_size),
-                                         self.vertical_scale, base_depth_m)
-                for a0, a1 in rows for b0, b1 in cols]
+        return [
+            heights_to_mujoco_hfield(
+                self.heights[a0 : a1 + 1, b0 : b1 + 1],
+                self.horizontal_scale,
+                (a0 * self.horizontal_scale - self.border_size, b0 * self.horizontal_scale - self.border_size),
+                self.vertical_scale,
+                base_depth_m,
+            )
+            for a0, a1 in rows
+            for b0, b1 in cols
+        ]
 
 
 def _chunk_ranges(num_samples: int, chunk_px: int) -> list[tuple[int, int]]:
     """(first, last) sample of consecutive chunks of ``chunk_px`` cells; each last is the next first."""
     chunk_px = max(chunk_px, 1)
-    return [(first, min(first + chunk_px, num_samples - 1))
-            for first in range(0, max(num_samples - 1, 1), chunk_px)]
+    return [(first, min(first + chunk_px, num_samples - 1)) for first in range(0, max(num_samples - 1, 1), chunk_px)]
 
 
-def heights_to_mujoco_hfield(heights: np.ndarray, horizontal_scale: float,
-                             first_sample_xy: tuple[float, float], min_height_range_m: float,
-                             base_depth_m: float = 1.0) -> MujocoHfield:
+def heights_to_mujoco_hfield(
+    heights: np.ndarray,
+    horizontal_scale: float,
+    first_sample_xy: tuple[float, float],
+    min_height_range_m: float,
+    base_depth_m: float = 1.0,
+) -> MujocoHfield:
     """Convert heights [x, y] with sample (0, 0) at ``first_sample_xy`` into MuJoCo hfield form.
 
     MuJoCo spreads ncol samples over [-half_x, half_x] and nrow samples over [-half_y, half_y]
@@ -153,8 +165,13 @@ def heights_to_mujoco_hfield(heights: np.ndarray, horizontal_scale: float,
     half_x = (n_x - 1) * horizontal_scale / 2.0
     half_y = (n_y - 1) * horizontal_scale / 2.0
     pos = (first_sample_xy[0] + half_x, first_sample_xy[1] + half_y, z_min)
-    return MujocoHfield(nrow=n_y, ncol=n_x, elevation=np.ascontiguousarray(elevation),
-                        size=(half_x, half_y, height_range, base_depth_m), pos=pos)
+    return MujocoHfield(
+        nrow=n_y,
+        ncol=n_x,
+        elevation=np.ascontiguousarray(elevation),
+        size=(half_x, half_y, height_range, base_depth_m),
+        pos=pos,
+    )
 
 
 def parse_terrain_types(types_cfg: Mapping[str, Mapping[str, Any]]) -> list[TerrainType]:
@@ -172,8 +189,10 @@ def parse_terrain_types(types_cfg: Mapping[str, Mapping[str, Any]]) -> list[Terr
         accepted = set(inspect.signature(generator).parameters) - set(GENERATOR_ARGS)
         unknown = set(entry) - accepted
         if unknown:
-            raise ValueError(f"terrain type {name!r}: unknown parameter(s) {sorted(unknown)} for "
-                             f"generator {generator.__name__}; accepted: {sorted(accepted)}")
+            raise ValueError(
+                f"terrain type {name!r}: unknown parameter(s) {sorted(unknown)} for "
+                f"generator {generator.__name__}; accepted: {sorted(accepted)}"
+            )
         terrain_types.append(TerrainType(str(name), generator, proportion, entry))
     if not terrain_types:
         raise ValueError("terrain config needs at least one entry in 'types'")
@@ -189,8 +208,9 @@ def _type_index_from_choice(choice: float, cumulative_proportions: np.ndarray) -
     return min(index, len(cumulative_proportions) - 1)
 
 
-def _layout(num_rows: int, num_cols: int, cumulative_proportions: np.ndarray, curriculum: bool,
-            rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _layout(
+    num_rows: int, num_cols: int, cumulative_proportions: np.ndarray, curriculum: bool, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
     """Type index and difficulty per tile.
 
     Curriculum: difficulty = row / num_rows, type from choice = col / num_cols + 0.001.
@@ -209,8 +229,9 @@ def _layout(num_rows: int, num_cols: int, cumulative_proportions: np.ndarray, cu
     return tile_types, tile_difficulty
 
 
-def _tile_origin(tile: np.ndarray, row: int, col: int, tile_length: float,
-                 horizontal_scale: float) -> tuple[float, float, float]:
+def _tile_origin(
+    tile: np.ndarray, row: int, col: int, tile_length: float, horizontal_scale: float
+) -> tuple[float, float, float]:
     """Tile centre xy in world coordinates and the max height over its central 2 m square."""
     tile_px = tile.shape[0]
     half_patch_px = metres_to_px(ORIGIN_PATCH_M / 2.0, horizontal_scale)
@@ -223,8 +244,7 @@ def _level_range(cfg: Mapping[str, Any], num_rows: int) -> tuple[int, int]:
     """Validated inclusive (first, last) row for placement; defaults to all rows."""
     first, last = (int(v) for v in cfg.get("level_range", (0, num_rows - 1)))
     if not 0 <= first <= last < num_rows:
-        raise ValueError(f"level_range {[first, last]} must satisfy 0 <= first <= last < "
-                         f"num_rows={num_rows}")
+        raise ValueError(f"level_range {[first, last]} must satisfy 0 <= first <= last < num_rows={num_rows}")
     return first, last
 
 
@@ -250,29 +270,42 @@ def generate_terrain(cfg: Mapping[str, Any], seed: int) -> TerrainGrid:
     border_px = metres_to_px(border_size, horizontal_scale)
     layout_seed, *tile_seeds = np.random.SeedSequence(seed).spawn(1 + num_rows * num_cols)
     cumulative = np.cumsum([t.proportion for t in terrain_types])
-    tile_types, tile_difficulty = _layout(num_rows, num_cols, cumulative, curriculum,
-                                          np.random.default_rng(layout_seed))
+    tile_types, tile_difficulty = _layout(
+        num_rows, num_cols, cumulative, curriculum, np.random.default_rng(layout_seed)
+    )
 
-    heights = np.zeros((2 * border_px + num_rows * tile_px, 2 * border_px + num_cols * tile_px),
-                       dtype=np.float32)
+    heights = np.zeros((2 * border_px + num_rows * tile_px, 2 * border_px + num_cols * tile_px), dtype=np.float32)
     origins = np.zeros((num_rows, num_cols, 3), dtype=np.float32)
     for row in range(num_rows):
         for col in range(num_cols):
             terrain_type = terrain_types[tile_types[row, col]]
             tile = terrain_type.generator(
-                np.random.default_rng(tile_seeds[row * num_cols + col]), tile_px,
-                float(tile_difficulty[row, col]), horizontal_scale, vertical_scale,
-                **terrain_type.params)
+                np.random.default_rng(tile_seeds[row * num_cols + col]),
+                tile_px,
+                float(tile_difficulty[row, col]),
+                horizontal_scale,
+                vertical_scale,
+                **terrain_type.params,
+            )
             x0, y0 = border_px + row * tile_px, border_px + col * tile_px
-            heights[x0:x0 + tile_px, y0:y0 + tile_px] = tile
+            heights[x0 : x0 + tile_px, y0 : y0 + tile_px] = tile
             origins[row, col] = _tile_origin(tile, row, col, tile_length, horizontal_scale)
 
-    return TerrainGrid(heights=heights, horizontal_scale=horizontal_scale,
-                       vertical_scale=vertical_scale, border_size=border_size,
-                       tile_length=tile_length, num_rows=num_rows, num_cols=num_cols,
-                       type_names=[t.name for t in terrain_types], tile_types=tile_types,
-                       tile_difficulty=tile_difficulty, origins=origins, curriculum=curriculum,
-                       level_range=level_range)
+    return TerrainGrid(
+        heights=heights,
+        horizontal_scale=horizontal_scale,
+        vertical_scale=vertical_scale,
+        border_size=border_size,
+        tile_length=tile_length,
+        num_rows=num_rows,
+        num_cols=num_cols,
+        type_names=[t.name for t in terrain_types],
+        tile_types=tile_types,
+        tile_difficulty=tile_difficulty,
+        origins=origins,
+        curriculum=curriculum,
+        level_range=level_range,
+    )
 
 
 class HeightSampler:
@@ -283,16 +316,20 @@ class HeightSampler:
     minimum of three neighbours is conservative at step edges.
     """
 
-    def __init__(self, heights_m: np.ndarray | torch.Tensor, horizontal_scale: float,
-                 border_size: float, device: torch.device | str = "cpu"):
-        self.heights = torch.as_tensor(np.asarray(heights_m), dtype=torch.float32,
-                                       device=device).contiguous()
+    def __init__(
+        self,
+        heights_m: np.ndarray | torch.Tensor,
+        horizontal_scale: float,
+        border_size: float,
+        device: torch.device | str = "cpu",
+    ):
+        self.heights = torch.as_tensor(np.asarray(heights_m), dtype=torch.float32, device=device).contiguous()
         self.horizontal_scale = float(horizontal_scale)
         self.border_size = float(border_size)
         self._flat_heights = self.heights.reshape(-1)
 
     @classmethod
-    def from_grid(cls, grid: TerrainGrid, device: torch.device | str = "cpu") -> "HeightSampler":
+    def from_grid(cls, grid: TerrainGrid, device: torch.device | str = "cpu") -> HeightSampler:
         """Sampler over a generated grid's heights."""
         return cls(grid.heights, grid.horizontal_scale, grid.border_size, device)
 
@@ -309,13 +346,17 @@ class HeightSampler:
         return torch.minimum(torch.minimum(h00, h10), h01)
 
 
-def height_scan_points(x_range: tuple[float, float] = (-0.8, 0.8),
-                       y_range: tuple[float, float] = (-0.5, 0.5), step: float = 0.1,
-                       device: torch.device | str = "cpu") -> torch.Tensor:
+def height_scan_points(
+    x_range: tuple[float, float] = (-0.8, 0.8),
+    y_range: tuple[float, float] = (-0.5, 0.5),
+    step: float = 0.1,
+    device: torch.device | str = "cpu",
+) -> torch.Tensor:
     """Base-frame scan points [P, 2] (187 by default) in legged_gym's x-major order.
 
     meshgrid(x, y, indexing='ij') flattened: for each x (back to front), all y values.
     """
+
     def axis_values(bounds: tuple[float, float]) -> torch.Tensor:
         count = int(round((bounds[1] - bounds[0]) / step)) + 1
         return torch.linspace(bounds[0], bounds[1], count, device=device)
@@ -324,8 +365,7 @@ def height_scan_points(x_range: tuple[float, float] = (-0.8, 0.8),
     return torch.stack([grid_x.reshape(-1), grid_y.reshape(-1)], dim=-1)
 
 
-def scan_points_world(local_points: torch.Tensor, base_pos: torch.Tensor,
-                      base_quat_wxyz: torch.Tensor) -> torch.Tensor:
+def scan_points_world(local_points: torch.Tensor, base_pos: torch.Tensor, base_quat_wxyz: torch.Tensor) -> torch.Tensor:
     """World xy [N, P, 2] of base-frame scan points, rotated by the base yaw only.
 
     Yaw-only rotation as legged_gym's ``quat_apply_yaw``: zero the quaternion's x and y

@@ -19,7 +19,7 @@ A terrain type is one of these functions plus the keyword parameters given in th
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -59,13 +59,13 @@ def bilinear_upsample(coarse: np.ndarray, out_shape: tuple[int, int]) -> np.ndar
         weight_shape = [1, 1]
         weight_shape[axis] = out_len
         weight = weight.reshape(weight_shape)
-        result = (np.take(result, lower, axis=axis) * (1.0 - weight)
-                  + np.take(result, lower + 1, axis=axis) * weight)
+        result = np.take(result, lower, axis=axis) * (1.0 - weight) + np.take(result, lower + 1, axis=axis) * weight
     return result
 
 
-def _pyramid_slope_units(tile_px: int, slope: float, platform_size_m: float,
-                         horizontal_scale: float, vertical_scale: float) -> np.ndarray:
+def _pyramid_slope_units(
+    tile_px: int, slope: float, platform_size_m: float, horizontal_scale: float, vertical_scale: float
+) -> np.ndarray:
     """Signed pyramid in integer units: max_h * tent(x) * tent(y), clipped at the platform corner.
 
     The tents are 1 at the centre pixel and 0 at the edge, so the gradient along the centre axes is
@@ -82,15 +82,23 @@ def _pyramid_slope_units(tile_px: int, slope: float, platform_size_m: float,
     return np.clip(units, min(corner_units, 0.0), max(corner_units, 0.0))
 
 
-def flat(rng: np.random.Generator, tile_px: int, difficulty: float,
-         horizontal_scale: float, vertical_scale: float) -> np.ndarray:
+def flat(
+    rng: np.random.Generator, tile_px: int, difficulty: float, horizontal_scale: float, vertical_scale: float
+) -> np.ndarray:
     """Flat ground at height 0."""
     return np.zeros((tile_px, tile_px), dtype=np.float32)
 
 
-def pyramid_slope(rng: np.random.Generator, tile_px: int, difficulty: float,
-                  horizontal_scale: float, vertical_scale: float, sign: int = 1,
-                  slope_per_difficulty: float = 0.4, platform_size_m: float = 3.0) -> np.ndarray:
+def pyramid_slope(
+    rng: np.random.Generator,
+    tile_px: int,
+    difficulty: float,
+    horizontal_scale: float,
+    vertical_scale: float,
+    sign: int = 1,
+    slope_per_difficulty: float = 0.4,
+    platform_size_m: float = 3.0,
+) -> np.ndarray:
     """Smooth pyramid whose inclination (tan) is ``slope_per_difficulty * difficulty``.
 
     legged_gym: slope 0 ... 0.36 over levels 0-9 (19.8 deg at the top level; 0.4 = 21.8 deg at
@@ -101,19 +109,32 @@ def pyramid_slope(rng: np.random.Generator, tile_px: int, difficulty: float,
     return _units_to_metres(units, vertical_scale)
 
 
-def rough_slope(rng: np.random.Generator, tile_px: int, difficulty: float,
-                horizontal_scale: float, vertical_scale: float, sign: int = 1,
-                slope_per_difficulty: float = 0.4, platform_size_m: float = 3.0,
-                noise_amplitude_m: float = 0.05, noise_step_m: float = 0.005,
-                noise_grid_m: float = 0.2) -> np.ndarray:
+def rough_slope(
+    rng: np.random.Generator,
+    tile_px: int,
+    difficulty: float,
+    horizontal_scale: float,
+    vertical_scale: float,
+    sign: int = 1,
+    slope_per_difficulty: float = 0.4,
+    platform_size_m: float = 3.0,
+    noise_amplitude_m: float = 0.05,
+    noise_step_m: float = 0.005,
+    noise_grid_m: float = 0.2,
+) -> np.ndarray:
     """Pyramid slope plus uniform noise, like legged_gym's rough slope.
 
     Noise heights are drawn uniformly from {-A, -A+step, ..., +A} on a coarse grid of
     ``noise_grid_m`` spacing, bilinearly upsampled to the tile, rounded to whole units and added
     everywhere (platform included). The noise amplitude does not depend on difficulty.
     """
-    units = _pyramid_slope_units(tile_px, float(np.sign(sign)) * slope_per_difficulty * difficulty,
-                                 platform_size_m, horizontal_scale, vertical_scale)
+    units = _pyramid_slope_units(
+        tile_px,
+        float(np.sign(sign)) * slope_per_difficulty * difficulty,
+        platform_size_m,
+        horizontal_scale,
+        vertical_scale,
+    )
     amplitude_units = metres_to_units(noise_amplitude_m, vertical_scale)
     step_units = max(metres_to_units(noise_step_m, vertical_scale), 1)
     noise_levels = np.arange(-amplitude_units, amplitude_units + step_units, step_units)
@@ -123,10 +144,18 @@ def rough_slope(rng: np.random.Generator, tile_px: int, difficulty: float,
     return _units_to_metres(units + noise, vertical_scale)
 
 
-def stairs(rng: np.random.Generator, tile_px: int, difficulty: float,
-           horizontal_scale: float, vertical_scale: float, sign: int = 1,
-           step_width_m: float = 0.30, step_height_base_m: float = 0.05,
-           step_height_per_difficulty: float = 0.18, platform_size_m: float = 3.0) -> np.ndarray:
+def stairs(
+    rng: np.random.Generator,
+    tile_px: int,
+    difficulty: float,
+    horizontal_scale: float,
+    vertical_scale: float,
+    sign: int = 1,
+    step_width_m: float = 0.30,
+    step_height_base_m: float = 0.05,
+    step_height_per_difficulty: float = 0.18,
+    platform_size_m: float = 3.0,
+) -> np.ndarray:
     """Pyramid stairs: concentric square rings, each one step higher than the ring outside it.
 
     Step height = base + per_difficulty * difficulty (0.05 ... 0.21 m in legged_gym), truncated to
@@ -137,8 +166,7 @@ def stairs(rng: np.random.Generator, tile_px: int, difficulty: float,
     """
     step_px = max(metres_to_px(step_width_m, horizontal_scale), 1)
     platform_px = metres_to_px(platform_size_m, horizontal_scale)
-    step_units = metres_to_units(step_height_base_m + step_height_per_difficulty * difficulty,
-                                 vertical_scale)
+    step_units = metres_to_units(step_height_base_m + step_height_per_difficulty * difficulty, vertical_scale)
     num_steps = max(int(np.ceil((tile_px - platform_px) / (2 * step_px))), 0)
     index = np.arange(tile_px)
     distance_to_edge_1d = np.minimum(index, tile_px - 1 - index)
@@ -147,11 +175,20 @@ def stairs(rng: np.random.Generator, tile_px: int, difficulty: float,
     return _units_to_metres(float(np.sign(sign)) * step_units * ring, vertical_scale)
 
 
-def discrete_obstacles(rng: np.random.Generator, tile_px: int, difficulty: float,
-                       horizontal_scale: float, vertical_scale: float, num_rects: int = 20,
-                       min_size_m: float = 1.0, max_size_m: float = 2.0, lattice_m: float = 0.4,
-                       height_base_m: float = 0.05, height_per_difficulty: float = 0.2,
-                       platform_size_m: float = 3.0) -> np.ndarray:
+def discrete_obstacles(
+    rng: np.random.Generator,
+    tile_px: int,
+    difficulty: float,
+    horizontal_scale: float,
+    vertical_scale: float,
+    num_rects: int = 20,
+    min_size_m: float = 1.0,
+    max_size_m: float = 2.0,
+    lattice_m: float = 0.4,
+    height_base_m: float = 0.05,
+    height_per_difficulty: float = 0.2,
+    platform_size_m: float = 3.0,
+) -> np.ndarray:
     """Random rectangular blocks and holes on flat ground, central platform cleared.
 
     ``num_rects`` rectangles with sides from arange(min, max, lattice) ({1.0, 1.4, 1.8} m by
@@ -159,10 +196,10 @@ def discrete_obstacles(rng: np.random.Generator, tile_px: int, difficulty: float
     {-H, -H/2, +H/2, +H}, H = base + per_difficulty * difficulty in whole units (H/2 floored).
     """
     lattice_px = max(metres_to_px(lattice_m, horizontal_scale), 1)
-    side_choices = np.arange(metres_to_px(min_size_m, horizontal_scale),
-                             metres_to_px(max_size_m, horizontal_scale), lattice_px)
-    height_units = metres_to_units(height_base_m + height_per_difficulty * difficulty,
-                                   vertical_scale)
+    side_choices = np.arange(
+        metres_to_px(min_size_m, horizontal_scale), metres_to_px(max_size_m, horizontal_scale), lattice_px
+    )
+    height_units = metres_to_units(height_base_m + height_per_difficulty * difficulty, vertical_scale)
     half_units = height_units // 2
     height_choices = np.array([-height_units, -half_units, half_units, height_units])
     units = np.zeros((tile_px, tile_px))
@@ -170,7 +207,7 @@ def discrete_obstacles(rng: np.random.Generator, tile_px: int, difficulty: float
         side_x, side_y = rng.choice(side_choices, size=2)
         start_x = rng.choice(np.arange(0, tile_px - side_x, lattice_px))
         start_y = rng.choice(np.arange(0, tile_px - side_y, lattice_px))
-        units[start_x:start_x + side_x, start_y:start_y + side_y] = rng.choice(height_choices)
+        units[start_x : start_x + side_x, start_y : start_y + side_y] = rng.choice(height_choices)
     platform_px = metres_to_px(platform_size_m, horizontal_scale)
     low, high = (tile_px - platform_px) // 2, (tile_px + platform_px) // 2
     units[low:high, low:high] = 0.0
@@ -189,6 +226,5 @@ TERRAIN_GENERATORS: dict[str, TerrainGenerator] = {
 def get_generator(name: str) -> TerrainGenerator:
     """Generator registered under ``name``; ValueError naming the valid choices otherwise."""
     if name not in TERRAIN_GENERATORS:
-        raise ValueError(f"unknown terrain generator {name!r}; valid names: "
-                         f"{', '.join(sorted(TERRAIN_GENERATORS))}")
+        raise ValueError(f"unknown terrain generator {name!r}; valid names: {', '.join(sorted(TERRAIN_GENERATORS))}")
     return TERRAIN_GENERATORS[name]

@@ -8,7 +8,8 @@ collide, so on the plane they can all start at the origin.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import mujoco
 import torch
@@ -33,7 +34,9 @@ class PlaneGround:
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
         return torch.zeros(points_xy.shape[:-1], device=points_xy.device)
 
-    def on_reset(self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor, episode_length_s: float) -> None:
+    def on_reset(
+        self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor, episode_length_s: float
+    ) -> None:
         """No curriculum on the plane."""
 
     def stats(self) -> dict[str, torch.Tensor]:

@@ -9,14 +9,15 @@ top level loops back to a random level. Everything is batched on the device.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import mujoco
 import numpy as np
 import torch
 
-from leggedrl.envs.terrain import curriculum
 from leggedrl.envs.scene import GROUND_CONAFFINITY, GROUND_CONTYPE
+from leggedrl.envs.terrain import curriculum
 from leggedrl.envs.terrain.generation import HFIELD_CHUNK_M, HeightSampler, TerrainGrid, generate_terrain
 
 
@@ -41,33 +42,51 @@ class HeightfieldGround:
         else:
             self.levels = torch.randint(lo, hi + 1, (num_envs,), device=device, generator=generator)
         self.origins = self.tile_origins[self.levels, self.cols]
-        self.col_types = torch.as_tensor(self.grid.col_types if self.grid.curriculum else
-                                         self.grid.tile_types[0], device=device)
+        self.col_types = torch.as_tensor(
+            self.grid.col_types if self.grid.curriculum else self.grid.tile_types[0], device=device
+        )
 
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
         """One hfield geom per terrain chunk (small fields keep MJWarp's collision precise)."""
         chunk_m = float(self.cfg.get("hfield_chunk_m", HFIELD_CHUNK_M))
         for i, hf in enumerate(self.grid.to_mujoco_hfields(chunk_m)):
-            spec.add_hfield(name=f"terrain_{i}", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size),
-                            userdata=hf.elevation.ravel().astype(np.float32).tolist())
+            spec.add_hfield(
+                name=f"terrain_{i}",
+                nrow=hf.nrow,
+                ncol=hf.ncol,
+                size=list(hf.size),
+                userdata=hf.elevation.ravel().astype(np.float32).tolist(),
+            )
             spec.worldbody.add_geom(
-                name=f"ground_{i}", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"terrain_{i}",
-                pos=list(hf.pos), friction=[1.0, 0.005, 0.0001], contype=GROUND_CONTYPE,
+                name=f"ground_{i}",
+                type=mujoco.mjtGeom.mjGEOM_HFIELD,
+                hfieldname=f"terrain_{i}",
+                pos=list(hf.pos),
+                friction=[1.0, 0.005, 0.0001],
+                contype=GROUND_CONTYPE,
                 conaffinity=GROUND_CONAFFINITY,
             )
 
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
         return self.sampler.sample(points_xy)
 
-    def on_reset(self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor,
-                 episode_length_s: float) -> None:
+    def on_reset(
+        self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor, episode_length_s: float
+    ) -> None:
         """Apply the curriculum to the worlds being reset and move their origins."""
         if not self.curriculum:
             return
         distance = torch.linalg.vector_norm(base_xy - self.origins[:, :2], dim=1)
         self.levels = curriculum.update_terrain_levels(
-            self.levels, None, distance, torch.linalg.vector_norm(command_xy, dim=1), episode_length_s,
-            self.grid.tile_length, self.grid.num_rows, mask, self.generator,
+            self.levels,
+            None,
+            distance,
+            torch.linalg.vector_norm(command_xy, dim=1),
+            episode_length_s,
+            self.grid.tile_length,
+            self.grid.num_rows,
+            mask,
+            self.generator,
         )
         self.origins = self.tile_origins[self.levels, self.cols]
 
@@ -81,18 +100,23 @@ class HeightfieldGround:
         distance from `origins`)."""
         levels = torch.as_tensor(state["levels"], device=self.device).long()
         if levels.shape != self.levels.shape:
-            raise ValueError(f"the saved curriculum holds {tuple(levels.shape)} robot levels, this env has "
-                             f"{tuple(self.levels.shape)} robots")
+            raise ValueError(
+                f"the saved curriculum holds {tuple(levels.shape)} robot levels, this env has "
+                f"{tuple(self.levels.shape)} robots"
+            )
         if levels.numel() and (int(levels.min()) < 0 or int(levels.max()) >= self.grid.num_rows):
-            raise ValueError(f"saved terrain levels span [{int(levels.min())}, {int(levels.max())}], outside "
-                             f"this terrain's 0..{self.grid.num_rows - 1}")
+            raise ValueError(
+                f"saved terrain levels span [{int(levels.min())}, {int(levels.max())}], outside "
+                f"this terrain's 0..{self.grid.num_rows - 1}"
+            )
         self.levels = levels
         self.origins = self.tile_origins[self.levels, self.cols]
 
     def level_histogram(self) -> torch.Tensor:
         """(types, levels) robot counts."""
-        return curriculum.level_histogram(self.levels, self.cols, self.col_types,
-                                          len(self.grid.type_names), self.grid.num_rows)
+        return curriculum.level_histogram(
+            self.levels, self.cols, self.col_types, len(self.grid.type_names), self.grid.num_rows
+        )
 
     def stats(self) -> dict[str, torch.Tensor]:
         out = {"terrain_level": self.levels.float().mean()}

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import inspect
 import math
-from typing import Any, Callable, Mapping, NamedTuple
+from collections.abc import Callable, Mapping
+from typing import Any, NamedTuple
 
 from leggedrl.envs.terrain.generation import TerrainType
 from leggedrl.envs.terrain.generators import metres_to_units
@@ -57,8 +58,12 @@ def level_parameter(terrain_type: TerrainType, difficulty: float, vertical_scale
     """The physical parameter of `terrain_type` at `difficulty` (level / num_rows)."""
     generator = terrain_type.generator.__name__
     if generator not in PARAMETERS:
-        raise ValueError(f"no physical parameter is defined for terrain generator {generator!r}; "
-                         f"known: {sorted(PARAMETERS)}")
-    defaults = {name: p.default for name, p in inspect.signature(terrain_type.generator).parameters.items()
-                if p.default is not inspect.Parameter.empty}
+        raise ValueError(
+            f"no physical parameter is defined for terrain generator {generator!r}; known: {sorted(PARAMETERS)}"
+        )
+    defaults = {
+        name: p.default
+        for name, p in inspect.signature(terrain_type.generator).parameters.items()
+        if p.default is not inspect.Parameter.empty
+    }
     return PARAMETERS[generator]({**defaults, **terrain_type.params}, difficulty, vertical_scale)

@@ -10,8 +10,8 @@ figure seen from above. Robot positions can be overlaid to show curriculum progr
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
@@ -56,8 +56,9 @@ def _row_labels(grid: TerrainGrid) -> list[str]:
     return [f"row {i}" for i in range(grid.num_rows)]
 
 
-def render_terrain(grid: TerrainGrid, path: str | Path, robot_xy: np.ndarray | None = None,
-                   title: str | None = None) -> Path:
+def render_terrain(
+    grid: TerrainGrid, path: str | Path, robot_xy: np.ndarray | None = None, title: str | None = None
+) -> Path:
     """Write a shaded top-down height map with tile grid, type and level labels as a PNG.
 
     ``robot_xy`` [N, 2] world positions are drawn as dots when given.
@@ -67,8 +68,7 @@ def render_terrain(grid: TerrainGrid, path: str | Path, robot_xy: np.ndarray | N
     colormap = plt.get_cmap("terrain")
     shade = LightSource(azdeg=315, altdeg=45)
     spacing_m = (extent[1] - extent[0]) / view.shape[1]
-    rgb = shade.shade(view, cmap=colormap, norm=norm, blend_mode="overlay", dx=spacing_m,
-                      dy=spacing_m, vert_exag=5.0)
+    rgb = shade.shade(view, cmap=colormap, norm=norm, blend_mode="overlay", dx=spacing_m, dy=spacing_m, vert_exag=5.0)
 
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     width_in = 16.0
@@ -80,8 +80,7 @@ def render_terrain(grid: TerrainGrid, path: str | Path, robot_xy: np.ndarray | N
     ax.hlines(tile_x, tile_y[0], tile_y[-1], colors="k", linewidths=0.6)
     if robot_xy is not None and len(robot_xy):
         points = np.asarray(robot_xy)
-        ax.scatter(points[:, 1], points[:, 0], s=3, c="red", alpha=0.6, linewidths=0,
-                   label=f"{len(points)} robots")
+        ax.scatter(points[:, 1], points[:, 0], s=3, c="red", alpha=0.6, linewidths=0, label=f"{len(points)} robots")
         ax.legend(loc="upper right", fontsize=8, markerscale=4)
 
     centres_y = (np.arange(grid.num_cols) + 0.5) * grid.tile_length
@@ -93,8 +92,7 @@ def render_terrain(grid: TerrainGrid, path: str | Path, robot_xy: np.ndarray | N
     ax.set_xlabel("terrain type (column, world y)")
     ax.set_ylabel("level (row, world x)")
     ax.set_title(title or f"terrain {grid.num_rows} x {grid.num_cols} tiles of {grid.tile_length:g} m")
-    colorbar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=colormap), ax=ax,
-                            fraction=0.025, pad=0.01)
+    colorbar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=colormap), ax=ax, fraction=0.025, pad=0.01)
     colorbar.set_label("height [m]")
     fig.tight_layout()
     path = Path(path)
@@ -103,8 +101,9 @@ def render_terrain(grid: TerrainGrid, path: str | Path, robot_xy: np.ndarray | N
     return path
 
 
-def render_level_distribution(hist: np.ndarray, type_names: Sequence[str], path: str | Path,
-                              title: str | None = None) -> Path:
+def render_level_distribution(
+    hist: np.ndarray, type_names: Sequence[str], path: str | Path, title: str | None = None
+) -> Path:
     """Heatmap of robot counts per (terrain type, level); ``hist`` is [num_types, num_levels]."""
     counts = np.asarray(hist.cpu() if hasattr(hist, "cpu") else hist)
     num_types, num_levels = counts.shape
@@ -114,14 +113,15 @@ def render_level_distribution(hist: np.ndarray, type_names: Sequence[str], path:
     for t in range(num_types):
         for level in range(num_levels):
             color = "black" if counts[t, level] > brightness_threshold else "white"
-            ax.text(level, t, str(int(counts[t, level])), ha="center", va="center",
-                    fontsize=7, color=color)
+            ax.text(level, t, str(int(counts[t, level])), ha="center", va="center", fontsize=7, color=color)
     ax.set_xticks(range(num_levels), [str(level) for level in range(num_levels)])
     ax.set_yticks(range(num_types), list(type_names))
     ax.set_xlabel("level")
     mean_levels = (counts * np.arange(num_levels)).sum(1) / np.maximum(counts.sum(1), 1)
-    ax.set_title(title or "robots per level; mean level " +
-                 ", ".join(f"{n}={m:.1f}" for n, m in zip(type_names, mean_levels)), fontsize=8)
+    ax.set_title(
+        title or "robots per level; mean level " + ", ".join(f"{n}={m:.1f}" for n, m in zip(type_names, mean_levels)),
+        fontsize=8,
+    )
     fig.colorbar(image, ax=ax, label="robots")
     fig.tight_layout()
     path = Path(path)
@@ -137,8 +137,7 @@ def load_preset(name: str) -> dict:
     preset_path = TERRAIN_PRESET_DIR / f"{name}.yaml"
     if not preset_path.is_file():
         available = sorted(p.stem for p in TERRAIN_PRESET_DIR.glob("*.yaml"))
-        raise ValueError(f"no terrain preset {name!r} in {TERRAIN_PRESET_DIR}; "
-                         f"available: {', '.join(available)}")
+        raise ValueError(f"no terrain preset {name!r} in {TERRAIN_PRESET_DIR}; available: {', '.join(available)}")
     return OmegaConf.to_container(OmegaConf.load(preset_path), resolve=True)
 
 

@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import pytest
 import torch
-from tensordict import TensorDict
-
 from conftest import compose_cfg
+from tensordict import TensorDict
 
 
 @pytest.fixture(scope="module")
 def anymal():
     from leggedrl.runtime.build import make_env
 
-    return make_env(compose_cfg("device=cpu", "num_envs=3", "robot=anymal_c"), torch.device("cpu"), noise=False).base_env
+    return make_env(
+        compose_cfg("device=cpu", "num_envs=3", "robot=anymal_c"), torch.device("cpu"), noise=False
+    ).base_env
 
 
 def test_actuator_net_holds_anymal_standing(anymal):

@@ -18,8 +18,8 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3]))  # allow plain `pytest` from anywhere
 
-from leggedrl.envs.actuators import fit as fit_actuator  # noqa: E402
 from leggedrl.envs.actuators import SHIPPED_ANYMAL_NET, ActuatorNet, LSTMActuator, PDActuator, load_lstm_actuator  # noqa: E402
+from leggedrl.envs.actuators import fit as fit_actuator  # noqa: E402
 from leggedrl.envs.actuators.sea_data import SEADataConfig, generate_sequences, load_dataset  # noqa: E402
 
 HELD_OUT_SEED = 987_654  # never used for the shipped net's training data (seed 0)
@@ -148,11 +148,15 @@ def test_generated_data_fields_and_coverage() -> None:
 
 def test_fit_cli_end_to_end_lowers_loss(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     data_file, net_file = tmp_path / "sea.npz", tmp_path / "net.pt"
-    assert fit_actuator.main(["--generate", str(data_file), "--sequences", "40", "--steps", "120", "--seed", "3"]) is None
+    assert (
+        fit_actuator.main(["--generate", str(data_file), "--sequences", "40", "--steps", "120", "--seed", "3"]) is None
+    )
     stored = load_dataset(data_file)
     assert stored["torque"].shape == (40, 120) and stored["dt"] == 0.005
     assert stored["params"]["sea"]["spring_stiffness"] > 0
-    report = fit_actuator.main(["--data", str(data_file), "--out", str(net_file), "--epochs", "3", "--seq-len", "30", "--batch-size", "16"])
+    report = fit_actuator.main(
+        ["--data", str(data_file), "--out", str(net_file), "--epochs", "3", "--seq-len", "30", "--batch-size", "16"]
+    )
     assert report is not None and report.val_rmse < 0.8 * report.initial_val_rmse
     assert report.history[-1][1] < report.history[0][1]  # training RMSE went down
     assert "val RMSE" in capsys.readouterr().out

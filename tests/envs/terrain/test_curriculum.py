@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from leggedrl.envs.terrain.curriculum import (assign_columns, initial_levels, level_histogram,
-                                      update_terrain_levels)
+from leggedrl.envs.terrain.curriculum import assign_columns, initial_levels, level_histogram, update_terrain_levels
 
 TILE_LENGTH, EPISODE_S, NUM_ROWS = 8.0, 20.0, 10
 
@@ -14,9 +13,17 @@ def update(levels, distance, command, reset=None, generator=None):
     """Apply the rule with legged_gym's constants; all worlds reset unless told otherwise."""
     levels = torch.as_tensor(levels)
     reset = torch.ones_like(levels, dtype=torch.bool) if reset is None else torch.as_tensor(reset)
-    return update_terrain_levels(levels, None, torch.as_tensor(distance),
-                                 torch.as_tensor(command), EPISODE_S, TILE_LENGTH, NUM_ROWS,
-                                 reset, generator)
+    return update_terrain_levels(
+        levels,
+        None,
+        torch.as_tensor(distance),
+        torch.as_tensor(command),
+        EPISODE_S,
+        TILE_LENGTH,
+        NUM_ROWS,
+        reset,
+        generator,
+    )
 
 
 def test_promote_when_walking_past_half_a_tile():
@@ -45,12 +52,15 @@ def test_demotion_stops_at_level_zero():
 def test_loop_back_to_random_level_in_range():
     generator = torch.Generator().manual_seed(0)
     num = 2000
-    new = update(torch.full((num,), NUM_ROWS - 1), torch.full((num,), 5.0), torch.zeros(num),
-                 generator=generator)
+    new = update(torch.full((num,), NUM_ROWS - 1), torch.full((num,), 5.0), torch.zeros(num), generator=generator)
     assert int(new.min()) >= 0 and int(new.max()) < NUM_ROWS
     assert set(new.tolist()) == set(range(NUM_ROWS))  # uniform over all levels
-    again = update(torch.full((num,), NUM_ROWS - 1), torch.full((num,), 5.0), torch.zeros(num),
-                   generator=torch.Generator().manual_seed(0))
+    again = update(
+        torch.full((num,), NUM_ROWS - 1),
+        torch.full((num,), 5.0),
+        torch.zeros(num),
+        generator=torch.Generator().manual_seed(0),
+    )
     assert torch.equal(new, again)
 
 

@@ -5,13 +5,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from conftest import compose_cfg
 from tensordict import TensorDict
 
-from conftest import compose_cfg
 from leggedrl.envs.terrain.generation import scan_points_world
 
-SMALL = ("device=cpu", "num_envs=4", "terrain=rough", "terrain.num_rows=3", "terrain.num_cols=5",
-         "terrain.border_size=2.0", "terrain.level_range=[0,2]", "terrain.max_init_level=1")
+SMALL = (
+    "device=cpu",
+    "num_envs=4",
+    "terrain=rough",
+    "terrain.num_rows=3",
+    "terrain.num_cols=5",
+    "terrain.border_size=2.0",
+    "terrain.level_range=[0,2]",
+    "terrain.max_init_level=1",
+)
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,14 @@ import torch
 from omegaconf import OmegaConf
 
 from leggedrl.envs.terrain import generators as tt
-from leggedrl.envs.terrain.generation import (HeightSampler, generate_terrain, height_scan_points,
-                                   heights_to_mujoco_hfield, scan_points_world)
-from leggedrl.envs.terrain.render import (TERRAIN_PRESET_DIR, load_preset, render_level_distribution,
-                                     render_terrain)
+from leggedrl.envs.terrain.generation import (
+    HeightSampler,
+    generate_terrain,
+    height_scan_points,
+    heights_to_mujoco_hfield,
+    scan_points_world,
+)
+from leggedrl.envs.terrain.render import TERRAIN_PRESET_DIR, load_preset, render_level_distribution, render_terrain
 
 HS, VS, TILE_PX = 0.1, 0.005, 80
 LEVELS = [row / 10 for row in range(10)]
@@ -42,6 +46,7 @@ def is_quantized(heights: np.ndarray, vertical_scale: float = VS) -> bool:
 
 
 # ----------------------------------------------------------------------------- generators
+
 
 @pytest.mark.parametrize("level", range(10))
 def test_stairs_step_height_count_and_top(level):
@@ -136,8 +141,7 @@ def test_discrete_obstacle_heights_and_clear_centre(level):
 def test_discrete_obstacle_sides_on_lattice():
     """A single rectangle has sides in {1.0, 1.4, 1.8} m and a corner on the 0.4 m lattice."""
     for seed in range(5):
-        heights = tt.discrete_obstacles(rng(seed), TILE_PX, 0.5, HS, VS, num_rects=1,
-                                        platform_size_m=0.0)
+        heights = tt.discrete_obstacles(rng(seed), TILE_PX, 0.5, HS, VS, num_rects=1, platform_size_m=0.0)
         xs, ys = np.nonzero(heights)
         assert xs.max() - xs.min() + 1 in (10, 14, 18)
         assert ys.max() - ys.min() + 1 in (10, 14, 18)
@@ -146,21 +150,26 @@ def test_discrete_obstacle_sides_on_lattice():
 
 # ----------------------------------------------------------------------------- grid
 
+
 def test_rough_layout_columns_levels_and_origins():
     grid = generate_terrain({"types": ROUGH_MIX, "border_size": 5.0}, seed=0)
     assert grid.heights.shape == (2 * 50 + 800, 2 * 50 + 1600)
     assert grid.heights.dtype == np.float32
     counts = {name: grid.tile_type_names.count(name) for name in ROUGH_MIX}
-    assert counts == {"slope_up": 1, "slope_down": 1, "rough_slope": 2, "stairs_up": 7,
-                      "stairs_down": 5, "obstacles": 4}
+    assert counts == {
+        "slope_up": 1,
+        "slope_down": 1,
+        "rough_slope": 2,
+        "stairs_up": 7,
+        "stairs_down": 5,
+        "obstacles": 4,
+    }
     np.testing.assert_allclose(grid.difficulty, LEVELS)
     np.testing.assert_allclose(grid.origins[3, 7, :2], [3.5 * 8.0, 7.5 * 8.0])
     stairs_up_col = grid.tile_type_names.index("stairs_up")
     stairs_down_col = grid.tile_type_names.index("stairs_down")
-    np.testing.assert_allclose(grid.origins[:, stairs_up_col, 2],
-                               [-9 * h for h in LEGGED_GYM_STEP_HEIGHTS], atol=1e-5)
-    np.testing.assert_allclose(grid.origins[:, stairs_down_col, 2],
-                               [9 * h for h in LEGGED_GYM_STEP_HEIGHTS], atol=1e-5)
+    np.testing.assert_allclose(grid.origins[:, stairs_up_col, 2], [-9 * h for h in LEGGED_GYM_STEP_HEIGHTS], atol=1e-5)
+    np.testing.assert_allclose(grid.origins[:, stairs_down_col, 2], [9 * h for h in LEGGED_GYM_STEP_HEIGHTS], atol=1e-5)
     assert grid.size_m() == pytest.approx((90.0, 170.0))
     assert is_quantized(grid.heights)
 
@@ -171,7 +180,7 @@ def test_tile_placement_in_world_coordinates():
     row, col = 6, grid.tile_type_names.index("stairs_down")
     tile = tt.stairs(rng(), TILE_PX, LEVELS[row], HS, VS, sign=1)
     x0, y0 = 20 + row * TILE_PX, 20 + col * TILE_PX
-    np.testing.assert_array_equal(grid.heights[x0:x0 + TILE_PX, y0:y0 + TILE_PX], tile)
+    np.testing.assert_array_equal(grid.heights[x0 : x0 + TILE_PX, y0 : y0 + TILE_PX], tile)
     assert not grid.heights[:20].any() and not grid.heights[:, -20:].any()  # flat border
 
 
@@ -185,7 +194,7 @@ def test_determinism_from_seed():
     fixed_cols = [j for j, n in enumerate(names) if n.startswith(("stairs", "slope"))]
 
     def tile_of(grid, col):  # row 1; the border is 10 px
-        return grid.heights[10 + 80:10 + 160, 10 + 80 * col:10 + 80 * (col + 1)]
+        return grid.heights[10 + 80 : 10 + 160, 10 + 80 * col : 10 + 80 * (col + 1)]
 
     for j in random_cols:
         assert not np.array_equal(tile_of(first, j), tile_of(other, j))
@@ -214,8 +223,7 @@ def test_config_errors_are_explicit():
 
 def test_presets_load_and_flat_is_zero():
     presets = sorted(p.stem for p in TERRAIN_PRESET_DIR.glob("*.yaml"))
-    assert {"rough", "flat", "stairs_up", "stairs_down", "slopes", "rough_slopes",
-            "obstacles"} <= set(presets)
+    assert {"rough", "flat", "stairs_up", "stairs_down", "slopes", "rough_slopes", "obstacles"} <= set(presets)
     for name in presets:
         text = (TERRAIN_PRESET_DIR / f"{name}.yaml").read_text()
         assert text.startswith("# @package terrain\n")
@@ -232,6 +240,7 @@ def test_presets_load_and_flat_is_zero():
 
 # ----------------------------------------------------------------------------- height lookup
 
+
 def reference_height(heights: np.ndarray, x: float, y: float, hs: float, border: float) -> float:
     """legged_gym's rule, one point at a time, straight from the array."""
     px = min(max(int((x + border) / hs), 0), heights.shape[0] - 2)
@@ -240,15 +249,13 @@ def reference_height(heights: np.ndarray, x: float, y: float, hs: float, border:
 
 
 def test_height_sampler_matches_direct_array_query():
-    grid = generate_terrain({"types": ROUGH_MIX, "border_size": 1.0, "num_rows": 2,
-                             "num_cols": 6}, seed=0)
+    grid = generate_terrain({"types": ROUGH_MIX, "border_size": 1.0, "num_rows": 2, "num_cols": 6}, seed=0)
     sampler = HeightSampler.from_grid(grid)
     generator = torch.Generator().manual_seed(0)
     points = torch.rand(4, 50, 2, generator=generator) * torch.tensor([20.0, 52.0]) - 2.0
     sampled = sampler.sample(points)
     assert sampled.shape == (4, 50)
-    expected = [reference_height(grid.heights, float(x), float(y), HS, 1.0)
-                for x, y in points.reshape(-1, 2)]
+    expected = [reference_height(grid.heights, float(x), float(y), HS, 1.0) for x, y in points.reshape(-1, 2)]
     np.testing.assert_allclose(sampled.reshape(-1).numpy(), expected)
 
 
@@ -279,15 +286,19 @@ def test_height_scan_points_order_and_world_transform():
 
 # ----------------------------------------------------------------------------- MuJoCo
 
+
 def hfield_model(hfield, spheres_xy=()) -> mujoco.MjModel:
     """Model with the heightfield as a static geom and free spheres (group 1) above it."""
     size = " ".join(f"{v:.9g}" for v in hfield.size)
     pos = " ".join(f"{v:.9g}" for v in hfield.pos)
-    bodies = "".join(f'<body pos="{x} {y} 1"><freejoint/><geom type="sphere" size="0.05" '
-                     f'group="1"/></body>' for x, y in spheres_xy)
-    xml = (f'<mujoco><option timestep="0.002"/><asset><hfield name="terrain" '
-           f'nrow="{hfield.nrow}" ncol="{hfield.ncol}" size="{size}"/></asset><worldbody>'
-           f'<geom type="hfield" hfield="terrain" pos="{pos}"/>{bodies}</worldbody></mujoco>')
+    bodies = "".join(
+        f'<body pos="{x} {y} 1"><freejoint/><geom type="sphere" size="0.05" group="1"/></body>' for x, y in spheres_xy
+    )
+    xml = (
+        f'<mujoco><option timestep="0.002"/><asset><hfield name="terrain" '
+        f'nrow="{hfield.nrow}" ncol="{hfield.ncol}" size="{size}"/></asset><worldbody>'
+        f'<geom type="hfield" hfield="terrain" pos="{pos}"/>{bodies}</worldbody></mujoco>'
+    )
     model = mujoco.MjModel.from_xml_string(xml)
     model.hfield_data[:] = hfield.elevation.ravel()
     return model
@@ -304,8 +315,7 @@ def ray_height(model: mujoco.MjModel, data: mujoco.MjData, x: float, y: float) -
     geom_id = np.zeros(1, dtype=np.int32)
     group_mask = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
     origin = np.array([x + nudge[0], y + nudge[1], 10.0])
-    distance = mujoco.mj_ray(model, data, origin, np.array([0.0, 0.0, -1.0]), group_mask, 1, -1,
-                             geom_id)
+    distance = mujoco.mj_ray(model, data, origin, np.array([0.0, 0.0, -1.0]), group_mask, 1, -1, geom_id)
     assert distance >= 0, f"ray at ({x}, {y}) missed the heightfield"
     return 10.0 - distance
 
@@ -330,10 +340,14 @@ def test_mjspec_userdata_takes_the_same_order():
     heights = (rng(1).integers(0, 30, size=(7, 4)) * VS).astype(np.float32)
     hfield = heights_to_mujoco_hfield(heights, 0.1, (0.0, 0.0), VS)
     spec = mujoco.MjSpec()
-    spec.add_hfield(name="terrain", nrow=hfield.nrow, ncol=hfield.ncol, size=list(hfield.size),
-                    userdata=hfield.elevation.ravel().tolist())
-    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain",
-                            pos=list(hfield.pos))
+    spec.add_hfield(
+        name="terrain",
+        nrow=hfield.nrow,
+        ncol=hfield.ncol,
+        size=list(hfield.size),
+        userdata=hfield.elevation.ravel().tolist(),
+    )
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="terrain", pos=list(hfield.pos))
     np.testing.assert_array_equal(spec.compile().hfield_data, hfield.elevation.ravel())
 
 
@@ -354,9 +368,21 @@ def test_mujoco_sphere_rests_on_block_at_expected_xy():
 
 
 def test_grid_to_mujoco_hfield_uses_world_coordinates():
-    cfg = {"types": {"obstacles": {"fn": "discrete_obstacles", "proportion": 1.0,
-                                   "min_size_m": 0.4, "max_size_m": 0.9, "platform_size_m": 0.0}},
-           "tile_length": 2.0, "num_rows": 2, "num_cols": 2, "border_size": 0.5}
+    cfg = {
+        "types": {
+            "obstacles": {
+                "fn": "discrete_obstacles",
+                "proportion": 1.0,
+                "min_size_m": 0.4,
+                "max_size_m": 0.9,
+                "platform_size_m": 0.0,
+            }
+        },
+        "tile_length": 2.0,
+        "num_rows": 2,
+        "num_cols": 2,
+        "border_size": 0.5,
+    }
     grid = generate_terrain(cfg, seed=1)
     hfield = grid.to_mujoco_hfield()
     model = hfield_model(hfield)
@@ -370,9 +396,21 @@ def test_grid_to_mujoco_hfield_uses_world_coordinates():
 def test_grid_splits_into_small_hfields_that_share_their_edges():
     """Chunks of at most chunk_m a side put every sample of the grid at its world xy and height;
     neighbouring chunks repeat their common edge, so the surface has no gap."""
-    cfg = {"types": {"obstacles": {"fn": "discrete_obstacles", "proportion": 1.0,
-                                   "min_size_m": 0.4, "max_size_m": 0.9, "platform_size_m": 0.0}},
-           "tile_length": 2.0, "num_rows": 2, "num_cols": 3, "border_size": 0.5}
+    cfg = {
+        "types": {
+            "obstacles": {
+                "fn": "discrete_obstacles",
+                "proportion": 1.0,
+                "min_size_m": 0.4,
+                "max_size_m": 0.9,
+                "platform_size_m": 0.0,
+            }
+        },
+        "tile_length": 2.0,
+        "num_rows": 2,
+        "num_cols": 3,
+        "border_size": 0.5,
+    }
     grid = generate_terrain(cfg, seed=1)  # 50 x 70 samples
     hfields = grid.to_mujoco_hfields(chunk_m=2.0)
     assert len(hfields) == 3 * 4
@@ -383,14 +421,14 @@ def test_grid_splits_into_small_hfields_that_share_their_edges():
         y = hf.pos[1] - hf.size[1] + np.arange(hf.nrow) * HS
         a = np.rint((x + grid.border_size) / HS).astype(int)
         b = np.rint((y + grid.border_size) / HS).astype(int)
-        np.testing.assert_allclose(hf.pos[2] + hf.elevation * hf.size[2], grid.heights[np.ix_(a, b)].T,
-                                   atol=1e-6)
+        np.testing.assert_allclose(hf.pos[2] + hf.elevation * hf.size[2], grid.heights[np.ix_(a, b)].T, atol=1e-6)
         seen[np.ix_(a, b)] += 1
     assert seen.min() == 1 and seen[20, 5] == 2 and seen[20, 20] == 4  # edges and corners shared
     spec = mujoco.MjSpec()
     for i, hf in enumerate(hfields):
-        spec.add_hfield(name=f"h{i}", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size),
-                        userdata=hf.elevation.ravel().tolist())
+        spec.add_hfield(
+            name=f"h{i}", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size), userdata=hf.elevation.ravel().tolist()
+        )
         spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"h{i}", pos=list(hf.pos))
     model = spec.compile()
     np.testing.assert_array_equal(model.hfield_data, np.concatenate([hf.elevation.ravel() for hf in hfields]))
@@ -398,9 +436,9 @@ def test_grid_splits_into_small_hfields_that_share_their_edges():
 
 # ----------------------------------------------------------------------------- rendering
 
+
 def test_render_smoke(tmp_path):
-    grid = generate_terrain({"types": ROUGH_MIX, "border_size": 3.0, "num_rows": 3,
-                             "num_cols": 6}, seed=0)
+    grid = generate_terrain({"types": ROUGH_MIX, "border_size": 3.0, "num_rows": 3, "num_cols": 6}, seed=0)
     robots = grid.origins[..., :2].reshape(-1, 2)
     terrain_png = render_terrain(grid, tmp_path / "terrain.png", robot_xy=robots)
     hist = np.arange(18).reshape(6, 3)
