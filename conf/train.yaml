@@ -35,9 +35,7 @@ env:
     cone: pyramidal                # pyramidal | elliptic
     iterations: 4
     ls_iterations: 8
-    cuda_graphs: true              # capture the substeps (and masked reset) in CUDA graphs on GPU
-    graph_env_step: false          # experimental: the whole env step (rewards, obs) in the same graph;
-                                   # random draws inside it then use torch's default CUDA generator
+    cuda_graphs: ${cuda_graphs}    # capture the substeps (and masked reset) in CUDA graphs on GPU
   buffers:                         # MJWarp per-world capacity; overflow is detected and counted
     nconmax: ${oc.select:terrain.nconmax,16}   # contacts per world (pooled over worlds)
     njmax: ${oc.select:terrain.njmax,64}       # constraint rows per world (hard cap)
@@ -90,9 +88,12 @@ env:
     joint_pos_scale_range: [0.5, 1.5]
     base_vel_range: 0.5
 
-# experimental: reset done worlds every step under a mask instead of asking the GPU whether any is
-# done (TorchRL's maybe_reset blocks on that every step); see leggedrl/envs/sync_free_reset.py
-sync_free_reset: false
+# Reset done worlds every step under a mask instead of asking the GPU whether any is done (TorchRL's
+# maybe_reset blocks on that every step); needed by the CUDA-graph rollout (leggedrl/envs/sync_free_reset.py)
+sync_free_reset: true
+# CUDA graphs for the rollout (algo/collector=graphed) and the physics substeps; false: every launch
+# eager, for debugging (the CPU is always eager)
+cuda_graphs: true
 
 # TorchRL transforms around the env, in order. Each is a `_target_`: a Transform, or a factory
 # (`_partial_: true`) called with the base env that returns one (or null). Add one from the command

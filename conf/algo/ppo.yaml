@@ -2,7 +2,7 @@
 # training graph is a `_target_`: swap one from the command line, e.g.
 #   algo.optimizer._target_=torch.optim.AdamW   algo/collector=torchrl   algo.value_estimator.timeout_bootstrap=rsl_rl
 defaults:
-  - collector: lean
+  - collector: graphed
   - _self_
 
 # float32 matmuls of the actor, critic and their gradients: highest (exact fp32, torch's default) |

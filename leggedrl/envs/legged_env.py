@@ -64,7 +64,6 @@ class LeggedEnv(EnvBase):
         self.num_envs = num_envs
         self.generator = torch.Generator(device=device)
         self.generator.manual_seed(int(seed))
-        self._step_generator = self.generator  # draws inside the step (None: the graph-safe default)
 
         # ---- model + simulation
         self.ground = make_ground(terrain, num_envs, device, self.generator)
@@ -126,6 +125,7 @@ class LeggedEnv(EnvBase):
         self.last_joint_vel = zeros(n, j)
         self.feet_air_time, self.first_contact = zeros(n, nf), zeros(n, nf)
         self.last_foot_contact = torch.zeros(n, nf, dtype=torch.bool, device=device)
+        self._filtered_contact = torch.zeros(n, nf, dtype=torch.bool, device=device)
         self.episode_length = torch.zeros(n, dtype=torch.long, device=device)
         self.episode_return = zeros(n)
         self.terminated = torch.zeros(n, dtype=torch.bool, device=device)
@@ -136,7 +136,6 @@ class LeggedEnv(EnvBase):
         flag = lambda: torch.zeros(n, 1, dtype=torch.bool, device=device)  # noqa: E731
         self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
         self._bind_state()
-        self._setup_graph_env_step(bool(physics.get("graph_env_step", False)))
         self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS)
         self._randomize_physical_parameters()
         self._make_specs(obs_dim)
@@ -157,12 +156,9 @@ class LeggedEnv(EnvBase):
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
         self._action_in.copy_(tensordict.get("action"))
-        if self.graph_env_step:
-            self.sim.step()  # one CUDA graph: actions -> substeps -> everything below
-        else:
-            self._apply_actions()
-            self.sim.step()
-            self._post_physics()
+        self._apply_actions()
+        self.sim.step()
+        self._post_physics()
         return TensorDict(
             {
                 "observation": self.obs_buf.clone(),
@@ -283,7 +279,7 @@ class LeggedEnv(EnvBase):
     def _update_feet_contact(self) -> None:
         """legged_gym's air-time bookkeeping; a one-step contact dropout in stance is ignored."""
         contact = self.foot_forces[..., 2].abs() > 1.0
-        self._filtered_contact = contact | self.last_foot_contact
+        torch.logical_or(contact, self.last_foot_contact, out=self._filtered_contact)
         self.last_foot_contact.copy_(contact)
         self.first_contact.copy_(((self.feet_air_time > 0) & self._filtered_contact).float())
         self.feet_air_time += self.dt
@@ -326,20 +322,6 @@ class LeggedEnv(EnvBase):
         else:
             self.actuator_net.reset(mask)
 
-    def _setup_graph_env_step(self, enabled: bool) -> None:
-        """Put the whole policy step (actions, substeps, rewards, observation) in one CUDA graph.
-
-        Only fixed buffers cross the graph's boundary. Random draws inside it (command resampling,
-        pushes) then use torch's default CUDA generator, which graphs support; resets stay eager.
-        """
-        self.graph_env_step = enabled and self.sim.cuda_graphs
-        if not self.graph_env_step:
-            return
-        self.commands.generator = None
-        self._step_generator = None
-        self.sim.before_substeps = self._apply_actions
-        self.sim.after_substeps = self._post_physics
-
     def _make_actuator_net(self, robot: Mapping[str, Any]):
         """legged_gym's actuator network: torque = net(target - q, qdot) at every physics substep."""
         if robot.get("actuator", "pd") != "lstm":
@@ -377,7 +359,7 @@ class LeggedEnv(EnvBase):
             return
         push = (self.episode_length % self.push_interval) == 0
         v = float(self.domain_rand["max_push_vel_xy"])
-        kick = v * (2 * torch.rand(self.num_envs, 2, device=self.device, generator=self._step_generator) - 1)
+        kick = v * (2 * torch.rand(self.num_envs, 2, device=self.device, generator=self.generator) - 1)
         self.sim.qvel[:, 0:2] = torch.where(push.unsqueeze(1), kick, self.sim.qvel[:, 0:2])
 
     # =========================================================================== height scan

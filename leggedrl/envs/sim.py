@@ -89,12 +89,9 @@ class Simulation:
         self._reset_mask_wp = wp.from_torch(self.reset_mask)
         self._step_graph = None
         self._reset_graph = None
-        # Optional torch work before every substep (an actuator network writing `ctrl`) and before /
-        # after all substeps (the env's own step); with any of them the step is captured by torch's
-        # graph API, so torch's kernels and Warp's share one graph.
+        # Optional torch work before every substep (an actuator network writing `ctrl`); with it the
+        # step is captured by torch's graph API, so torch's kernels and Warp's share one graph.
         self.before_substep = None
-        self.before_substeps = None
-        self.after_substeps = None
 
     # ----------------------------------------------------------------------------- views
     def _bind_views(self) -> None:
@@ -113,14 +110,10 @@ class Simulation:
 
     # ----------------------------------------------------------------------------- stepping
     def _substeps(self) -> None:
-        if self.before_substeps is not None:
-            self.before_substeps()
         for _ in range(self.decimation):
             if self.before_substep is not None:
                 self.before_substep()
             mjw.step(self.model, self.data)
-        if self.after_substeps is not None:
-            self.after_substeps()
 
     def _masked_reset(self) -> None:
         mjw.reset_data(self.model, self.data, reset=self._reset_mask_wp)
@@ -130,7 +123,8 @@ class Simulation:
         which must not happen during a capture), the second captures a graph, later calls replay it.
         """
         with wp.ScopedDevice(self.wp_device):
-            if not self.cuda_graphs:
+            # inside a caller's capture (`capture`, e.g. a whole rollout) the launches join its graph
+            if not self.cuda_graphs or torch.cuda.is_current_stream_capturing():
                 fn()
                 return
             graph = getattr(self, graph_attr)
@@ -139,10 +133,8 @@ class Simulation:
                 fn()
                 return
             if graph is _WARMED_UP:
-                torch_work = any(
-                    h is not None for h in (self.before_substep, self.before_substeps, self.after_substeps)
-                )
-                graph = self._capture(fn, with_torch=torch_work and graph_attr == "_step_graph")
+                torch_work = self.before_substep is not None and graph_attr == "_step_graph"
+                graph = self._capture(fn, with_torch=torch_work)
                 setattr(self, graph_attr, graph)
             if isinstance(graph, torch.cuda.CUDAGraph):
                 graph.replay()
@@ -155,10 +147,25 @@ class Simulation:
             with wp.ScopedCapture(stream=self._wp_stream) as capture:
                 fn()
             return capture.graph
+        return self.capture(fn)
+
+    def capture(self, fn, generators: tuple[torch.Generator, ...] = ()) -> torch.cuda.CUDAGraph:
+        """One CUDA graph of `fn`'s torch and Warp launches, on the stream both share (CUDA only).
+
+        `fn` must have run eagerly once before (Warp compiles kernels on first use, which a capture
+        cannot do). Draws from each of `generators` inside `fn` advance on every replay like eager
+        draws (torch's graph-safe RNG); torch's default CUDA generator is registered by torch itself.
+        Nothing runs during the capture: state changes only when the graph is replayed.
+        """
+        if self._wp_stream is None:
+            raise RuntimeError(f"Simulation.capture needs a CUDA device, this one is on {self.device}")
         graph = torch.cuda.CUDAGraph()
-        with torch.cuda.graph(graph, stream=wp.stream_to_torch(self._wp_stream)):
-            with wp.ScopedCapture(stream=self._wp_stream, external=True):
-                fn()
+        for generator in generators:
+            graph.register_generator_state(generator)
+        with wp.ScopedDevice(self.wp_device):
+            with torch.cuda.graph(graph, stream=wp.stream_to_torch(self._wp_stream)):
+                with wp.ScopedCapture(stream=self._wp_stream, external=True):
+                    fn()
         return graph
 
     def step(self) -> None:

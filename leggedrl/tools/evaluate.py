@@ -26,6 +26,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict
 
+from leggedrl import CONF_DIR
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import write_observation
 from leggedrl.envs.terrain.generation import parse_terrain_types
@@ -244,7 +245,7 @@ def evaluate(cfg: DictConfig) -> dict[str, list[dict[str, Any]]]:
     return tables
 
 
-@hydra.main(config_path="../../conf", config_name="evaluate", version_base="1.3")
+@hydra.main(config_path=CONF_DIR, config_name="evaluate", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     evaluate(cfg)
 

@@ -22,6 +22,7 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from leggedrl import CONF_DIR
 from leggedrl.envs.observations import command_scale
 from leggedrl.envs.scene import build_scene, plane_ground
 from leggedrl.tools.policy import CheckpointPolicy, load_policy, observation_layout_of, scan_points_of
@@ -148,7 +149,7 @@ def _observation_scales(config: DictConfig) -> dict[str, list[float]]:
     return scales
 
 
-@hydra.main(config_path="../../conf", config_name="export", version_base="1.3")
+@hydra.main(config_path=CONF_DIR, config_name="export", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     policy = load_policy(cfg.checkpoint, "cpu")
     out = Path(cfg.out) if cfg.out else policy.path.parent / "export"

@@ -19,6 +19,7 @@ import hydra  # noqa: E402
 import torch  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
+from leggedrl import CONF_DIR  # noqa: E402
 from leggedrl.runtime.build import make_env  # noqa: E402
 from leggedrl.runtime.utils import resolve_device  # noqa: E402
 from leggedrl.tools.policy import fixed_commands, freeze_terrain_levels, load_policy, nominal_env_config, place_on_tiles  # noqa: E402
@@ -76,7 +77,7 @@ def play(cfg: DictConfig) -> dict[str, float]:
     }
 
 
-@hydra.main(config_path="../../conf", config_name="play", version_base="1.3")
+@hydra.main(config_path=CONF_DIR, config_name="play", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     summary = play(cfg)
     print(

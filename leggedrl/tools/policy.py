@@ -164,17 +164,7 @@ def fixed_commands(command: list[float] | tuple[float, ...]) -> dict[str, tuple[
 def place_on_tiles(env: LeggedEnv, rows: torch.Tensor, cols: torch.Tensor) -> None:
     """Put world i exactly at the centre of terrain tile (rows[i], cols[i]) from the next reset on,
     and switch the curriculum off so that no reset moves it."""
-    ground = _heightfield(env)
-    grid = ground.grid
-    rows, cols = rows.to(ground.device, torch.long), cols.to(ground.device, torch.long)
-    if rows.shape != (env.num_envs,) or cols.shape != (env.num_envs,):
-        raise ValueError(f"rows/cols must have shape ({env.num_envs},), got {tuple(rows.shape)}/{tuple(cols.shape)}")
-    if rows.min() < 0 or rows.max() >= grid.num_rows or cols.min() < 0 or cols.max() >= grid.num_cols:
-        raise ValueError(f"tiles must lie in rows [0, {grid.num_rows}) and cols [0, {grid.num_cols})")
-    ground.curriculum = False
-    ground.levels, ground.cols = rows, cols
-    ground.origins = ground.tile_origins[rows, cols]
-    ground.spawn_xy_noise = 0.0
+    _heightfield(env).place(rows, cols)
 
 
 def freeze_terrain_levels(env: LeggedEnv) -> None:

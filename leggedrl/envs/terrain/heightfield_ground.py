@@ -77,7 +77,8 @@ class HeightfieldGround:
         if not self.curriculum:
             return
         distance = torch.linalg.vector_norm(base_xy - self.origins[:, :2], dim=1)
-        self.levels = curriculum.update_terrain_levels(
+        # in place: a captured rollout reads and writes these same buffers on every replay
+        new_levels = curriculum.update_terrain_levels(
             self.levels,
             None,
             distance,
@@ -88,7 +89,8 @@ class HeightfieldGround:
             mask,
             self.generator,
         )
-        self.origins = self.tile_origins[self.levels, self.cols]
+        self.levels.copy_(new_levels)
+        self.origins.copy_(self.tile_origins[self.levels, self.cols])
 
     def state_dict(self) -> dict[str, torch.Tensor]:
         """The curriculum's state (every robot's level), so a resumed run keeps its robots' levels."""
@@ -109,8 +111,24 @@ class HeightfieldGround:
                 f"saved terrain levels span [{int(levels.min())}, {int(levels.max())}], outside "
                 f"this terrain's 0..{self.grid.num_rows - 1}"
             )
-        self.levels = levels
-        self.origins = self.tile_origins[self.levels, self.cols]
+        self.levels.copy_(levels)
+        self.origins.copy_(self.tile_origins[self.levels, self.cols])
+
+    def place(self, rows: torch.Tensor, cols: torch.Tensor) -> None:
+        """Put world i exactly at the centre of tile (rows[i], cols[i]) from its next reset on, and switch
+        the curriculum off so that no reset moves it (evaluation, play)."""
+        rows, cols = rows.to(self.device, torch.long), cols.to(self.device, torch.long)
+        n = self.levels.shape[0]
+        if rows.shape != (n,) or cols.shape != (n,):
+            raise ValueError(f"rows/cols must have shape ({n},), got {tuple(rows.shape)}/{tuple(cols.shape)}")
+        grid = self.grid
+        if rows.min() < 0 or rows.max() >= grid.num_rows or cols.min() < 0 or cols.max() >= grid.num_cols:
+            raise ValueError(f"tiles must lie in rows [0, {grid.num_rows}) and cols [0, {grid.num_cols})")
+        self.curriculum = False
+        self.levels.copy_(rows)
+        self.cols.copy_(cols)
+        self.origins.copy_(self.tile_origins[rows, cols])
+        self.spawn_xy_noise = 0.0
 
     def level_histogram(self) -> torch.Tensor:
         """(types, levels) robot counts."""

@@ -1,0 +1,105 @@
+"""A rollout collector whose whole rollout is one CUDA graph replay.
+
+Each of the `num_steps` steps is policy forward (with its sampling) -> `env.step` (actions, physics
+substeps, state, rewards, terminations, observation) -> masked reset of the done worlds -> the step's
+entries copied into the preallocated [num_envs, time] storage. On CUDA the first rollout runs eagerly
+(Warp compiles its kernels, cuBLAS and the allocator warm up, and it is a real rollout), the second
+captures all `num_steps` steps in one graph, and every rollout from then on is a single replay: the CPU
+issues nothing per step, so the GPU runs the physics back to back instead of waiting for Python.
+
+What a capture needs of the env, and why each holds here:
+- no host reads inside the step: the env must be a `SyncFreeResetEnv` (TorchRL's `maybe_reset` asks
+  `done.any()` every step); `tests/collectors/test_graphed.py` counts host reads on the CPU;
+- state in fixed buffers, written in place, so that the replayed kernels read and write the same
+  memory on every replay (the same test checks that no state tensor is rebound by a step or reset);
+- random draws from generators registered with the graph (the env's generator) or torch's default
+  CUDA generator (the policy's sampling), so that each replay draws fresh numbers.
+On the CPU, or with `cuda_graph=False` (debugging), every rollout runs the same code eagerly.
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs import EnvBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
+
+
+class GraphedCollector:
+    def __init__(
+        self,
+        create_env_fn: EnvBase,
+        policy,
+        frames_per_batch: int,
+        total_frames: int = -1,
+        cuda_graph: bool = True,
+        **unused,
+    ):
+        self.env = create_env_fn
+        self.policy = policy
+        num_envs = self.env.batch_size.numel()
+        if frames_per_batch % num_envs:
+            raise ValueError(f"frames_per_batch={frames_per_batch} is not a multiple of num_envs={num_envs}")
+        self.num_steps = frames_per_batch // num_envs
+        self.total_frames = total_frames
+        self.device = self.env.device
+        self.cuda_graph = bool(cuda_graph) and self.device is not None and self.device.type == "cuda"
+        if self.cuda_graph and not isinstance(self.env, SyncFreeResetEnv):
+            raise ValueError(
+                f"a CUDA-graph rollout cannot wait for the GPU, so the env must reset without host syncs: "
+                f"got {type(self.env).__name__}, expected SyncFreeResetEnv (set sync_free_reset=true, or "
+                f"algo.collector.cuda_graph=false)"
+            )
+        self._carrier = self.env.reset()  # the input of the next step; refilled in place after each rollout
+        self._storage: TensorDictBase | None = None
+        self._graph: torch.cuda.CUDAGraph | None = None
+
+    # ------------------------------------------------------------------------------------ one rollout
+    def _rollout_steps(self) -> None:
+        """The rollout as the graph records it: reads `_carrier`, writes `_storage` and `_carrier`."""
+        carrier = self._carrier.copy()  # a new container of the same tensors: the policy's writes stay local
+        with set_exploration_type(ExplorationType.RANDOM):
+            for t in range(self.num_steps):
+                out, carrier = self.env.step_and_maybe_reset(self.policy(carrier))
+                if self._storage is None:  # first (eager) rollout: allocate once
+                    self._storage = out.unsqueeze(-1).expand(*out.shape, self.num_steps).clone()
+                self._storage[..., t] = out
+        self._carrier.update_(carrier.select(*self._carrier.keys(True, True)))
+
+    def _capture(self) -> None:
+        sim = self.env.base_env.sim
+        self._graph = sim.capture(self._rollout_steps, generators=self._generators())
+
+    def _generators(self) -> tuple[torch.Generator, ...]:
+        """The env's CUDA generators that the step draws from (its transforms share the env's)."""
+        base = self.env.base_env
+        found = [getattr(base, "generator", None), getattr(getattr(base, "commands", None), "generator", None)]
+        unique = {id(g): g for g in found if isinstance(g, torch.Generator) and g.device.type == "cuda"}
+        return tuple(unique.values())
+
+    @torch.no_grad()
+    def rollout(self) -> TensorDictBase:
+        if not self.cuda_graph or self._storage is None:
+            self._rollout_steps()  # CPU, debugging, or the first CUDA rollout (compiles, warms up)
+            return self._storage
+        if self._graph is None:
+            self._capture()  # records only: the env's state changes when the graph is replayed
+        self._graph.replay()
+        return self._storage
+
+    # --------------------------------------------------------------------- torchrl Collector contract
+    def __iter__(self):
+        frames = 0
+        while self.total_frames < 0 or frames < self.total_frames:
+            batch = self.rollout()
+            frames += batch.numel()
+            yield batch
+
+    def update_policy_weights_(self, *args, **kwargs) -> None:
+        """The policy is used in place (the update writes its parameters in place): nothing to copy."""
+
+    def shutdown(self) -> None:
+        self._graph = None
+        self._storage = None
