@@ -22,10 +22,23 @@ from pathlib import Path
 import torch
 from hydra import compose, initialize_config_dir
 
+from leggedrl.collectors import GraphedCollector
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph
 from leggedrl.runtime.utils import resolve_device, seconds_per_call, seed_everything, synchronize
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
+
+
+class ZeroPolicy(torch.nn.Module):
+    """Zero joint offsets (the default pose): the env's cost without the policy's."""
+
+    def __init__(self, num_joints: int):
+        super().__init__()
+        self.num_joints = num_joints
+
+    def forward(self, td):
+        td["action"] = torch.zeros(*td.batch_size, self.num_joints, device=td.device)
+        return td
 
 
 def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, float]:
@@ -51,10 +64,18 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
 
     row["env"] = n / seconds_per_call(env_step, steps, device)
 
+    # the env step as the graphed collector runs it (zero actions, CUDA graph on CUDA): the physics'
+    # share of a step once the CPU no longer issues each kernel
+    T = int(cfg.num_steps_per_env)
+    zero_rollout = GraphedCollector(
+        env, ZeroPolicy(base.num_joints), frames_per_batch=n * T, cuda_graph=bool(cfg.sync_free_reset)
+    )
+    row["env_graph"] = n * T / seconds_per_call(zero_rollout.rollout, max(2, steps // T), device)
+    zero_rollout.shutdown()
+
     graph = make_training_graph(cfg, env, device)
     collector = make_collector(cfg, env, graph.actor, device)
     batches = iter(collector)
-    T = int(cfg.num_steps_per_env)
     collect_s = seconds_per_call(lambda: next(batches), max(2, steps // T), device)
     row["collect"] = n * T / collect_s
 
@@ -73,7 +94,7 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
     if device.type == "cuda":
         row["gpu_mem_gib"] = torch.cuda.max_memory_allocated(device) / 2**30
     collector.shutdown()
-    for k in ("env", "collect", "train"):
+    for k in ("env", "env_graph", "collect", "train"):
         row[f"{k}/raw"] = row[k] / row["raw"]
     return row
 
@@ -83,17 +104,33 @@ def main() -> None:
     parser.add_argument("--num-envs", type=int, nargs="+", default=[1024, 4096, 8192])
     parser.add_argument("--steps", type=int, default=200, help="timed env steps per measurement")
     parser.add_argument("--iterations", type=int, default=3, help="timed training iterations")
+    parser.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME=OVERRIDES",
+        help="a named set of extra overrides, e.g. --variant 'eager=cuda_graphs=false sync_free_reset=false'; "
+        "repeatable; the default config is always measured first as 'default'",
+    )
     parser.add_argument("--json", type=str, default=None, help="also write the rows to this file")
-    parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. robot=a1 terrain=flat")
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides for every variant, e.g. robot=a1 terrain=flat")
     args = parser.parse_args()
+    variants = {"default": []}
+    for spec in args.variant:
+        name, _, extra = spec.partition("=")
+        variants[name] = extra.split()
+    cfgs = {}
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose("train", overrides=args.overrides)
+        for name, extra in variants.items():
+            cfgs[name] = compose("train", overrides=[*args.overrides, *extra])
+    cfg = cfgs["default"]
     device = resolve_device(cfg.device)
     seed_everything(int(cfg.seed))
     card = torch.cuda.get_device_name(device) if device.type == "cuda" else "cpu"
     print(
         f"# device: {card}; robot={cfg.robot.name} terrain={cfg.terrain.name} "
-        f"decimation={cfg.env.decimation} dt={cfg.env.physics.dt} collector={cfg.algo.collector._target_}"
+        f"decimation={cfg.env.decimation} dt={cfg.env.physics.dt}; variants: "
+        + "; ".join(f"{k}: {' '.join(v) or '(defaults)'}" for k, v in variants.items())
     )
     # Compile every kernel once (MJWarp JIT: tens of seconds on a cold cache) so that it is reported
     # as the cold-start cost and not hidden in the first row.
@@ -108,23 +145,26 @@ def main() -> None:
     del warm, td
     rows = []
     for n in args.num_envs:
-        rows.append(bench(cfg, n, device, args.steps, args.iterations))
-        r = rows[-1]
-        print(
-            f"num_envs={n}: raw {r['raw']:,.0f}  env {r['env']:,.0f} ({r['env/raw']:.2f})  "
-            f"collect {r['collect']:,.0f} ({r['collect/raw']:.2f})  update {r['update_ms']:.1f} ms  "
-            f"train {r['train']:,.0f} ({r['train/raw']:.2f})",
-            flush=True,
-        )
-        torch.cuda.empty_cache() if device.type == "cuda" else None
+        for name, vcfg in cfgs.items():
+            r = {"variant": name, **bench(vcfg, n, device, args.steps, args.iterations)}
+            rows.append(r)
+            print(
+                f"{name} num_envs={n}: raw {r['raw']:,.0f}  env {r['env']:,.0f} ({r['env/raw']:.2f})  "
+                f"env in graph {r['env_graph']:,.0f} ({r['env_graph/raw']:.2f})  "
+                f"collect {r['collect']:,.0f} ({r['collect/raw']:.2f})  update {r['update_ms']:.1f} ms  "
+                f"train {r['train']:,.0f} ({r['train/raw']:.2f})",
+                flush=True,
+            )
+            torch.cuda.empty_cache() if device.type == "cuda" else None
     header = (
-        "| num_envs | raw MJWarp steps/s | env step steps/s (÷raw) | collect steps/s (÷raw) | PPO update ms "
-        "| train steps/s (÷raw) |"
+        "| variant | num_envs | raw MJWarp steps/s | env step (÷raw) | env step in graph (÷raw) "
+        "| collect steps/s (÷raw) | PPO update ms | train steps/s (÷raw) |"
     )
-    print("\n" + header + "\n|" + "---|" * 6)
+    print("\n" + header + "\n|" + "---|" * 8)
     for r in rows:
         print(
-            f"| {r['num_envs']} | {r['raw']:,.0f} | {r['env']:,.0f} ({r['env/raw']:.2f}) | "
+            f"| {r['variant']} | {r['num_envs']} | {r['raw']:,.0f} | {r['env']:,.0f} ({r['env/raw']:.2f}) | "
+            f"{r['env_graph']:,.0f} ({r['env_graph/raw']:.2f}) | "
             f"{r['collect']:,.0f} ({r['collect/raw']:.2f}) | {r['update_ms']:.1f} | "
             f"{r['train']:,.0f} ({r['train/raw']:.2f}) |"
         )

@@ -1,4 +1,4 @@
-"""GPU-only checks (skipped without CUDA): graph-captured stepping matches eager stepping."""
+"""GPU-only checks (skipped without CUDA): graph-captured stepping and rollouts match eager ones."""
 
 from __future__ import annotations
 
@@ -33,19 +33,58 @@ def test_graph_replay_matches_eager(robot):
     torch.testing.assert_close(graphed, eager, atol=1e-3, rtol=1e-3)
 
 
-@pytest.mark.parametrize("robot", ["a1", "anymal_c"])
-def test_whole_env_step_in_one_graph_matches_eager(robot):
-    """env.physics.graph_env_step: actions, substeps, rewards and observation replayed as one graph.
+TINY_ROUGH = (
+    "terrain=rough",
+    "terrain.num_rows=2",
+    "terrain.num_cols=5",
+    "terrain.border_size=2.0",
+    "terrain.level_range=[0,1]",
+    "terrain.max_init_level=1",
+)
 
-    Inside that graph random draws use torch's default generator, so the check avoids them: no pushes,
-    no staggered episode lengths (no command resampling within the 5 steps); physics must agree.
-    """
-    quiet = ("env.domain_rand.push_robots=false", "env.random_initial_episode_length=false")
-    eager, _ = _rollout(False, robot, 5, *quiet)
-    graphed, env = _rollout(True, robot, 5, "env.physics.graph_env_step=true", *quiet)
-    assert env.graph_env_step and isinstance(env.sim._step_graph, torch.cuda.CUDAGraph)
-    torch.testing.assert_close(graphed, eager, atol=1e-3, rtol=1e-3)
-    assert torch.isfinite(env.obs_buf).all()
+
+def _collect(graphs: bool, overrides: tuple[str, ...], rollouts: int = 3):
+    from leggedrl.runtime.build import make_collector, make_env, make_training_graph
+    from leggedrl.runtime.utils import seed_everything
+
+    cuda = torch.device("cuda")
+    # short episodes and frequent pushes: resets, pushes and curriculum moves happen inside every window
+    cfg = compose_cfg(
+        "device=cuda",
+        "num_envs=64",
+        f"cuda_graphs={graphs}",
+        "env.episode_length_s=0.3",
+        "env.domain_rand.push_interval_s=0.1",
+        *overrides,
+    )
+    seed_everything(0)
+    env = make_env(cfg, cuda, seed=0)
+    graph = make_training_graph(cfg, env, cuda, seed=0)
+    collector = make_collector(cfg, env, graph.actor, cuda)
+    batches = [collector.rollout().clone()]  # eager in both modes (kernel compiles, warm-up)
+    torch.cuda.synchronize()
+    torch.cuda.set_sync_debug_mode("error")  # the captured rollout must never wait for the GPU
+    try:
+        batches += [collector.rollout().clone() for _ in range(rollouts - 1)]
+    finally:
+        torch.cuda.set_sync_debug_mode("default")
+    torch.cuda.synchronize()
+    return batches, collector
+
+
+@pytest.mark.parametrize("overrides", [(), TINY_ROUGH, ("robot=anymal_c",)], ids=["flat", "rough", "actuator_net"])
+def test_graphed_rollout_matches_eager(overrides):
+    """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run
+    from the same seeds (random streams included), with resets and pushes inside the window."""
+    eager, _ = _collect(False, overrides)
+    graphed, collector = _collect(True, overrides)
+    assert isinstance(collector._graph, torch.cuda.CUDAGraph)
+    for i, (e, g) in enumerate(zip(eager, graphed)):
+        assert torch.equal(g["next", "done"], e["next", "done"]), f"rollout {i}: done flags differ"
+        assert e["next", "done"].any(), f"rollout {i}: no reset inside the window"
+        for key in (("next", "reward"), ("next", "observation"), "action"):
+            diff = (g[key] - e[key]).abs().max().item()
+            assert diff < 1e-2, f"rollout {i}: {key} differs by up to {diff:.3g}"
 
 
 def _ppo_update_on_cuda(update_class, batches):
