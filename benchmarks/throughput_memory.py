@@ -1,8 +1,8 @@
 """Where a policy step's time goes, and how much GPU memory the worlds take, against num_envs.
 
-    python benchmarks/throughput_memory.py --num-envs 1024 4096 16384 --out results/throughput_h100.json \
+    python benchmarks/throughput_memory.py --num-envs 1024 4096 16384 --out bench_out/throughput_h100.json \
         [robot=a1 terrain=rough ...]
-    python -m leggedrl.studies throughput results/      # the plots
+    python -m leggedrl.studies throughput bench_out/     # the plots
 
 Per num_envs, in milliseconds per policy step (all worlds together):
   physics        the `decimation` MJWarp substeps alone (graph-captured on CUDA)

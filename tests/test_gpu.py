@@ -161,7 +161,7 @@ def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
     """A resume on CUDA: the generator states must reach set_state as CPU byte tensors.
 
     A CPU run cannot catch this: there every tensor lies on the CPU anyway. Loading the checkpoint
-    onto the GPU made the 2026-12-13 rough run fail on an H100 before its first resumed iteration.
+    onto the GPU once made a rough run fail on an H100 before its first resumed iteration.
     """
     from leggedrl.runtime import checkpoint as ckpt
     from leggedrl.train import train

@@ -1,4 +1,4 @@
-# rsl_rl v1.0.2 PPO as used by legged_gym (legged_gym_facts.md section 7). Every part of the
+# rsl_rl v1.0.2 PPO as used by legged_gym (docs/parity.md section 7). Every part of the
 # training graph is a `_target_`: swap one from the command line, e.g.
 #   algo.optimizer._target_=torch.optim.AdamW   algo/collector=torchrl   algo.value_estimator.timeout_bootstrap=rsl_rl
 defaults:

@@ -1,5 +1,5 @@
 # @package terrain
-# legged_gym's rough-terrain mix (Rudin et al. 2021; shared/reference/legged_gym_facts.md sections 3-4).
+# legged_gym's rough-terrain mix (Rudin et al. 2021; docs/parity.md sections 3-4).
 # 10 levels (rows, along world x) x 20 columns (types, along world y) of 8 m tiles.
 # Columns take types by cumulative proportion (choice = col/num_cols + 0.001), in the order below:
 #   col 0 slope_up, col 1 slope_down, cols 2-3 rough_slope, cols 4-10 stairs_up,

@@ -1,7 +1,7 @@
 """The PPO update with each minibatch step replayed as one CUDA graph (`algo.update.cuda_graph=true`).
 
-Why: on the GPU the eager update is bound by the CPU issuing work, not by the GPU (profile of
-2026-12-13, results/2026-12-13b: ~207 kernel launches and ~6.5 ms of Python per minibatch, the GPU idle
+Why: on the GPU the eager update is bound by the CPU issuing work, not by the GPU (profile in
+docs/benchmarks.md: ~207 kernel launches and ~6.5 ms of Python per minibatch, the GPU idle
 70 % of the time). Captured once, a minibatch step (gather, TorchRL's loss, KL -> learning rate,
 backward, gradient clipping, Adam) is one graph launch.
 

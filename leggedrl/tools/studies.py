@@ -2,7 +2,7 @@
 
     python -m leggedrl.studies parallelism logs/multirun/<date>        # after -m +sweep=parallelism
     python -m leggedrl.studies timeout_ablation logs/multirun/<date>   # after -m +sweep=timeout_ablation
-    python -m leggedrl.studies throughput results/                     # JSON of benchmarks/throughput_memory.py
+    python -m leggedrl.studies throughput bench_out/                   # JSON of benchmarks/throughput_memory.py
 
 A training run is any directory under DIR (at any depth) holding a `metrics.jsonl` (train.py: one JSON
 object per iteration, the keys of `iteration_metrics` plus "iteration") and its resolved config: the

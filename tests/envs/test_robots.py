@@ -17,8 +17,8 @@ ROOT = Path(__file__).resolve().parents[2]
 ROBOT_CONF = ROOT / "conf" / "robot"
 ROBOTS_DIR = ROOT / "leggedrl" / "envs" / "robots"
 
-# Reference figures from shared/reference/robots/FACTS.md section 7 ("Summary of totals and standing
-# poses"): total mass [kg] and the base (root body) height above flat ground at the default pose [m],
+# Reference figures from docs/robots.md section 7 ("Summary of totals and standing
+# heights"): total mass [kg] and the base (root body) height above flat ground at the default pose [m],
 # from forward kinematics (sections 1.3, 2.3, 3.2, 4.3, 5, 6.4 give the derivations).
 REFERENCE = {
     "a1": {"mass": 12.45, "standing_height": 0.30},  # legged_gym a1.urdf
@@ -36,7 +36,7 @@ MASS_RTOL = 0.02
 HEIGHT_RTOL = 0.25
 UPRIGHT_MIN = 0.9  # -projected_gravity_z, i.e. cos(tilt) > 0.9 (tilt < 26 deg)
 SIM_TIME_S, DT = 2.0, 0.005
-# Kinematic check: base height above the lowest collision point at the default pose vs FACTS.md.
+# Kinematic check: base height above the lowest collision point at the default pose vs docs/robots.md.
 FK_HEIGHT_RTOL = 0.02
 
 # Robots that cannot stand on their PD servos alone (the test runs and must fail: strict xfail).
@@ -83,7 +83,7 @@ def _id(model, objtype, name: str) -> int:
 def test_every_robot_has_a_reference():
     names = {p.stem for p in ROBOT_YAMLS}
     assert names, "no robot YAMLs found"
-    assert names <= set(REFERENCE), f"add FACTS.md figures for {sorted(names - set(REFERENCE))}"
+    assert names <= set(REFERENCE), f"add docs/robots.md figures for {sorted(names - set(REFERENCE))}"
     for p in ROBOT_YAMLS:
         assert _robot_cfg(p)["name"] == p.stem
 
@@ -130,7 +130,7 @@ def test_model_matches_yaml(path: Path):
     # total mass
     ref = REFERENCE[robot["name"]]["mass"]
     mass = model.body_mass.sum()
-    assert abs(mass - ref) <= MASS_RTOL * ref, f"mass {mass:.3f} kg vs FACTS.md {ref} kg"
+    assert abs(mass - ref) <= MASS_RTOL * ref, f"mass {mass:.3f} kg vs docs/robots.md {ref} kg"
 
 
 def _geom_lowest_z(model: mujoco.MjModel, data: mujoco.MjData) -> dict[int, float]:
@@ -152,7 +152,7 @@ def _geom_lowest_z(model: mujoco.MjModel, data: mujoco.MjData) -> dict[int, floa
 
 @pytest.mark.parametrize("path", ROBOT_YAMLS, ids=lambda p: p.stem)
 def test_kinematic_standing_height(path: Path):
-    """Default pose, base at z = 0: the lowest collision point lies FACTS.md's standing height below the
+    """Default pose, base at z = 0: the lowest collision point lies docs/robots.md's standing height below the
     base, and it is a foot's."""
     robot = _robot_cfg(path)
     model = _compile(robot)
@@ -164,7 +164,7 @@ def test_kinematic_standing_height(path: Path):
     low = _geom_lowest_z(model, data)
     height = -min(low.values())
     ref = REFERENCE[robot["name"]]["standing_height"]
-    assert abs(height - ref) <= FK_HEIGHT_RTOL * ref, f"FK standing height {height:.4f} m vs FACTS.md {ref} m"
+    assert abs(height - ref) <= FK_HEIGHT_RTOL * ref, f"FK standing height {height:.4f} m vs docs/robots.md {ref} m"
     feet = [_id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in robot["foot_geoms"]]
     assert min(low[f] for f in feet) <= min(low.values()) + 1e-9, "the lowest point is not on a foot"
 
@@ -210,7 +210,7 @@ def test_stands_under_pd(path: Path, integrator: str):
     assert np.all(np.isfinite(data.qpos))
     ref = REFERENCE[robot["name"]]["standing_height"]
     height = data.xpos[base, 2]
-    assert abs(height - ref) <= HEIGHT_RTOL * ref, f"base height {height:.3f} m vs FACTS.md {ref} m"
+    assert abs(height - ref) <= HEIGHT_RTOL * ref, f"base height {height:.3f} m vs docs/robots.md {ref} m"
     projected_gravity_z = -data.xmat[base].reshape(3, 3)[2, 2]
     assert projected_gravity_z < -UPRIGHT_MIN, f"not upright: projected gravity z {projected_gravity_z:.3f}"
     assert feet <= touching, "not every foot is on the ground"

@@ -142,7 +142,7 @@ def test_seconds_per_call_times_only_the_calls_after_the_warm_up():
 
 def test_seconds_per_call_by_default_leaves_out_an_eager_call_and_a_graph_capture():
     """The default warm-up is the project's graph convention (eager, then capture), so no benchmark
-    times a capture by leaving the argument out (the raw-MJWarp bias of 2026-12-13b)."""
+    times a capture by leaving the argument out."""
     import time
 
     from leggedrl.runtime.utils import GRAPH_WARMUP_CALLS, seconds_per_call

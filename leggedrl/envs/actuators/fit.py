@@ -11,7 +11,7 @@ the LSTM state is carried (detached) from one window to the next, so the net lea
 zero state of a reset onward, as it is used in the simulator. Sequences are split into train
 and validation sets; validation runs each sequence in one pass. RMSEs are printed in N m.
 
-The shipped ``leggedrl/envs/robots/anymal_sea_lstm.pt`` came from the two commands above with
+The shipped ``leggedrl/envs/actuators/anymal_sea_lstm.pt`` came from the two commands above with
 their default options (4096 x 2 s sequences, seed 0; 120 epochs: ~4.5 min on 2 CPU cores).
 """
 

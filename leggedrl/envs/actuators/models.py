@@ -7,10 +7,10 @@ mask. Everything is batched torch code with fixed tensor addresses and no host s
 step can be captured in a CUDA graph.
 
 The LSTM network has the shape of legged_gym's ANYmal ``anydrive_v3_lstm.pt``
-(shared/reference/legged_gym_facts.md section 8): input ``[position error, joint velocity]``
+(docs/parity.md section 8): input ``[position error, joint velocity]``
 scaled by ``[2.0, 0.25]``, a 2-layer LSTM with hidden size 8, ``Linear(8, 1)`` and an output
 scale of 20 N m. The original weights are not public; the net shipped in
-``robots/anymal_sea_lstm.pt`` was fitted on a simulated series-elastic actuator
+``anymal_sea_lstm.pt`` (beside this module) was fitted on a simulated series-elastic actuator
 (see :mod:`leggedrl.envs.actuators.sea_data` and :mod:`leggedrl.envs.actuators.fit`).
 """
 

@@ -1,6 +1,6 @@
 """Tests for the actuator models, the SEA data generator and the actuator-net fitting CLI.
 
-Accuracy criterion for the shipped net (leggedrl/envs/robots/anymal_sea_lstm.pt): on 64 fresh
+Accuracy criterion for the shipped net (leggedrl/envs/actuators/anymal_sea_lstm.pt): on 64 fresh
 simulated-SEA sequences of 2 s (a seed never used for training), RMSE against the measured
 torque must be < 1.2 N m and < 6 % of the torque std. Measured when the net was fitted:
 0.73-0.91 N m and 3.6-4.3 % over ten such 64-sequence sets (0.82 N m, 4.2 % on 1024 sequences;

@@ -22,7 +22,7 @@ from leggedrl.envs.terrain.render import TERRAIN_PRESET_DIR, load_preset, render
 
 HS, VS, TILE_PX = 0.1, 0.005, 80
 LEVELS = [row / 10 for row in range(10)]
-# legged_gym's quantized step heights for levels 0-9 (legged_gym_facts.md section 3)
+# legged_gym's quantized step heights for levels 0-9 (docs/parity.md section 3)
 LEGGED_GYM_STEP_HEIGHTS = [0.05, 0.065, 0.085, 0.10, 0.12, 0.14, 0.155, 0.175, 0.19, 0.21]
 ROUGH_MIX = {
     "slope_up": {"fn": "pyramid_slope", "proportion": 0.05, "sign": -1},
