@@ -4,9 +4,9 @@ A term is enabled by giving it a non-zero scale in `env.rewards.scales` (YAML). 
 multiplied by the policy dt, as in legged_gym, so the logged per-second episode rates of the
 tracking terms are directly comparable to their scales (1.0 = perfect tracking for a whole episode).
 
-The paper's nine terms (Rudin et al. 2021, "Definition of reward terms"; docs/parity.md section 6) map to: tracking_lin_vel,
-tracking_ang_vel, lin_vel_z, ang_vel_xy, dof_acc + dof_vel (joint motion), torques, action_rate,
-collision, feet_air_time; plus termination.
+The paper's nine terms (Rudin et al. 2021, "Definition of reward terms"; docs/parity.md section 6)
+map to: tracking_lin_vel, tracking_ang_vel, lin_vel_z, ang_vel_xy, dof_acc + dof_vel (joint motion),
+torques, action_rate, collision, feet_air_time; plus termination.
 """
 
 from __future__ import annotations
