@@ -10,6 +10,7 @@ The env owns no policy and knows nothing of learning.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -21,6 +22,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from leggedrl.envs import observations as obs_lib
+from leggedrl.envs.buffer_probe import overflow_advice
 from leggedrl.envs.commands import VelocityCommands
 from leggedrl.envs.episode_stats import EpisodeStats
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
@@ -28,6 +30,8 @@ from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
 from leggedrl.envs.terrain.ground import make_ground
+
+log = logging.getLogger(__name__)
 
 
 class LeggedEnv(EnvBase):
@@ -137,6 +141,7 @@ class LeggedEnv(EnvBase):
         self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
         self._bind_state()
         self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS)
+        self._overflow_advised: set[str] = set()
         self._randomize_physical_parameters()
         self._make_specs(obs_dim)
 
@@ -385,7 +390,16 @@ class LeggedEnv(EnvBase):
         """Means over the episodes that ended since the last call (one host sync)."""
         stats = self._stats.pop(self.episode_length_s)
         stats.update({k: float(v) for k, v in self.ground.stats().items()})
+        self._advise_on_overflow(stats)
         return stats
+
+    def _advise_on_overflow(self, stats: dict[str, float]) -> None:
+        """Say once per buffer which setting to raise when worlds overflow it (they are reset and counted)."""
+        counts = {k.removeprefix("overflow_worlds/"): v for k, v in stats.items() if k.startswith("overflow_worlds/")}
+        fresh = {k: v for k, v in counts.items() if v > 0 and k not in self._overflow_advised}
+        for line in overflow_advice(fresh, self.sim.buffers):
+            log.warning(line)
+        self._overflow_advised.update(fresh)
 
 
 def _xyz_index(adr: np.ndarray, device) -> torch.Tensor:

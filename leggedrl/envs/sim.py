@@ -69,6 +69,7 @@ class Simulation:
             raise ValueError(f"decimation must be >= 1, got {decimation}")
         self.mj_model = mj_model
         self.num_envs = num_envs
+        self.buffers = buffers
         self.decimation = decimation
         self.device = device
         self.cuda_graphs = cuda_graphs and device.type == "cuda"
@@ -104,6 +105,8 @@ class Simulation:
         self.actuator_force = t(d.actuator_force)  # (N, nu) of the last substep
         self.sensordata = t(d.sensordata)  # (N, nsensordata)
         self.overflow = t(d.overflow)  # (N,) bitmask, accumulated by MJWarp
+        self._nacon = t(d.nacon)  # (1,) active contacts over all worlds, after the last collision pass
+        self._nefc = t(d.nefc)  # (N,) constraint rows per world
         self.geom_friction = t(m.geom_friction)  # (N, ngeom, 3) batched per world
         self.body_mass = t(m.body_mass)  # (N, nbody) batched per world
         self.reset_mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
@@ -180,6 +183,14 @@ class Simulation:
         """
         self.reset_mask.copy_(mask)
         self._run(self._masked_reset, "_reset_graph")
+
+    def active_contacts(self) -> torch.Tensor:
+        """Contacts in use over all worlds (a 0-d tensor), against a pool of `nconmax x num_envs`."""
+        return self._nacon[0]
+
+    def constraint_rows(self) -> torch.Tensor:
+        """Constraint rows in use per world (N,), against `njmax` each."""
+        return self._nefc
 
     def take_fatal_overflow(self) -> torch.Tensor:
         """The fatal overflow bits (`FATAL_OVERFLOW_BITS`) each world raised since the last call

@@ -6,6 +6,8 @@ Each part is a `_target_` in conf/: this module only fills in what a part needs 
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,10 +18,14 @@ from torchrl.envs import EnvBase, TransformedEnv
 from torchrl.envs.transforms import Compose, Transform
 
 from leggedrl.envs import LeggedEnv
+from leggedrl.envs.buffer_probe import probe_buffer_sizes
 from leggedrl.envs.observations import per_element
+from leggedrl.envs.sim import BufferSizes
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
 from leggedrl.transforms import UniformObservationNoise
+
+log = logging.getLogger(__name__)
 
 
 def make_env(
@@ -37,6 +43,8 @@ def make_env(
         overrides["num_envs"] = num_envs
     if seed is not None:
         overrides["seed"] = seed
+    if "auto" in (cfg.env.buffers.nconmax, cfg.env.buffers.njmax):
+        overrides["buffers"] = _probed_buffers(cfg, device, overrides)
     base: LeggedEnv = instantiate(cfg.env, _convert_="all", **overrides)
     transforms: list[Transform] = []
     for name, node in (cfg.get("env_transforms") or {}).items():
@@ -48,6 +56,33 @@ def make_env(
             transforms.append(made)
     wrapper = SyncFreeResetEnv if cfg.get("sync_free_reset", False) else TransformedEnv
     return wrapper(base, Compose(*transforms)).to(device)
+
+
+PROBE_WORLDS = 64
+
+
+def _probed_buffers(cfg: DictConfig, device: torch.device, overrides: dict) -> dict[str, int]:
+    """`env.buffers` with each `auto` entry sized by a short probe of this robot on this terrain."""
+    num_envs = int(overrides.get("num_envs", cfg.env.num_envs))
+    probe_overrides = {**overrides, "num_envs": min(num_envs, PROBE_WORLDS)}
+
+    def make_probe_env(sizes: BufferSizes) -> LeggedEnv:
+        return instantiate(cfg.env, _convert_="all", **probe_overrides, buffers=dataclasses.asdict(sizes))
+
+    sizes, peak = probe_buffer_sizes(make_probe_env)
+    chosen = {
+        key: int(getattr(sizes, key)) if cfg.env.buffers[key] == "auto" else int(cfg.env.buffers[key])
+        for key in ("nconmax", "njmax")
+    }
+    log.info(
+        "env.buffers from a probe of %d worlds: peak nconmax %d, njmax %d -> nconmax=%d njmax=%d",
+        probe_overrides["num_envs"],
+        peak.nconmax,
+        peak.njmax,
+        chosen["nconmax"],
+        chosen["njmax"],
+    )
+    return chosen
 
 
 def observation_noise(env: LeggedEnv, scales: dict[str, float], enabled: bool = True) -> Transform | None:

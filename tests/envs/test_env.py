@@ -6,6 +6,7 @@ import math
 
 import mujoco
 import numpy as np
+import pytest
 import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
@@ -229,3 +230,50 @@ def test_buffer_overflow_is_detected_reset_and_counted_by_type():
     assert stats["overflow_worlds"] >= 2 and stats["overflow_worlds/nefc"] == stats["overflow_worlds"]
     assert stats["unstable_worlds"] == stats["overflow_worlds"]
     assert stats["overflow_worlds/hfield"] == 0  # the other types are counted apart
+
+
+def test_an_overflow_names_the_setting_to_raise_and_a_size(caplog):
+    from leggedrl.envs.buffer_probe import overflow_advice
+    from leggedrl.envs.sim import BufferSizes
+
+    lines = overflow_advice({"nefc": 3.0, "narrowphase": 0.0, "hfield": 1.0}, BufferSizes(nconmax=16, njmax=64))
+    assert lines[0] == (
+        "3 worlds overflowed MJWarp's nefc buffer: env.buffers.njmax=64 is too small, try env.buffers.njmax=128"
+    )
+    assert len(lines) == 2 and "hfield" in lines[1] and "not a buffer setting" in lines[1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("terrain", ["flat", "rough"])
+def test_auto_buffers_come_from_a_probe_with_headroom(terrain, caplog):
+    """env.buffers.*=auto: a short probe of this robot on this terrain sizes the buffers (twice the peak),
+    and a run with them does not overflow."""
+    import logging
+
+    from conftest import compose_cfg
+
+    from leggedrl.runtime.build import make_env
+
+    tiny = (
+        (
+            "terrain.num_rows=2",
+            "terrain.num_cols=5",
+            "terrain.border_size=2.0",
+            "terrain.max_init_level=1",
+            "terrain.level_range=[0,1]",
+        )
+        if terrain == "rough"
+        else ()
+    )
+    cfg = compose_cfg(
+        "device=cpu", "num_envs=3", f"terrain={terrain}", *tiny, "env.buffers.nconmax=auto", "env.buffers.njmax=auto"
+    )
+    with caplog.at_level(logging.INFO, logger="leggedrl.runtime.build"):
+        env = make_env(cfg, torch.device("cpu")).base_env
+    message = next(r.getMessage() for r in caplog.records if "probe" in r.getMessage())
+    peak_rows = int(message.split("njmax ")[1].split(" ")[0])
+    assert env.sim.buffers.njmax == max(32, 2 * peak_rows) and peak_rows > 0
+    td = full_reset(env)
+    for _ in range(20):
+        _, td = step(env, td)
+    assert env.pop_episode_stats()["overflow_worlds"] == 0

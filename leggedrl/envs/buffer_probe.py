@@ -1,0 +1,79 @@
+"""MJWarp's contact and constraint buffer sizes from a short probe of the robot on its terrain.
+
+MJWarp allocates its per-world contact pool (`nconmax`, contacts per world on average) and constraint rows
+(`njmax`, per world) once; a world that needs more overflows, is reset and counted by the env. Sizes set
+by hand per terrain are either wasteful (memory, and every constraint kernel loops over the rows) or too
+small for another robot. `env.buffers.nconmax: auto` / `njmax: auto` instead runs a few worlds of the real
+env with generous buffers for a short while under random, large actions (robots that flail and fall make
+more contacts than walking ones), takes the peak use, and adds headroom.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import torch
+
+from leggedrl.envs.sim import BufferSizes
+
+PROBE_CAPACITY = BufferSizes(nconmax=128, njmax=1024)  # large enough that the probe itself never overflows
+HEADROOM = 2.0  # peak use x this: walking robots spread over the terrain meet what a few probed ones did not
+MIN_SIZES = BufferSizes(nconmax=8, njmax=32)
+
+
+def probe_buffer_sizes(
+    make_probe_env: Callable[[BufferSizes], object],
+    steps: int = 100,
+    action_std: float = 2.0,
+    headroom: float = HEADROOM,
+) -> tuple[BufferSizes, BufferSizes]:
+    """(sizes to use, peak use seen): `make_probe_env(sizes)` builds a small LeggedEnv with those buffers.
+
+    Host reads happen here, once, before training starts; the training env is built afterwards.
+    """
+    env = make_probe_env(PROBE_CAPACITY)
+    sim, n = env.sim, env.num_envs
+    generator = torch.Generator(device=env.device).manual_seed(0)
+    td = env.reset()
+    peak_contacts, peak_rows = 0, 0
+    for _ in range(steps):
+        action = action_std * torch.randn(n, env.num_joints, device=env.device, generator=generator)
+        _, td = env.step_and_maybe_reset(td.set("action", action))
+        peak_contacts = max(peak_contacts, int(sim.active_contacts()))
+        peak_rows = max(peak_rows, int(sim.constraint_rows().max()))
+    if sim.take_fatal_overflow().any():
+        raise RuntimeError(f"the buffer probe overflowed its own capacity {PROBE_CAPACITY}; raise PROBE_CAPACITY")
+    peak = BufferSizes(nconmax=math.ceil(peak_contacts / n), njmax=peak_rows)
+    sizes = BufferSizes(
+        nconmax=max(MIN_SIZES.nconmax, math.ceil(peak.nconmax * headroom)),
+        njmax=max(MIN_SIZES.njmax, math.ceil(peak.njmax * headroom)),
+    )
+    return sizes, peak
+
+
+# Which setting to raise for each fatal overflow type the env counts (sim.FATAL_OVERFLOW_BITS).
+OVERFLOW_SETTING = {
+    "nefc": "env.buffers.njmax",
+    "njmax_nnz": "env.buffers.njmax",
+    "narrowphase": "env.buffers.nconmax",
+    "broadphase": "env.buffers.nconmax",
+}
+
+
+def overflow_advice(counts: dict[str, float], sizes: BufferSizes) -> list[str]:
+    """One line per overflowed buffer: how many worlds, the setting to raise and a size that would do."""
+    current = {"env.buffers.njmax": sizes.njmax, "env.buffers.nconmax": sizes.nconmax}
+    lines = []
+    for name, worlds in counts.items():
+        if worlds <= 0:
+            continue
+        setting = OVERFLOW_SETTING.get(name)
+        if setting is None:  # not a buffer size, e.g. hfield: more heightfield prisms than MJWarp keeps
+            lines.append(f"{worlds:.0f} worlds overflowed MJWarp's {name} limit (not a buffer setting)")
+        else:
+            lines.append(
+                f"{worlds:.0f} worlds overflowed MJWarp's {name} buffer: {setting}={current[setting]} is too "
+                f"small, try {setting}={2 * current[setting]}"
+            )
+    return lines
