@@ -36,9 +36,9 @@ env:
     iterations: 4
     ls_iterations: 8
     cuda_graphs: ${cuda_graphs}    # capture the substeps (and masked reset) in CUDA graphs on GPU
-  buffers:                         # MJWarp per-world capacity; overflow is detected and counted
-    nconmax: ${oc.select:terrain.nconmax,16}   # contacts per world (pooled over worlds)
-    njmax: ${oc.select:terrain.njmax,64}       # constraint rows per world (hard cap)
+  buffers:                         # MJWarp per-world capacity; overflow is detected, reset and counted
+    nconmax: auto                  # contacts per world (pooled over worlds); auto: from a short probe
+    njmax: auto                    # constraint rows per world (hard cap); auto: from a short probe
   commands:
     resampling_time_s: 10.0
     heading_command: true

@@ -42,6 +42,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     seed_everything(seed)
 
     env = make_env(cfg, device, seed=int(cfg.env.seed) + rank)
+    # buffer sizes a probe chose (env.buffers.*=auto) go into the run's config: checkpoints replay them
+    cfg.env.buffers.nconmax, cfg.env.buffers.njmax = env.base_env.sim.buffers.nconmax, env.base_env.sim.buffers.njmax
     sync = (
         dict(grad_sync=distributed.average_gradients, kl_sync=distributed.all_reduce_mean_)
         if distributed.active()

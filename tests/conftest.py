@@ -13,9 +13,15 @@ os.environ.setdefault("WANDB_MODE", "disabled")
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 
+# Fixed MJWarp buffers for the tests (the default, auto, probes every env it builds: seconds on the CPU);
+# tests/envs/test_env.py checks the probe itself.
+TEST_BUFFERS = ("env.buffers.nconmax=32", "env.buffers.njmax=192")
+
+
 def compose_cfg(*overrides: str):
+    pinned = [o for o in TEST_BUFFERS if not any(x.startswith(o.split("=")[0]) for x in overrides)]
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        return compose("train", overrides=list(overrides))
+        return compose("train", overrides=[*pinned, *overrides])
 
 
 @pytest.fixture(scope="session")

@@ -19,7 +19,4 @@ height_scan:
   x_range: [-0.8, 0.8]       # [m] base frame, yaw-aligned
   y_range: [-0.5, 0.5]
   step: 0.1
-# MJWarp contact buffers: a heightfield pair keeps up to 4 contacts (feet: 16), plus leg/base hits
-nconmax: 32
-njmax: 192
 seed: 0                    # the terrain is generated deterministically from this seed

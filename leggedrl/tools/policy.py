@@ -131,7 +131,7 @@ def nominal_env_config(
         env.seed = int(seed)
     if terrain is not None:
         cfg.terrain = env.terrain = dict(terrain)
-        env.buffers.update({k: terrain[k] for k in ("nconmax", "njmax") if k in terrain})
+        env.buffers.update(nconmax="auto", njmax="auto")  # another terrain: probe the buffers it needs
     cfg.noise.enabled = False
     env.random_initial_episode_length = False
     env.domain_rand.push_robots = False
