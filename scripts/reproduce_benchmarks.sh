@@ -12,7 +12,8 @@
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #   pack         everything under $OUT into bench_out.tar.gz
-# EXTRA: Hydra overrides added to every training and benchmark run (e.g. 'algo.matmul_precision=high').
+# EXTRA: Hydra overrides added to every training and benchmark run (e.g. 'algo.matmul_precision=high');
+# TAG: a suffix for the training runs' names, so that a variant does not resume another's run.
 # A training run stopped by its box gets SIGTERM, finishes its iteration and writes a checkpoint; run the
 # phase again to resume it (logs/<robot>_<terrain>/ is kept under $OUT/runs).
 set -uo pipefail
@@ -43,7 +44,8 @@ train() {  # train NAME ITERATIONS OVERRIDES...
   previous=$(latest_run "$name")
   [ -n "$previous" ] && ls "$previous"model_*.pt >/dev/null 2>&1 && resume="resume=$previous"
   echo "== train $name ($iters iterations) $resume" | tee -a "$log"
-  box "$(phase_s "train_${name#a1_}")" python -m leggedrl.train "$@" max_iterations="$iters" logger=none $resume \
+  local kind=${name#a1_}
+  box "$(phase_s "train_${kind%%_*}")" python -m leggedrl.train "$@" max_iterations="$iters" logger=none $resume \
     "hydra.run.dir=${previous:-$OUT/runs/$name/$(date +%Y-%m-%d_%H-%M-%S)}" $EXTRA 2>&1 | tail -n 40 | tee -a "$log"
   echo "whole command: $((SECONDS - start)) s" | tee -a "$log"
   local run
@@ -65,8 +67,8 @@ run_phase() {
         --variant "legacy=algo/collector=lean sync_free_reset=false" 2>&1 | tee -a "$log" ;;
     profile)
       box "$(phase_s profile)" python benchmarks/profile_iteration.py --num-envs 4096 $EXTRA 2>&1 | tee -a "$log" ;;
-    train_flat) train a1_flat "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
-    train_rough) train a1_rough "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
+    train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
+    train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
       tar -C "$OUT" --exclude=bench_out.tar.gz -czf "$OUT.tar.gz.tmp" . && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile train_flat train_rough pack" \

@@ -70,8 +70,8 @@ class CountTensorsFromPythonData(TorchDispatchMode):
 
 
 def test_make_env_picks_the_wrapper_by_config():
-    assert isinstance(build("sync_free_reset=true")[1], SyncFreeResetEnv)
-    assert not isinstance(build()[1], SyncFreeResetEnv)
+    assert isinstance(build()[1], SyncFreeResetEnv)  # the default: the CUDA-graph rollout needs it
+    assert not isinstance(build("sync_free_reset=false")[1], SyncFreeResetEnv)
 
 
 @pytest.mark.parametrize("sync_free", [False, True])
