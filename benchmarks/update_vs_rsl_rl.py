@@ -6,7 +6,7 @@ Both updates run the paper's settings (5 epochs x 4 minibatches, 512-256-128 ELU
 observations, 12 actions, clipped value loss, KL-adaptive learning rate, grad clip 1.0) on a synthetic
 rollout of num_envs x steps transitions; the time of `update()` alone is compared (rollout storage and
 returns are rsl_rl's own). Variants of ours: the default eager `PPOUpdate` and, on CUDA, the CUDA-graph
-update (`algo.update.cuda_graph`). rsl_rl (`pip install rsl-rl-lib==2.3.3 GitPython`) is only needed here.
+update (`algo/update=cuda_graph`). rsl_rl (`pip install rsl-rl-lib==2.3.3 GitPython`) is only needed here.
 Prints ms per update and the ratio to rsl_rl; benchmarks never assert.
 """
 

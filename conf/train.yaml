@@ -1,6 +1,8 @@
 # leggedrl training: `python -m leggedrl.train robot=a1 terrain=flat`
 # Groups: robot/ (MJCF + per-robot settings), terrain/, algo/ (PPO graph), logger/.
+# train_schema (leggedrl/runtime/config.py) types the keys below: a wrong type or choice fails here.
 defaults:
+  - train_schema
   - _self_
   - robot: a1
   - terrain: flat
@@ -31,8 +33,8 @@ env:
   random_initial_episode_length: true
   physics:
     dt: 0.005
-    integrator: implicitfast       # euler | implicitfast
-    cone: pyramidal                # pyramidal | elliptic
+    integrator: implicitfast       # euler | implicitfast (checked by the schema)
+    cone: pyramidal                # pyramidal | elliptic (checked by the schema)
     iterations: 4
     ls_iterations: 8
     cuda_graphs: true              # capture the substeps (and masked reset) in CUDA graphs on GPU
@@ -56,7 +58,8 @@ env:
     soft_torque_limit: 1.0
     base_height_target: 1.0
     max_contact_force: 100.0
-    # legged_gym's defaults (multiplied by dt at build time); robots override some in robot/*.yaml
+    # legged_gym's defaults (multiplied by dt at build time); a robot changes some with its
+    # robot.reward_overrides (conf/robot/*.yaml), merged over these by leggedrl/runtime/config.py
     scales:
       termination: -0.0
       tracking_lin_vel: 1.0

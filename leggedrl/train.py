@@ -28,6 +28,7 @@ from omegaconf import DictConfig, OmegaConf
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime import distributed
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate
+from leggedrl.runtime.config import apply_robot_overrides
 from leggedrl.runtime.run_logger import RunLogger
 from leggedrl.runtime.stop_signal import StopSignal
 from leggedrl.runtime.utils import seed_everything, synchronize
@@ -36,6 +37,7 @@ from leggedrl.runtime.utils import seed_everything, synchronize
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     """Run `cfg.max_iterations` PPO iterations; returns the last iteration's metrics."""
     validate(cfg)
+    cfg = apply_robot_overrides(cfg)  # the robot's reward / height-scan settings, also in the checkpoint
     device = distributed.init(cfg.device)  # this rank's device; without torchrun: resolve_device
     rank, main_rank = distributed.rank(), distributed.is_main()
     seed = int(cfg.seed) + rank
@@ -60,7 +62,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     logger = RunLogger(
         cfg.logger,
         run_dir,
-        OmegaConf.to_container(cfg, resolve=True),
+        OmegaConf.to_container(cfg, resolve=True, enum_to_str=True),
         int(cfg.max_iterations),
         start_iteration,
         enabled=main_rank,
@@ -174,7 +176,7 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
             "env_generator": env.base_env.generator.get_state(),
             "ground": env.base_env.ground.state_dict(),  # the terrain curriculum's levels
             "rng": ckpt.rng_state(),
-            "config": OmegaConf.to_container(cfg, resolve=True),
+            "config": OmegaConf.to_container(cfg, resolve=True, enum_to_str=True),
         },
         path,
     )
@@ -182,7 +184,7 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
 
 def _plain_lr(optimizer_state: dict) -> dict:
     """The learning rate as a float and `capturable` off, also where the CUDA-graph update keeps the LR
-    on the device (algo.update.cuda_graph), so a checkpoint resumes under either update."""
+    on the device (algo/update=cuda_graph), so a checkpoint resumes under either update."""
     for group in optimizer_state["param_groups"]:
         group["lr"] = float(group["lr"])
         group["capturable"] = False

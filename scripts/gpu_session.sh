@@ -4,7 +4,7 @@
 # (after the bundle is installed; results under $OUT or ./gpu_out). Phases:
 #   tests        tests/test_gpu.py (also compiles the flat and actuator-net kernels: a warm-up); TESTS_K: pytest -k
 #   bench_flat   benchmarks/throughput.py, A1 flat, 1024/4096/8192 envs (+ rows at 4096 with
-#                sync_free_reset, with algo.update.cuda_graph, and with both;
+#                sync_free_reset, with algo/update=cuda_graph, and with both;
 #                BENCH_VARIANTS='a=1;b=2 c=3' picks other rows, '' the defaults)
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs
 #   bench_rough  benchmarks/throughput.py, A1 rough, 4096 envs (+ a row per BENCH_ROUGH_VARIANTS entry,
@@ -27,8 +27,8 @@
 #   throughput_memory  benchmarks/throughput_memory.py on A1 rough at 1024/4096/16384 envs + its plot
 #   pack         everything under $OUT but session.log and the kernel cache into pack.tar.gz
 #   save_warp_cache  the compiled CUDA kernels as $OUT/cuda_kernels.tar.xz, for .warp-cache/ next time
-# TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo.update.cuda_graph=true);
-# ROUGH_GRAPHED_UPDATE=auto adds algo.update.cuda_graph=true if the tests phase saw its GPU test pass.
+# TRAIN_EXTRA: more Hydra overrides for train_rough (e.g. algo/update=cuda_graph);
+# ROUGH_GRAPHED_UPDATE=auto adds algo/update=cuda_graph if the tests phase saw its GPU test pass.
 # NUM_ENVS (4096), BENCH_ENVS, TM_ENVS: sizes, small for a dry run on a CPU.
 # Time boxes: <PHASE>_S seconds, cut to what is left of SESSION_S (560) (e.g. TRAIN_ROUGH_S=500). A training run stopped by its box gets
 # SIGTERM, finishes its iteration and writes a checkpoint (leggedrl/stop_signal.py).
@@ -75,8 +75,8 @@ for phase in "$@"; do
   bench_flat)
     box ${BENCH_FLAT_S:-200} python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-1024 4096 8192} --steps 100 --iterations 3 \
       robot=a1 terrain=flat 2>&1 | grep -v Warn | tee -a "$log"
-    variants=("sync_free_reset=true" "algo.update.cuda_graph=true"
-              "algo.update.cuda_graph=true sync_free_reset=true")
+    variants=("sync_free_reset=true" "algo/update=cuda_graph"
+              "algo/update=cuda_graph sync_free_reset=true")
     [ -n "${BENCH_VARIANTS:-}" ] && IFS=';' read -ra variants <<< "$BENCH_VARIANTS"  # ';'-separated
     bench_rows ${BENCH_GRAPH_S:-60} 100 3 "${variants[@]/#/robot=a1 terrain=flat }" ;;
   profile)
@@ -96,7 +96,7 @@ for phase in "$@"; do
     elif [ -n "${ROUGH_CKPT:-}" ]; then resume=$ROUGH_CKPT; fi
     extra=${TRAIN_EXTRA:-}  # auto: the CUDA-graph update only where its GPU test passed in this call
     if [ "${ROUGH_GRAPHED_UPDATE:-}" = auto ] && grep -q "PASSED.*test_graph_captured_ppo_update" /tmp/tests_gpu.log 2>/dev/null; then
-      extra="$extra algo.update.cuda_graph=true"; fi
+      extra="$extra algo/update=cuda_graph"; fi
     echo "resume=$resume extra=$extra" | tee -a "$log"
     box ${TRAIN_ROUGH_S:-300} python -m leggedrl.train robot=a1 terrain=rough num_envs=${NUM_ENVS:-4096} \
       max_iterations=${ROUGH_ITERS:-1500} save_interval=100 curriculum_image_interval=100 logger=none \

@@ -9,6 +9,8 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+import leggedrl.runtime.config  # noqa: F401  (registers train_schema, the schema conf/train.yaml names)
+
 os.environ.setdefault("WANDB_MODE", "disabled")
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 

@@ -79,7 +79,7 @@ def _ppo_update_on_cuda(update_class, batches):
 
 
 def test_graph_captured_ppo_update_matches_eager():
-    """algo.update.cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate."""
+    """algo/update=cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate."""
     from tensordict import TensorDict
 
     from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate

@@ -116,10 +116,10 @@ def test_stop_signal_flag_and_second_sigint():
 
 @pytest.mark.slow
 def test_cuda_graph_update_trains_and_its_checkpoint_resumes_eagerly(tmp_path):
-    """algo.update.cuda_graph=true (eager on the CPU): the LR is a device tensor while training, a float
+    """algo/update=cuda_graph (eager on the CPU): the LR is a device tensor while training, a float
     in the checkpoint, so the run resumes under the default update."""
     run = tmp_path / "run"
-    metrics = train(compose_cfg(*TINY, "max_iterations=2", "logger=none", "algo.update.cuda_graph=true"), run)
+    metrics = train(compose_cfg(*TINY, "max_iterations=2", "logger=none", "algo/update=cuda_graph"), run)
     assert isinstance(metrics["policy/learning_rate"], float)
     state = ckpt.load(run / "model_2.pt")
     assert isinstance(state["optimizer"]["param_groups"][0]["lr"], float)

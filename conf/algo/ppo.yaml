@@ -1,8 +1,10 @@
 # rsl_rl v1.0.2 PPO as used by legged_gym (legged_gym_facts.md section 7). Every part of the
 # training graph is a `_target_`: swap one from the command line, e.g.
-#   algo.optimizer._target_=torch.optim.AdamW   algo/collector=torchrl   algo.value_estimator.timeout_bootstrap=rsl_rl
+#   algo.optimizer._target_=torch.optim.AdamW   algo/collector=torchrl   algo/update=cuda_graph
+#   algo.value_estimator.timeout_bootstrap=rsl_rl
 defaults:
   - collector: lean
+  - update: eager               # eager (PPOUpdate) | cuda_graph (GraphedPPOUpdate)
   - _self_
 
 # float32 matmuls of the actor, critic and their gradients: highest (exact fp32, torch's default) |
@@ -55,10 +57,8 @@ lr_scheduler:                   # null for a fixed learning rate
   min_lr: 1.0e-5
   max_lr: 1.0e-2
 
-update:
+update:                         # the class: algo/update group (eager | cuda_graph)
   num_epochs: 5
   num_minibatches: 4
   max_grad_norm: 1.0
   reshuffle_each_epoch: false   # rsl_rl reuses one permutation for all epochs
-  cuda_graph: false             # experimental: each minibatch step as one CUDA graph, the KL-adaptive LR
-                                # on the device (leggedrl/objectives/graphed_update.py); single GPU only

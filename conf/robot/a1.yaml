@@ -1,39 +1,39 @@
-# @package _global_
+# @package robot
 # Unitree A1: legged_gym's a1_config.py settings (shared/reference/legged_gym_facts.md section 2).
 # A robot is this file plus its MJCF; everything robot-specific lives here.
-robot:
-  name: a1
-  mjcf: a1.xml                 # in leggedrl/envs/robots/
-  init_height: 0.42            # spawn height of the base [m]
-  # joint name -> default angle [rad]; the order of this mapping is the action/observation order
-  default_joint_angles:
-    FL_hip_joint: 0.1
-    FL_thigh_joint: 0.8
-    FL_calf_joint: -1.5
-    FR_hip_joint: -0.1
-    FR_thigh_joint: 0.8
-    FR_calf_joint: -1.5
-    RL_hip_joint: 0.1
-    RL_thigh_joint: 1.0
-    RL_calf_joint: -1.5
-    RR_hip_joint: -0.1
-    RR_thigh_joint: 1.0
-    RR_calf_joint: -1.5
-  # PD gains matched by substring of the joint name (legged_gym rule); every joint must match one key
-  stiffness: {joint: 20.0}     # [N m / rad]
-  damping: {joint: 0.5}        # [N m s / rad]
-  action_scale: 0.25
-  actuator: pd                 # pd | lstm (actuator network)
-  # geoms whose contact forces are read (names in the MJCF)
-  foot_geoms: [FL_foot, FR_foot, RL_foot, RR_foot]
-  penalized_geoms: [FL_thigh, FR_thigh, RL_thigh, RR_thigh, FL_calf, FR_calf, RL_calf, RR_calf]
-  termination_geoms: [base]
-  base_body: base
-  soft_dof_pos_limit: 0.9
+name: a1
+mjcf: a1.xml                 # in leggedrl/envs/robots/
+init_height: 0.42            # spawn height of the base [m]
+# joint name -> default angle [rad]; the order of this mapping is the action/observation order
+default_joint_angles:
+  FL_hip_joint: 0.1
+  FL_thigh_joint: 0.8
+  FL_calf_joint: -1.5
+  FR_hip_joint: -0.1
+  FR_thigh_joint: 0.8
+  FR_calf_joint: -1.5
+  RL_hip_joint: 0.1
+  RL_thigh_joint: 1.0
+  RL_calf_joint: -1.5
+  RR_hip_joint: -0.1
+  RR_thigh_joint: 1.0
+  RR_calf_joint: -1.5
+# PD gains matched by substring of the joint name (legged_gym rule); every joint must match one key
+stiffness: {joint: 20.0}     # [N m / rad]
+damping: {joint: 0.5}        # [N m s / rad]
+action_scale: 0.25
+actuator:                    # PD servos | leggedrl.envs.actuators.LSTMNet {file: ...}
+  _target_: leggedrl.envs.actuators.PDServos
+# geoms whose contact forces are read (names in the MJCF)
+foot_geoms: [FL_foot, FR_foot, RL_foot, RR_foot]
+penalized_geoms: [FL_thigh, FR_thigh, RL_thigh, RR_thigh, FL_calf, FR_calf, RL_calf, RR_calf]
+termination_geoms: [base]
+base_body: base
+soft_dof_pos_limit: 0.9
 
-env:
-  rewards:
-    base_height_target: 0.25
-    scales:
-      torques: -0.0002
-      dof_pos_limits: -10.0
+# merged over env.rewards (conf/train.yaml) by leggedrl/runtime/config.py apply_robot_overrides
+reward_overrides:
+  base_height_target: 0.25
+  scales:
+    torques: -0.0002
+    dof_pos_limits: -10.0

@@ -1,7 +1,9 @@
 # @package terrain
-# Flat ground. kind: plane tells the environment to use a MuJoCo plane instead of a heightfield;
+# Flat ground: a MuJoCo plane instead of a heightfield (ground below);
 # the grid still provides tile origins, and its all-zero heights make the height scan read 0.
-kind: plane
+ground:                    # what the robots stand on: a _partial_ class called with this terrain config
+  _target_: leggedrl.envs.terrain.ground.PlaneGround
+  _partial_: true
 tile_length: 8.0
 num_rows: 10
 num_cols: 20

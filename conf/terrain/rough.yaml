@@ -7,7 +7,9 @@
 # sign = sign of the centre platform height: -1 pit (robot spawns low and climbs out = "up"),
 # +1 hill (robot spawns on top and walks down). Unlisted generator parameters keep the defaults
 # in leggedrl/envs/terrain_types.py.
-kind: heightfield          # plane | heightfield
+ground:                    # PlaneGround (flat.yaml) | HeightfieldGround: generated tiles + curriculum
+  _target_: leggedrl.envs.terrain.heightfield_ground.HeightfieldGround
+  _partial_: true
 tile_length: 8.0           # [m] tile side
 num_rows: 10               # levels; difficulty = row / num_rows (0 ... 0.9)
 num_cols: 20

@@ -1,7 +1,9 @@
 # @package terrain
 # Single-type preset: pyramid hills (tan 0 ... 0.36) with +-0.05 m uniform noise on a 0.2 m grid.
 # Rows are levels (difficulty = row / num_rows); see rough.yaml for the meaning of every key.
-kind: heightfield
+ground:                    # PlaneGround (flat.yaml) | HeightfieldGround: generated tiles + curriculum
+  _target_: leggedrl.envs.terrain.heightfield_ground.HeightfieldGround
+  _partial_: true
 tile_length: 8.0
 num_rows: 10
 num_cols: 20

@@ -1,7 +1,9 @@
 # @package terrain
 # Single-type preset: smooth pyramid slopes, half climbed (pit, cols 0-9) and half descended (hill, cols 10-19); tan 0 ... 0.36.
 # Rows are levels (difficulty = row / num_rows); see rough.yaml for the meaning of every key.
-kind: heightfield
+ground:                    # PlaneGround (flat.yaml) | HeightfieldGround: generated tiles + curriculum
+  _target_: leggedrl.envs.terrain.heightfield_ground.HeightfieldGround
+  _partial_: true
 tile_length: 8.0
 num_rows: 10
 num_cols: 20

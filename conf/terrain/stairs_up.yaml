@@ -1,7 +1,9 @@
 # @package terrain
 # Single-type preset: pyramid stairs climbed from a pit (legged_gym's "stairs up"), step height 0.05 ... 0.21 m over levels 0-9.
 # Rows are levels (difficulty = row / num_rows); see rough.yaml for the meaning of every key.
-kind: heightfield
+ground:                    # PlaneGround (flat.yaml) | HeightfieldGround: generated tiles + curriculum
+  _target_: leggedrl.envs.terrain.heightfield_ground.HeightfieldGround
+  _partial_: true
 tile_length: 8.0
 num_rows: 10
 num_cols: 20

@@ -341,12 +341,13 @@ class LeggedEnv(EnvBase):
         self.sim.after_substeps = self._post_physics
 
     def _make_actuator_net(self, robot: Mapping[str, Any]):
-        """legged_gym's actuator network: torque = net(target - q, qdot) at every physics substep."""
-        if robot.get("actuator", "pd") != "lstm":
-            return None
-        from leggedrl.envs.actuators import ACTUATORS_DIR, load_lstm_actuator
+        """The torch model of a torque-controlled `robot.actuator` (legged_gym's actuator network:
+        torque = net(target - q, qdot)) at every physics substep; None for PD servos."""
+        from leggedrl.envs.actuators import resolve_drive
 
-        net = load_lstm_actuator(self.num_envs, self.num_joints, ACTUATORS_DIR / robot["actuator_net"], self.device)
+        net = resolve_drive(robot).make(self.num_envs, self.num_joints, self.device)
+        if net is None:
+            return None
         net.requires_grad_(False)
         qpos, qvel, ctrl = self.sim.qpos, self.sim.qvel, self.sim.ctrl
         qpos_idx, qvel_idx, targets = self._qpos_idx, self._qvel_idx, self.joint_targets

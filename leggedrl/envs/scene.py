@@ -16,6 +16,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from leggedrl.envs.actuators.drives import resolve_drive
+
 ROBOTS_DIR = Path(__file__).parent / "robots"
 
 # Robot geoms collide with the ground only (contype 2 / conaffinity 1 in every robot MJCF).
@@ -43,19 +45,14 @@ def available_robots() -> list[str]:
     return sorted(p.stem for p in ROBOTS_DIR.glob("*.xml"))
 
 
-ACTUATORS = ("pd", "lstm")
-
-
 def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) -> tuple[mujoco.MjModel, SceneInfo]:
     """Compile robot + ground into one MjModel and return it with the indices the env needs.
 
     `ground(spec)` adds the terrain geoms (plane or heightfield) to the spec's worldbody.
-    With `robot.actuator: pd` the servos are PD position actuators; with `lstm` they become plain
-    torque motors (ctrl = torque) driven by the actuator network every substep.
+    With `robot.actuator` PDServos the servos are PD position actuators; with a torque-controlled
+    drive (LSTMNet) they become plain torque motors (ctrl = torque) driven by its model every substep.
     """
-    actuator = robot.get("actuator", "pd")
-    if actuator not in ACTUATORS:
-        raise ValueError(f"robot.actuator={actuator!r} is not one of {ACTUATORS}")
+    drive = resolve_drive(robot)
     path = ROBOTS_DIR / robot["mjcf"]
     if not path.exists():
         raise ValueError(f"robot MJCF {robot['mjcf']!r} not found; available: {available_robots()}")
@@ -84,7 +81,7 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     kd = _match_gains(joints, robot["damping"], "damping")
     # MuJoCo position servo: force = kp * (ctrl - q) - kd * qdot, limited by the joint's
     # actuatorfrcrange: legged_gym's PD with torque clipping, evaluated every substep.
-    if actuator == "pd":
+    if not drive.torque_controlled:
         model.actuator_gainprm[:, 0] = kp
         model.actuator_biasprm[:, :3] = np.stack([np.zeros_like(kp), -kp, -kd], axis=1)
     else:  # torque motors; the joint's actuatorfrcrange still bounds the net's output

@@ -1,4 +1,4 @@
-"""The PPO update with each minibatch step replayed as one CUDA graph (`algo.update.cuda_graph=true`).
+"""The PPO update with each minibatch step replayed as one CUDA graph (`algo/update=cuda_graph`).
 
 Why: on the GPU the eager update is bound by the CPU issuing work, not by the GPU (profile of
 2026-12-13, results/2026-12-13b: ~207 kernel launches and ~6.5 ms of Python per minibatch, the GPU idle
@@ -44,12 +44,12 @@ class GraphedPPOUpdate(PPOUpdate):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         if self.grad_sync is not None or self.kl_sync is not None:
-            raise ValueError("algo.update.cuda_graph=true is single-process only; under torchrun set it to false")
+            raise ValueError("algo/update=cuda_graph is single-process only; under torchrun use algo/update=eager")
         if self.lr_scheduler is not None and not all(
             hasattr(self.lr_scheduler, k) for k in ("target_kl", "factor", "min_lr", "max_lr")
         ):
             raise ValueError(
-                f"algo.update.cuda_graph=true runs the KL-adaptive rule on the device: it takes "
+                f"algo/update=cuda_graph runs the KL-adaptive rule on the device: it takes "
                 f"torchrl.objectives.KLAdaptiveLR or no scheduler, got {type(self.lr_scheduler).__name__}"
             )
         self._rollout: TensorDictBase | None = None

@@ -6,19 +6,21 @@ Each part is a `_target_` in conf/: this module only fills in what a part needs 
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Any
 
 import torch
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from torchrl.envs import EnvBase, TransformedEnv
 from torchrl.envs.transforms import Compose, Transform
 
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import per_element
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
-from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
+from leggedrl.objectives import PPOUpdate
+from leggedrl.runtime.config import apply_robot_overrides
 from leggedrl.transforms import UniformObservationNoise
 
 
@@ -30,8 +32,10 @@ def make_env(
 
     Each entry is a `_target_`: a Transform, or a factory (`_partial_: true`) called with the base env
     that returns a Transform or None. `noise=False` leaves out `observation_noise` (evaluation).
-    `seed` replaces `cfg.env.seed` (a data-parallel rank passes `cfg.seed + rank`).
+    `seed` replaces `cfg.env.seed` (a data-parallel rank passes `cfg.seed + rank`). The robot's
+    `reward_overrides` / `height_scan_overrides` are merged into the env's settings first.
     """
+    cfg = apply_robot_overrides(cfg)
     overrides = {"device": device}
     if num_envs is not None:
         overrides["num_envs"] = num_envs
@@ -92,20 +96,31 @@ def make_training_graph(
     lr_scheduler = _complete(algo.lr_scheduler, optimizer=optimizer) if algo.lr_scheduler else None
     generator = torch.Generator(device=device)
     generator.manual_seed(int(cfg.seed if seed is None else seed))
-    update_cfg = OmegaConf.to_container(algo["update"])
-    update_class = GraphedPPOUpdate if update_cfg.pop("cuda_graph", False) else PPOUpdate
-    update = update_class(
-        loss, optimizer, lr_scheduler, generator=generator, grad_sync=grad_sync, kl_sync=kl_sync, **update_cfg
+    update = _complete(
+        algo["update"],
+        loss_module=loss,
+        optimizer=optimizer,
+        lr_scheduler=lr_scheduler,
+        generator=generator,
+        grad_sync=grad_sync,
+        kl_sync=kl_sync,
     )
     return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
 
 
 def make_collector(cfg: DictConfig, env: EnvBase, policy: torch.nn.Module, device: torch.device):
+    """`cfg.algo.collector` called with what every collector gets from the run: the env, the policy,
+    one iteration's frames, and the run's device for collecting and storing (everything on the env's
+    device; LeanCollector always collects there and takes the two only to share the call)."""
     frames = int(cfg.num_steps_per_env) * env.batch_size.numel()
-    kwargs = {"frames_per_batch": frames}
-    if cfg.algo.collector._target_.endswith(".Collector"):  # torchrl's: keep everything on the env device
-        kwargs.update(device=device, storing_device=device)
-    return _complete(cfg.algo.collector, create_env_fn=env, policy=policy, **kwargs)
+    return _complete(
+        cfg.algo.collector,
+        create_env_fn=env,
+        policy=policy,
+        frames_per_batch=frames,
+        device=device,
+        storing_device=device,
+    )
 
 
 def _complete(node: DictConfig, **parts):
@@ -113,8 +128,14 @@ def _complete(node: DictConfig, **parts):
     return instantiate(node, _convert_="all")(**parts)
 
 
+DEVICE_PATTERN = re.compile(r"auto|cpu|cuda(:\d+)?")
+
+
 def validate(cfg: DictConfig) -> None:
-    """Fail early, naming the field, on numbers that cannot work."""
+    """Fail early, naming the field, on values that cannot work. Types and choices are checked by the
+    schema (leggedrl/runtime/config.py) when the config is composed; ranges are checked here."""
+    if not DEVICE_PATTERN.fullmatch(str(cfg.device)):
+        raise ValueError(f"device={cfg.device!r} is invalid: it must be one of auto, cuda, cpu, cuda:N")
     checks = {
         "num_envs": (cfg.num_envs, lambda v: v >= 1, ">= 1"),
         "max_iterations": (cfg.max_iterations, lambda v: v >= 1, ">= 1"),

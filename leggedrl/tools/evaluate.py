@@ -29,6 +29,7 @@ from tensordict import TensorDict
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import write_observation
 from leggedrl.envs.terrain.generation import parse_terrain_types
+from leggedrl.envs.terrain.ground import ground_class
 from leggedrl.envs.terrain.levels import level_parameter
 from leggedrl.envs.terrain.render import load_preset
 from leggedrl.runtime.build import make_env
@@ -51,9 +52,10 @@ def traversability_env(
     """An env with `robots_per_tile` robots at the centre of every tile of `terrain`, tile by tile."""
     if robots_per_tile < 1:
         raise ValueError(f"robots_per_tile={robots_per_tile} is invalid: it must be >= 1")
-    if terrain.get("kind") != "heightfield":
+    ground = ground_class(terrain)
+    if not ground.has_heights:
         raise ValueError(
-            f"terrain {terrain.get('name')!r} (kind={terrain.get('kind')!r}) has no tiles to cross; "
+            f"terrain {terrain.get('name')!r} (ground {ground.__name__}) has no tiles to cross; "
             "choose a heightfield preset (terrain=stairs_up, rough, ...) or traversability.enabled=false"
         )
     if not terrain.get("curriculum", True):

@@ -22,6 +22,7 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from leggedrl.envs.actuators import resolve_drive
 from leggedrl.envs.observations import command_scale
 from leggedrl.envs.scene import build_scene, plane_ground
 from leggedrl.tools.policy import CheckpointPolicy, load_policy, observation_layout_of, scan_points_of
@@ -74,6 +75,7 @@ def sidecar(policy: CheckpointPolicy, files: dict[str, str]) -> dict[str, Any]:
     """The robot-side description of the policy, from the run's config and its robot model."""
     env = policy.config.env
     robot = env.robot
+    drive = resolve_drive(robot)
     _, info = build_scene(robot, env.physics, plane_ground)
     layout = observation_layout_of(policy.config)
     scales = _observation_scales(policy.config)
@@ -87,8 +89,8 @@ def sidecar(policy: CheckpointPolicy, files: dict[str, str]) -> dict[str, Any]:
         "robot": {
             "name": str(robot.name),
             "mjcf": str(robot.mjcf),
-            "actuator": str(robot.get("actuator", "pd")),
-            "actuator_net": robot.get("actuator_net"),
+            "actuator": drive.name,
+            "actuator_net": getattr(drive, "file", None),
         },
         "control": {
             "physics_dt": physics_dt,

@@ -54,7 +54,7 @@ ROBOT_YAMLS = sorted(ROBOT_CONF.glob("*.yaml"))
 
 
 def _robot_cfg(path: Path) -> dict:
-    return yaml.safe_load(path.read_text())["robot"]
+    return yaml.safe_load(path.read_text())  # a robot file is its own package (robot)
 
 
 def _match_gain(joint: str, gains: dict) -> float:

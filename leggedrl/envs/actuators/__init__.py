@@ -1,8 +1,7 @@
 """Joint actuators: PD through MuJoCo position servos, and the LSTM actuator network; the
 series-elastic actuator simulator that makes the net's training data, and the fitting."""
 
-from pathlib import Path
-
+from leggedrl.envs.actuators.drives import ACTUATORS_DIR, LSTMNet, PDServos, resolve_drive
 from leggedrl.envs.actuators.models import (
     SHIPPED_ANYMAL_NET,
     Actuator,
@@ -12,14 +11,15 @@ from leggedrl.envs.actuators.models import (
     load_lstm_actuator,
 )
 
-ACTUATORS_DIR = Path(__file__).resolve().parent  # shipped actuator nets live beside this file
-
 __all__ = [
     "ACTUATORS_DIR",
     "SHIPPED_ANYMAL_NET",
     "Actuator",
     "ActuatorNet",
     "LSTMActuator",
+    "LSTMNet",
     "PDActuator",
+    "PDServos",
     "load_lstm_actuator",
+    "resolve_drive",
 ]

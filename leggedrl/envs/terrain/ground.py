@@ -49,15 +49,32 @@ class PlaneGround:
         pass
 
 
-GROUNDS = {"plane": PlaneGround}
+# The old `terrain.kind` strings (configs of runs made before `terrain.ground`), by class path.
+LEGACY_KINDS = {
+    "plane": "leggedrl.envs.terrain.ground.PlaneGround",
+    "heightfield": "leggedrl.envs.terrain.heightfield_ground.HeightfieldGround",
+}
+
+
+def ground_class(cfg: Mapping[str, Any]) -> type:
+    """The ground class a terrain config names in `ground._target_` (or the old `kind`), not built."""
+    from hydra.utils import get_class
+
+    ground = cfg.get("ground")
+    if ground is None:
+        kind = cfg.get("kind", "plane")
+        if kind not in LEGACY_KINDS:
+            raise ValueError(f"terrain.kind={kind!r} is not one of {sorted(LEGACY_KINDS)}")
+        return get_class(LEGACY_KINDS[kind])
+    if isinstance(ground, Mapping):
+        return get_class(ground["_target_"])
+    return ground.func if hasattr(ground, "func") else ground  # already instantiated (a partial)
 
 
 def make_ground(cfg: Mapping[str, Any], num_envs: int, device: torch.device, generator: torch.Generator):
-    kind = cfg.get("kind", "plane")
-    if kind == "heightfield":
-        from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
-
-        return HeightfieldGround(cfg, num_envs, device, generator)
-    if kind not in GROUNDS:
-        raise ValueError(f"terrain.kind={kind!r} is not one of {sorted([*GROUNDS, 'heightfield'])}")
-    return GROUNDS[kind](cfg, num_envs, device, generator)
+    """Build the ground `terrain.ground` names: a `_partial_` `_target_` called with the terrain config
+    (`leggedrl.envs.terrain.ground.PlaneGround` or `...heightfield_ground.HeightfieldGround`)."""
+    ground = cfg.get("ground")
+    if ground is None or isinstance(ground, Mapping):
+        ground = ground_class(cfg)  # a config node (or an old `kind`): the class takes the same arguments
+    return ground(cfg, num_envs, device, generator)

@@ -18,6 +18,7 @@ from leggedrl.envs.terrain.generation import (
     heights_to_mujoco_hfield,
     scan_points_world,
 )
+from leggedrl.envs.terrain.ground import ground_class
 from leggedrl.envs.terrain.render import TERRAIN_PRESET_DIR, load_preset, render_level_distribution, render_terrain
 
 HS, VS, TILE_PX = 0.1, 0.005, 80
@@ -228,8 +229,8 @@ def test_presets_load_and_flat_is_zero():
         text = (TERRAIN_PRESET_DIR / f"{name}.yaml").read_text()
         assert text.startswith("# @package terrain\n")
         cfg = load_preset(name)
-        assert cfg["kind"] in ("plane", "heightfield") and cfg["name"] == name
-        assert cfg["height_scan"]["enabled"] == (cfg["kind"] == "heightfield")
+        assert cfg["name"] == name
+        assert cfg["height_scan"]["enabled"] == ground_class(cfg).has_heights
         grid = generate_terrain(OmegaConf.create(cfg), seed=0)  # DictConfig is accepted too
         assert grid.level_range == tuple(cfg["level_range"])
     flat = generate_terrain(load_preset("flat"), seed=0)

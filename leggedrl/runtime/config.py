@@ -1,0 +1,156 @@
+"""Schemas of the training config, registered with Hydra's ConfigStore, and the robot's overrides.
+
+conf/train.yaml lists `train_schema` first in its defaults, so Hydra merges the YAML into these
+dataclasses: a value of the wrong type (`num_envs=abc`) or an unknown choice
+(`env.physics.integrator=rk9`) fails while the config is composed, with an error that names the
+field (and, for a choice, the accepted values). Range checks (num_envs >= 1, ...) live in
+`leggedrl.runtime.build.validate`, which runs before anything is built.
+
+Only the top level and `env` are typed field by field; the groups (robot, terrain, algo, logger) and
+free-form tables (rewards, commands, noise, ...) are typed as dictionaries so a new key there needs no
+schema change.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, OmegaConf, open_dict
+
+
+class _Choice(str, Enum):
+    """A string choice: compares equal to its value, prints as its value (also in config.json)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class Integrator(_Choice):
+    euler = "euler"
+    implicitfast = "implicitfast"
+
+
+class Cone(_Choice):
+    pyramidal = "pyramidal"
+    elliptic = "elliptic"
+
+
+@dataclass
+class PhysicsConfig:
+    dt: float = 0.005  # [s] physics step
+    integrator: Integrator = Integrator.implicitfast
+    cone: Cone = Cone.pyramidal
+    iterations: int = 4  # Newton solver iterations
+    ls_iterations: int = 8  # line-search iterations
+    cuda_graphs: bool = True
+    graph_env_step: bool = False
+
+
+@dataclass
+class EnvConfig:
+    """`env` of conf/train.yaml: the arguments of `leggedrl.envs.LeggedEnv`."""
+
+    _target_: str = "leggedrl.envs.LeggedEnv"
+    robot: Any = MISSING  # ${robot}
+    terrain: Any = MISSING  # ${terrain}
+    num_envs: int = MISSING  # ${num_envs}
+    seed: int = MISSING  # ${seed}
+    episode_length_s: float = 20.0
+    decimation: int = 4
+    clip_actions: float = 100.0
+    clip_observations: float = 100.0
+    random_initial_episode_length: bool = True
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    buffers: dict[str, Any] = field(default_factory=dict)
+    commands: dict[str, Any] = field(default_factory=dict)
+    rewards: dict[str, Any] = field(default_factory=dict)
+    obs_scales: dict[str, Any] = field(default_factory=dict)
+    height_scan: Any = None
+    domain_rand: dict[str, Any] = field(default_factory=dict)
+    init_state: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class TrainConfig:
+    """The top level of conf/train.yaml."""
+
+    num_envs: int = 4096
+    # auto | cuda | cpu | cuda:N; a string because cuda:N is open-ended (checked by validate())
+    device: str = "auto"
+    seed: int = 1
+    max_iterations: int = 1500
+    num_steps_per_env: int = 24
+    save_interval: int = 50
+    resume: str | None = None
+    run_name: str = MISSING
+    log_interval: int = 1
+    curriculum_image_interval: int = 250
+    sync_free_reset: bool = False
+    env: EnvConfig = field(default_factory=EnvConfig)
+    env_transforms: dict[str, Any] = field(default_factory=dict)
+    noise: dict[str, Any] = field(default_factory=dict)
+    # config groups, each its own package
+    robot: dict[str, Any] = field(default_factory=dict)
+    terrain: dict[str, Any] = field(default_factory=dict)
+    algo: dict[str, Any] = field(default_factory=dict)
+    logger: dict[str, Any] = field(default_factory=dict)
+    study: Any = None  # a sweep study's table (conf/sweep/*.yaml), read by leggedrl.studies
+
+
+def register() -> None:
+    """Put the schemas into Hydra's ConfigStore (`- train_schema` in conf/train.yaml's defaults)."""
+    ConfigStore.instance().store(name="train_schema", node=TrainConfig)
+
+
+register()  # on import: leggedrl.train and the tests import this module before composing
+
+
+# Keys of a robot file that adjust the env's settings for that robot, and where they land.
+ROBOT_OVERRIDES = {"reward_overrides": "rewards", "height_scan_overrides": "height_scan"}
+
+
+def apply_robot_overrides(cfg: DictConfig) -> DictConfig:
+    """The config with `robot.reward_overrides` merged into `env.rewards` and `robot.height_scan_overrides`
+    into `env.height_scan` (a copy; `cfg` is left as it is).
+
+    A robot file lives in its own package (`robot`) and says what it changes in these two keys; this
+    is the one place that merges them, so the env, the checkpoint and the tools see the same values.
+    Applying it twice gives the same result (robot values win over the task defaults both times).
+    """
+    robot = cfg.get("robot") or {}
+    if not any(robot.get(key) for key in ROBOT_OVERRIDES):
+        return cfg
+    _refuse_shadowed_overrides(robot, _command_line_overrides())
+    out = copy.deepcopy(cfg)
+    with open_dict(out):
+        for key, target in ROBOT_OVERRIDES.items():
+            overrides = robot.get(key)
+            if overrides:
+                base = out.env.get(target) or {}
+                out.env[target] = OmegaConf.merge(base, overrides)
+    return out
+
+
+def _command_line_overrides() -> list[str]:
+    """The `key=value` overrides of the running Hydra app; none when composed through the compose API."""
+    from hydra.core.hydra_config import HydraConfig
+
+    return list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
+
+
+def _refuse_shadowed_overrides(robot: DictConfig, overrides: list[str]) -> None:
+    """A command-line `env.rewards.X=...` that the robot's `reward_overrides.X` would replace is an error
+    naming the key to use instead (otherwise the robot's value would silently win)."""
+    for override in overrides:
+        key = override.split("=", 1)[0].lstrip("+~")
+        for robot_key, target in ROBOT_OVERRIDES.items():
+            prefix = f"env.{target}."
+            if key.startswith(prefix) and OmegaConf.select(robot, f"{robot_key}.{key[len(prefix) :]}") is not None:
+                raise ValueError(
+                    f"{key} is set by robot {robot.get('name')!r} in robot.{robot_key}, which is merged over "
+                    f"env.{target}: override robot.{robot_key}.{key[len(prefix) :]} instead"
+                )
