@@ -373,6 +373,8 @@ def test_the_drives_are_built_from_their_targets_and_from_old_strings():
     assert isinstance(drive.make(2, 12, torch.device("cpu")), LSTMActuator)
     assert resolve_drive({"actuator": "lstm", "actuator_net": "anymal_sea_lstm.pt"}) == drive  # an old run's config
     assert resolve_drive({"actuator": "pd"}) == PDServos() == resolve_drive({})
+    swapped = compose_cfg("robot=a1", "++robot.actuator={_target_: leggedrl.envs.actuators.LSTMNet, file: net.pt}")
+    assert resolve_drive(swapped.robot) == LSTMNet("net.pt")  # as docs/config.md shows
     with pytest.raises(ValueError, match=r"robot.actuator='sea' is not a drive.*\('pd', 'lstm'\)"):
         resolve_drive({"actuator": "sea"})
     with pytest.raises(ValueError, match=r"robot.actuator.file='missing.pt' not found; shipped nets: \['anymal_sea"):
