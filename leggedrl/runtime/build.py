@@ -96,6 +96,8 @@ def make_training_graph(
     lr_scheduler = _complete(algo.lr_scheduler, optimizer=optimizer) if algo.lr_scheduler else None
     generator = torch.Generator(device=device)
     generator.manual_seed(int(cfg.seed if seed is None else seed))
+    if "cuda_graph" in algo["update"]:  # the flag of configs written before the algo/update group
+        raise ValueError("algo.update.cuda_graph is gone: choose the update class with algo/update=cuda_graph|eager")
     update = _complete(
         algo["update"],
         loss_module=loss,

@@ -391,6 +391,13 @@ def test_the_update_group_picks_the_update_class(env, choice, update_class):
     assert graph.update.loss_module is graph.loss and graph.update.optimizer is graph.optimizer
 
 
+def test_the_old_cuda_graph_flag_names_the_group_that_replaced_it(env):
+    from leggedrl.runtime.build import make_training_graph
+
+    with pytest.raises(ValueError, match=r"algo/update=cuda_graph\|eager"):
+        make_training_graph(compose_cfg("+algo.update.cuda_graph=true"), env, torch.device("cpu"))
+
+
 @pytest.mark.parametrize(
     "choice, collector_class",
     [("lean", "leggedrl.collectors.LeanCollector"), ("torchrl", "torchrl.collectors.Collector")],
