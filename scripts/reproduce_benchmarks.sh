@@ -6,7 +6,8 @@
 # training run, and an archive of it all (phase `pack`). Phases:
 #   tests        the GPU tests (tests/test_gpu.py: graph vs eager rollouts and updates)
 #   bench_flat   benchmarks/throughput.py, A1 flat, BENCH_ENVS (4096 8192 16384), default config, plus
-#                the pre-graph path ('legacy': eager collector, TorchRL's reset, eager update) at 4096
+#                the pre-graph path ('legacy': eager collector, TorchRL's reset, eager update, hand-set
+#                buffers) at 4096
 #   bench_rough  the same on rough terrain at 4096 envs
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs: GPU busy fraction, launches per step
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
@@ -24,6 +25,9 @@ log="$OUT/session.log"
 export PYTHONUNBUFFERED=1 WANDB_MODE=${WANDB_MODE:-disabled}
 EXTRA=${EXTRA:-}
 deadline=$((SECONDS + ${SESSION_S:-1000000}))
+# the configuration before the CUDA-graph rollout became the default (the baseline of docs/benchmarks.md),
+# with the buffer sizes each terrain file set by hand then
+LEGACY="algo/collector=lean sync_free_reset=false algo/update=eager"
 
 # box SECONDS CMD...: run CMD for at most SECONDS, never past the session's deadline
 box() {
@@ -61,10 +65,10 @@ run_phase() {
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-4096 8192 16384} \
         --json "$OUT/bench_flat.json" terrain=flat $EXTRA 2>&1 | tee -a "$log"
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs 4096 terrain=flat $EXTRA \
-        --variant "legacy=algo/collector=lean sync_free_reset=false" 2>&1 | tee -a "$log" ;;
+        --variant "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64" 2>&1 | tee -a "$log" ;;
     bench_rough)
       box "$(phase_s bench_rough)" python benchmarks/throughput.py --num-envs 4096 terrain=rough $EXTRA \
-        --variant "legacy=algo/collector=lean sync_free_reset=false" 2>&1 | tee -a "$log" ;;
+        --variant "legacy=$LEGACY env.buffers.nconmax=32 env.buffers.njmax=192" 2>&1 | tee -a "$log" ;;
     profile)
       box "$(phase_s profile)" python benchmarks/profile_iteration.py --num-envs 4096 $EXTRA 2>&1 | tee -a "$log" ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;

@@ -1,4 +1,4 @@
-"""The PPO update with each minibatch step replayed as one CUDA graph (`algo.update.cuda_graph=true`).
+"""The PPO update with each minibatch step replayed as one CUDA graph (`algo/update=cuda_graph`).
 
 Why: on the GPU the eager update is bound by the CPU issuing work, not by the GPU (profile in
 docs/benchmarks.md: ~207 kernel launches and ~6.5 ms of Python per minibatch, the GPU idle
@@ -16,7 +16,7 @@ What changes against `PPOUpdate`, and why it is the same algorithm:
 The first call runs eagerly (real updates through the same code: it warms up cuBLAS, autograd and the
 optimizer state, which capture needs); the second captures, then replays. On the CPU every call is
 eager, which is what the CPU tests check against `PPOUpdate`.
-Not with torchrun (the data-parallel hooks would need collectives inside the graph): refused.
+Under torchrun (the data-parallel hooks would need collectives inside the graph) it runs eagerly.
 """
 
 from __future__ import annotations
@@ -41,15 +41,18 @@ def kl_adaptive_lr_(
 
 
 class GraphedPPOUpdate(PPOUpdate):
-    def __init__(self, *args, **kwargs):
+    def __init__(self, *args, cuda_graph: bool = True, **kwargs):
         super().__init__(*args, **kwargs)
-        if self.grad_sync is not None or self.kl_sync is not None:
-            raise ValueError("algo.update.cuda_graph=true is single-process only; under torchrun set it to false")
+        # Under torchrun the gradient all-reduce would have to live inside the graph: run PPOUpdate's eager
+        # path there instead, as with cuda_graph=False (debugging).
+        self.graphed = bool(cuda_graph) and self.grad_sync is None and self.kl_sync is None
+        if not self.graphed:
+            return
         if self.lr_scheduler is not None and not all(
             hasattr(self.lr_scheduler, k) for k in ("target_kl", "factor", "min_lr", "max_lr")
         ):
             raise ValueError(
-                f"algo.update.cuda_graph=true runs the KL-adaptive rule on the device: it takes "
+                f"algo/update=cuda_graph runs the KL-adaptive rule on the device: it takes "
                 f"torchrl.objectives.KLAdaptiveLR or no scheduler, got {type(self.lr_scheduler).__name__}"
             )
         self._rollout: TensorDictBase | None = None
@@ -94,6 +97,8 @@ class GraphedPPOUpdate(PPOUpdate):
 
     # --------------------------------------------------------------------------------------- update
     def __call__(self, batch: TensorDictBase) -> dict[str, float]:
+        if not self.graphed:
+            return super().__call__(batch)
         batch = batch.select(*self.minibatch_keys, strict=False)
         self._check_size(batch.shape[0])
         first = self._rollout is None

@@ -226,15 +226,18 @@ def test_graphed_update_is_the_eager_update_on_cpu():
             torch.testing.assert_close(pb, pa, rtol=1e-5, atol=1e-6, msg=name)
 
 
-def test_graphed_update_refuses_another_batch_shape_and_torchrun():
+def test_graphed_update_refuses_another_batch_shape_and_runs_eagerly_under_torchrun():
     from leggedrl.objectives import GraphedPPOUpdate
 
     actor, loss, opt, upd = _update_pair(GraphedPPOUpdate)
     upd(_ppo_batch(actor, n=64))
     with pytest.raises(ValueError, match="captured for a batch of \\(64,\\)"):
         upd(_ppo_batch(actor, n=32))
-    with pytest.raises(ValueError, match="single-process only"):
-        GraphedPPOUpdate(loss, opt, None, grad_sync=lambda p: None)
+    synced = []
+    data_parallel = GraphedPPOUpdate(loss, opt, None, grad_sync=synced.append)
+    assert not data_parallel.graphed
+    data_parallel(_ppo_batch(actor, n=32))  # any batch: the eager path captures nothing
+    assert len(synced) == data_parallel.num_epochs * data_parallel.num_minibatches
     with pytest.raises(ValueError, match="KLAdaptiveLR or no scheduler, got StepLR"):
         GraphedPPOUpdate(loss, opt, torch.optim.lr_scheduler.StepLR(opt, 10))
 
