@@ -41,11 +41,11 @@ def kl_adaptive_lr_(
 
 
 class GraphedPPOUpdate(PPOUpdate):
-    def __init__(self, *args, cuda_graph: bool = True, **kwargs):
+    def __init__(self, *args, capture: bool = True, **kwargs):
         super().__init__(*args, **kwargs)
         # Under torchrun the gradient all-reduce would have to live inside the graph: run PPOUpdate's eager
-        # path there instead, as with cuda_graph=False (debugging).
-        self.graphed = bool(cuda_graph) and self.grad_sync is None and self.kl_sync is None
+        # path there instead, as with capture=False (debugging).
+        self.graphed = bool(capture) and self.grad_sync is None and self.kl_sync is None
         if not self.graphed:
             return
         if self.lr_scheduler is not None and not all(
@@ -83,6 +83,8 @@ class GraphedPPOUpdate(PPOUpdate):
 
     # ------------------------------------------------------------------------------- one minibatch
     def _adapt_lr(self, kl: torch.Tensor) -> None:
+        if not self.graphed:
+            return super()._adapt_lr(kl)
         if self._lr is not None:
             s = self.lr_scheduler
             kl_adaptive_lr_(self._lr, kl, s.target_kl, s.factor, s.min_lr, s.max_lr)

@@ -46,8 +46,7 @@ class PhysicsConfig:
     cone: Cone = Cone.pyramidal
     iterations: int = 4  # Newton solver iterations
     ls_iterations: int = 8  # line-search iterations
-    cuda_graphs: bool = True
-    graph_env_step: bool = False
+    cuda_graphs: bool = True  # ${cuda_graphs}: the substeps and the masked reset as CUDA graphs
 
 
 @dataclass
@@ -89,7 +88,8 @@ class TrainConfig:
     run_name: str = MISSING
     log_interval: int = 1
     curriculum_image_interval: int = 250
-    sync_free_reset: bool = False
+    sync_free_reset: bool = True  # needed by the CUDA-graph rollout
+    cuda_graphs: bool = True  # false: every launch eager (debugging)
     env: EnvConfig = field(default_factory=EnvConfig)
     env_transforms: dict[str, Any] = field(default_factory=dict)
     noise: dict[str, Any] = field(default_factory=dict)

@@ -3,4 +3,4 @@
 # (the gradient all-reduce stays outside a graph).
 _target_: leggedrl.objectives.GraphedPPOUpdate
 _partial_: true
-cuda_graph: ${cuda_graphs}
+capture: ${cuda_graphs}         # false: the eager path (debugging)
