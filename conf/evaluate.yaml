@@ -5,7 +5,8 @@ defaults:
   - terrain: null      # a preset of conf/terrain (rough: all the paper's types); null: the run's own
   - override hydra/job_logging: stdout
 
-checkpoint: ???        # a model_<iteration>.pt, or a run directory (its newest checkpoint)
+checkpoint: null       # a model_<iteration>.pt, or a run directory (its newest checkpoint) ...
+policy: null           # ... or a shipped policy (a1_rough, ...: leggedrl/policies/) or an export folder
 device: auto
 seed: 0                # the lateral commands and the env's other draws
 out: null              # default: <checkpoint dir>/eval/<terrain name>

@@ -4,7 +4,8 @@ defaults:
   - terrain: null      # a preset of conf/terrain (terrain=stairs_up terrain.num_rows=4 ...); null: the run's own
   - override hydra/job_logging: stdout
 
-checkpoint: ???        # a model_<iteration>.pt, or a run directory (its newest checkpoint)
+checkpoint: null       # a model_<iteration>.pt, or a run directory (its newest checkpoint) ...
+policy: null           # ... or a shipped policy (a1_rough, ...: leggedrl/policies/) or an export folder
 device: auto
 num_envs: 1            # world 0 is filmed; the others run alongside (their mean velocity is reported)
 command: [1.0, 0.0, 0.0]   # vx [m/s], vy [m/s], yaw rate [rad/s], fixed for the whole run

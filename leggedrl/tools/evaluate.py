@@ -1,4 +1,5 @@
-"""Evaluate a trained policy: `python -m leggedrl.evaluate checkpoint=PATH terrain=stairs_up`.
+"""Evaluate a trained policy: `python -m leggedrl.evaluate checkpoint=PATH terrain=stairs_up`, or a shipped
+one: `python -m leggedrl.evaluate policy=a1_rough` (leggedrl/policies/, or an export folder).
 
 Traversability, the paper's test: every tile of the terrain preset gets `robots_per_tile` robots at
 its exact centre, facing +x, commanded 0.75 m/s forward and a lateral velocity drawn from
@@ -34,13 +35,13 @@ from leggedrl.envs.terrain.render import load_preset
 from leggedrl.runtime.build import make_env
 from leggedrl.runtime.utils import resolve_device
 from leggedrl.tools import report as eval_report
-from leggedrl.tools.policy import CheckpointPolicy, load_policy, nominal_env_config, place_on_tiles
+from leggedrl.tools.policy import CheckpointPolicy, Policy, load_any, nominal_env_config, place_on_tiles
 
 # ---------------------------------------------------------------------------------------------- traversability
 
 
 def traversability_env(
-    policy: CheckpointPolicy,
+    policy: Policy,
     terrain: Mapping[str, Any],
     robots_per_tile: int,
     forward: float,
@@ -67,7 +68,7 @@ def traversability_env(
     return env
 
 
-def run_traversability(env: LeggedEnv, policy: CheckpointPolicy, steps: int | None = None) -> list[dict[str, Any]]:
+def run_traversability(env: LeggedEnv, policy: Policy, steps: int | None = None) -> list[dict[str, Any]]:
     """One episode (or `steps` policy steps) from a full reset; success rates per terrain type x level."""
     steps = _episode_steps(env, steps)
     grid = env.ground.grid
@@ -118,7 +119,7 @@ def traversability_table(env: LeggedEnv, crossed: np.ndarray, fell: np.ndarray) 
 
 
 def tracking_env(
-    policy: CheckpointPolicy, num_commands: int, repeats: int, device: torch.device, seed: int
+    policy: Policy, num_commands: int, repeats: int, device: torch.device, seed: int
 ) -> tuple[LeggedEnv, torch.Tensor]:
     """Flat ground, one robot per (vx command, repeat); vx spans the training range."""
     if num_commands < 1 or repeats < 1:
@@ -133,7 +134,7 @@ def tracking_env(
 
 
 def run_tracking(
-    env: LeggedEnv, policy: CheckpointPolicy, commands: torch.Tensor, steps: int, settle_steps: int
+    env: LeggedEnv, policy: Policy, commands: torch.Tensor, steps: int, settle_steps: int
 ) -> dict[str, np.ndarray]:
     """Per robot: its command and the mean base-frame velocities / absolute errors after settling."""
     steps = _episode_steps(env, steps)
@@ -211,10 +212,12 @@ def _episode_steps(env: LeggedEnv, steps: int | None) -> int:
 def evaluate(cfg: DictConfig) -> dict[str, list[dict[str, Any]]]:
     """Both tests as configured (conf/evaluate.yaml); writes the tables and plots, returns the tables."""
     device = resolve_device(cfg.device)
-    policy = load_policy(cfg.checkpoint, device)
+    policy = load_any(cfg.checkpoint, cfg.get("policy"), device)
     terrain = OmegaConf.to_container(cfg.terrain if cfg.get("terrain") else policy.config.terrain, resolve=True)
-    out = Path(cfg.out) if cfg.out else policy.path.parent / "eval" / str(terrain["name"])
-    label = f"{policy.config.env.robot.name}, {policy.path.name} (iteration {policy.iteration})"
+    # beside a checkpoint; for an exported policy (maybe inside the installed package) in the working directory
+    home = policy.path.parent / "eval" if isinstance(policy, CheckpointPolicy) else Path("eval") / policy.name
+    out = Path(cfg.out) if cfg.out else home / str(terrain["name"])
+    label = f"{policy.config.env.robot.name}, {policy.name} (iteration {policy.iteration})"
     tables: dict[str, list[dict[str, Any]]] = {}
     if cfg.traversability.enabled:
         t = cfg.traversability
@@ -244,7 +247,8 @@ def evaluate(cfg: DictConfig) -> dict[str, list[dict[str, Any]]]:
     return tables
 
 
-@hydra.main(config_path="../../conf", config_name="evaluate", version_base="1.3")
+# An absolute path: `python -m leggedrl.<tool>` runs this from another module, which a relative one breaks.
+@hydra.main(config_path=str(Path(__file__).resolve().parents[2] / "conf"), config_name="evaluate", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     evaluate(cfg)
 

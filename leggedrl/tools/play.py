@@ -1,4 +1,6 @@
-"""Watch a trained policy: `python -m leggedrl.play checkpoint=PATH command=[1.0,0,0] video=walk.mp4`.
+"""Watch a trained policy: `python -m leggedrl.play checkpoint=PATH command=[1.0,0,0] video=walk.mp4`, or a
+shipped one without training: `python -m leggedrl.play policy=a1_rough` (leggedrl/policies/; an export folder
+works too; the ONNX network runs through onnxruntime).
 
 Runs the deterministic policy (the action mean) under nominal conditions (leggedrl/policy.py): no
 noise, no pushes, fixed commands, robots that fall are reset where they started. Records world 0 from
@@ -15,13 +17,21 @@ import os
 # The GL backend is fixed when mujoco is first imported, so it is chosen before any other import.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from pathlib import Path  # noqa: E402
+
 import hydra  # noqa: E402
 import torch  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
 from leggedrl.runtime.build import make_env  # noqa: E402
 from leggedrl.runtime.utils import resolve_device  # noqa: E402
-from leggedrl.tools.policy import fixed_commands, freeze_terrain_levels, load_policy, nominal_env_config, place_on_tiles  # noqa: E402
+from leggedrl.tools.policy import (  # noqa: E402
+    fixed_commands,
+    freeze_terrain_levels,
+    load_any,
+    nominal_env_config,
+    place_on_tiles,
+)
 from leggedrl.tools.video import VideoWriter, WorldCamera, save_png  # noqa: E402
 
 
@@ -30,7 +40,7 @@ def play(cfg: DictConfig) -> dict[str, float]:
     if int(cfg.steps) < 1:
         raise ValueError(f"steps={cfg.steps} is invalid: it must be >= 1")
     device = resolve_device(cfg.device)
-    policy = load_policy(cfg.checkpoint, device)
+    policy = load_any(cfg.checkpoint, cfg.get("policy"), device)
     terrain = OmegaConf.to_container(cfg.terrain, resolve=True) if cfg.get("terrain") else None
     env_cfg = nominal_env_config(policy.config, int(cfg.num_envs), terrain, fixed_commands(cfg.command))
     env = make_env(env_cfg, device, noise=False)
@@ -76,7 +86,8 @@ def play(cfg: DictConfig) -> dict[str, float]:
     }
 
 
-@hydra.main(config_path="../../conf", config_name="play", version_base="1.3")
+# An absolute path: `python -m leggedrl.<tool>` runs this from another module, which a relative one breaks.
+@hydra.main(config_path=str(Path(__file__).resolve().parents[2] / "conf"), config_name="play", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     summary = play(cfg)
     print(

@@ -1,7 +1,8 @@
-"""A trained policy outside training: the actor restored from a checkpoint, its deterministic action
-(the Gaussian's mean, what a robot runs), and the env under nominal conditions to run it in.
+"""A trained policy outside training: the actor restored from a checkpoint (or an exported policy: ONNX +
+policy.yaml, e.g. one shipped in leggedrl/policies/), its deterministic action (the Gaussian's mean, what a
+robot runs), and the env under nominal conditions to run it in.
 
-Export, play and evaluate all start here, so they agree on what "the policy" is and on what
+Export, play, evaluate and sim2sim all start here, so they agree on what "the policy" is and on what
 "nominal" means: no observation noise, no pushes, no friction or mass randomisation, the default
 pose at rest as the initial state, commands chosen by the caller and never resampled within an
 episode, and terrain levels that never move.
@@ -9,11 +10,14 @@ episode, and terrain levels that never move.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import importlib.util
+import inspect
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
@@ -23,9 +27,17 @@ from torch import nn
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import observation_layout
 from leggedrl.envs.terrain.generation import height_scan_points
+from leggedrl.policies import path_of, shipped
 from leggedrl.runtime import checkpoint as ckpt
 
 COMMAND_KEYS = ("lin_vel_x", "lin_vel_y", "ang_vel_yaw")
+
+# Modules that moved since older checkpoints were written (the layout-by-role reorganisation): a saved
+# `_target_` starting with the key is rewritten to start with the value.
+MOVED_TARGETS = {
+    "leggedrl.build.": "leggedrl.runtime.build.",
+    "leggedrl.collect.": "leggedrl.collectors.",
+}
 
 
 class ActionMean(nn.Module):
@@ -72,6 +84,50 @@ class CheckpointPolicy:
     obs_dim: int
     action_dim: int
 
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+
+@dataclass
+class ExportedPolicy:
+    """An exported policy (a folder with policy.onnx + policy.yaml): the same fields play and evaluate use."""
+
+    path: Path  # the folder
+    iteration: int
+    config: DictConfig  # the training run's resolved config, from policy.yaml's training_config
+    mean: Callable[[torch.Tensor], torch.Tensor]  # OnnxActionMean
+    obs_dim: int
+    action_dim: int
+    contract: dict[str, Any]  # the whole policy.yaml
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+
+class OnnxActionMean:
+    """observation (B, D) tensor -> action (B, J) tensor on the same device, through onnxruntime on the CPU."""
+
+    def __init__(self, path: Path, input_name: str, output_name: str):
+        if importlib.util.find_spec("onnxruntime") is None:
+            raise RuntimeError(
+                f"running the exported policy {path} needs onnxruntime: pip install onnxruntime "
+                "(or the package's export extra: pip install 'leggedrl[export]')"
+            )
+        import onnxruntime
+
+        self.session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+        self.input_name, self.output_name = input_name, output_name
+
+    def __call__(self, observation: torch.Tensor) -> torch.Tensor:
+        obs = observation.detach().to("cpu", torch.float32).numpy()
+        (action,) = self.session.run([self.output_name], {self.input_name: obs})
+        return torch.from_numpy(np.asarray(action)).to(observation.device)
+
+
+Policy = CheckpointPolicy | ExportedPolicy
+
 
 def policy_dims(config: DictConfig) -> tuple[int, int]:
     """(observation size, action size) the run's env produced, from its config alone."""
@@ -99,12 +155,83 @@ def load_policy(checkpoint: str | Path, device: torch.device | str = "cpu") -> C
     missing = sorted({"actor", "config"} - set(state))
     if missing:
         raise ValueError(f"{path} is not a leggedrl training checkpoint: it lacks {missing}")
-    config = OmegaConf.create(state["config"])
+    config = upgrade_config(OmegaConf.create(state["config"]), str(path))
     obs_dim, action_dim = policy_dims(config)
     actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim)
     actor.load_state_dict(state["actor"])
     actor.to(device).eval()
     return CheckpointPolicy(path, int(state.get("iteration", 0)), config, actor, ActionMean(actor), obs_dim, action_dim)
+
+
+def load_exported(source: str | Path) -> ExportedPolicy:
+    """An exported policy: a shipped name (leggedrl.policies.shipped()) or a folder with policy.onnx + policy.yaml."""
+    folder = Path(source)
+    if not (folder / "policy.yaml").is_file():
+        if str(source) not in shipped():
+            raise ValueError(
+                f"policy={source!r} is neither a shipped policy {shipped()} nor a folder with policy.onnx and "
+                "policy.yaml (the output of python -m leggedrl.export)"
+            )
+        folder = path_of(str(source))
+    contract = OmegaConf.to_container(OmegaConf.load(folder / "policy.yaml"), resolve=True)
+    if "training_config" not in contract:
+        raise ValueError(
+            f"{folder / 'policy.yaml'} (format {contract.get('format')!r}) has no training_config: re-export it "
+            "with the current exporter (python -m leggedrl.export checkpoint=...)"
+        )
+    config = upgrade_config(OmegaConf.create(contract["training_config"]), str(folder / "policy.yaml"))
+    obs_dim, action_dim = policy_dims(config)
+    if (contract["input"]["size"], contract["output"]["size"]) != (obs_dim, action_dim):
+        raise ValueError(
+            f"{folder}: the network maps {contract['input']['size']} -> {contract['output']['size']} but its "
+            f"training config gives observations of {obs_dim} and actions of {action_dim}"
+        )
+    mean = OnnxActionMean(folder / contract["files"]["onnx"], contract["input"]["name"], contract["output"]["name"])
+    iteration = int(contract["source"]["iteration"])
+    return ExportedPolicy(folder, iteration, config, mean, obs_dim, action_dim, contract)
+
+
+def load_any(checkpoint: str | Path | None, policy: str | Path | None, device: torch.device | str = "cpu") -> Policy:
+    """The policy a command names: `checkpoint=` (a training checkpoint or run directory) or `policy=` (a
+    shipped name or an export folder), exactly one of them."""
+    if (checkpoint is None) == (policy is None):
+        raise ValueError(
+            f"give exactly one of checkpoint=PATH (a training checkpoint) or policy=NAME|DIR (shipped: {shipped()}, "
+            f"or an export folder); got checkpoint={checkpoint!r}, policy={policy!r}"
+        )
+    return load_policy(checkpoint, device) if checkpoint is not None else load_exported(policy)
+
+
+def upgrade_config(config: DictConfig, source: str) -> DictConfig:
+    """A saved run config brought to the current code: moved `_target_` modules renamed; a clear error when
+    the env section lacks an argument the current LeggedEnv requires."""
+
+    def rename(node: Any) -> Any:
+        if isinstance(node, dict):
+            out = {k: rename(v) for k, v in node.items()}
+            target = out.get("_target_")
+            if isinstance(target, str):
+                for old, new in MOVED_TARGETS.items():
+                    if target.startswith(old):
+                        out["_target_"] = new + target[len(old) :]
+            return out
+        if isinstance(node, list):
+            return [rename(v) for v in node]
+        return node
+
+    upgraded = OmegaConf.create(rename(OmegaConf.to_container(config, resolve=True)))
+    required = [
+        name
+        for name, p in inspect.signature(LeggedEnv.__init__).parameters.items()
+        if p.kind is p.KEYWORD_ONLY and p.default is inspect.Parameter.empty and name not in ("num_envs", "device")
+    ]
+    missing = [name for name in required if name not in upgraded.get("env", {})]
+    if missing:
+        raise ValueError(
+            f"the config saved in {source} predates the current env: env lacks {missing}; add them from "
+            "conf/train.yaml (the values the run used) or retrain"
+        )
+    return upgraded
 
 
 def nominal_env_config(
