@@ -14,6 +14,8 @@ import torch
 
 from leggedrl.envs.math_utils import wrap_to_pi
 
+HEADING_GAIN = 0.5  # yaw-rate command per radian of heading error (legged_gym)
+
 
 class VelocityCommands:
     def __init__(self, cfg: Mapping[str, Any], num_envs: int, device: torch.device, generator: torch.Generator):
@@ -54,4 +56,4 @@ class VelocityCommands:
             return
         lo, hi = self.ranges["ang_vel_yaw"]
         error = wrap_to_pi(self.values[:, 3] - heading)
-        self.values[:, 2] = torch.clamp(0.5 * error, lo, hi)
+        self.values[:, 2] = torch.clamp(HEADING_GAIN * error, lo, hi)

@@ -25,6 +25,10 @@ import torch
 if TYPE_CHECKING:  # pragma: no cover
     from leggedrl.envs.legged_env import LeggedEnv
 
+# legged_gym's height scan: clip(base_z - OFFSET - terrain_z, -CLIP, CLIP) [m], then the obs scale
+HEIGHT_SCAN_OFFSET = 0.5
+HEIGHT_SCAN_CLIP = 1.0
+
 
 def observation_layout(num_joints: int, num_height_points: int) -> dict[str, slice]:
     """Name -> slice of the observation vector, in order."""
@@ -73,8 +77,8 @@ def write_observation(env: LeggedEnv, out: torch.Tensor) -> torch.Tensor:
     out[:, lay["joint_vel"]] = env.joint_vel * s["dof_vel"]
     out[:, lay["actions"]] = env.actions
     if "height_scan" in lay:
-        heights = env.base_pos[:, 2:3] - 0.5 - env.measured_heights
-        out[:, lay["height_scan"]] = heights.clamp(-1.0, 1.0) * s["height_measurements"]
+        heights = env.base_pos[:, 2:3] - HEIGHT_SCAN_OFFSET - env.measured_heights
+        out[:, lay["height_scan"]] = heights.clamp(-HEIGHT_SCAN_CLIP, HEIGHT_SCAN_CLIP) * s["height_measurements"]
     # A blown-up world must not poison the batch; it is reset and counted by the env.
     torch.nan_to_num_(out, nan=0.0, posinf=0.0, neginf=0.0)
     return out.clamp_(-env.clip_observations, env.clip_observations)

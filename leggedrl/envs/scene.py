@@ -20,6 +20,8 @@ ROBOTS_DIR = Path(__file__).parent / "robots"
 
 # Robot geoms collide with the ground only (contype 2 / conaffinity 1 in every robot MJCF).
 GROUND_CONTYPE, GROUND_CONAFFINITY = 1, 2
+GROUND_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling: the plane's (and heightfield's)
+ROBOT_GEOM_PRIORITY = 1  # above the ground's 0: a contact takes the robot geom's friction
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     for geom in spec.geoms:
         # The robot's friction wins over the ground's, so the per-world randomised value is the
         # contact's coefficient (MuJoCo would otherwise take the max of the two geoms).
-        geom.priority = 1
+        geom.priority = ROBOT_GEOM_PRIORITY
     ground(spec)
     sensor_names = {}
     for group in ("foot_geoms", "penalized_geoms", "termination_geoms"):
@@ -123,7 +125,7 @@ def plane_ground(spec: mujoco.MjSpec) -> None:
         name="ground",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[0, 0, 1],
-        friction=[1.0, 0.005, 0.0001],
+        friction=list(GROUND_FRICTION),
         contype=GROUND_CONTYPE,
         conaffinity=GROUND_CONAFFINITY,
     )
