@@ -5,6 +5,7 @@ defaults:
 
 checkpoint: ???        # a model_<iteration>.pt, or a run directory (its newest checkpoint)
 out: null              # default: <checkpoint dir>/export
+torchscript: true      # also write policy.pt (the shipped policies in leggedrl/policies/ carry only the ONNX)
 
 hydra:
   run:
