@@ -145,3 +145,33 @@ def test_evaluate_command_writes_tables_and_plots(checkpoint, tmp_path):
         flat = compose("evaluate", overrides=[f"checkpoint={checkpoint}", "device=cpu", "terrain=flat"])
     with pytest.raises(ValueError, match="has no tiles"):
         evaluate(flat)
+
+
+def test_evaluate_runs_a_shipped_policy_that_tracks_its_commands(tmp_path):
+    """policy=a1_rough: the exported ONNX network (no checkpoint, no training) walks at the commanded speeds."""
+    pytest.importorskip("onnxruntime", reason="running an exported policy needs onnxruntime")
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose(
+            "evaluate",
+            overrides=[
+                "policy=a1_rough",
+                "device=cpu",
+                f"out={tmp_path}",
+                "traversability.enabled=false",
+                "tracking.num_commands=3",  # vx = -1, 0, 1 m/s
+                "tracking.repeats=1",
+                "tracking.steps=50",
+                "tracking.settle_steps=15",
+            ],
+        )
+    (*rows,) = evaluate(cfg)["tracking"]
+    assert all(r["fall_rate"] == 0.0 for r in rows)
+    assert all(r["vx_abs_error"] < 0.1 for r in rows), rows  # measured 0.016 and 0.054 here
+    assert (tmp_path / "tracking.csv").stat().st_size > 0
+
+
+def test_evaluate_wants_exactly_one_policy_source():
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        neither = compose("evaluate", overrides=["device=cpu"])
+    with pytest.raises(ValueError, match="exactly one of checkpoint=PATH"):
+        evaluate(neither)

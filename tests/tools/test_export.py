@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import subprocess
 import sys
 from pathlib import Path
@@ -13,8 +14,8 @@ from fresh_checkpoint import write_fresh_checkpoint
 from omegaconf import OmegaConf
 from tensordict import TensorDict
 
-from leggedrl.tools.export import export
-from leggedrl.tools.policy import load_policy
+from leggedrl.tools.export import FORMAT, PACKAGE_ROOT, export
+from leggedrl.tools.policy import load_exported, load_policy
 
 pytest.importorskip("onnx", reason="the ONNX export needs the onnx package (pip install onnx)")
 ROOT = Path(__file__).resolve().parents[2]
@@ -76,6 +77,73 @@ def test_blind_policy_export_matches_the_actor_and_describes_the_robot(tmp_path)
     assert components["commands"]["scale"] == [2.0, 2.0, 0.25]
     assert components["joint_vel"]["scale"] == [0.05] * 12
     assert all(len(c["scale"]) == c["stop"] - c["start"] for c in components.values())
+
+
+def test_the_contract_holds_what_a_robot_or_another_simulator_needs(tmp_path):
+    checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat")
+    policy = load_policy(checkpoint)
+    export(policy, tmp_path / "export", torchscript=False)
+    assert sorted(p.name for p in (tmp_path / "export").iterdir()) == ["policy.onnx", "policy.yaml"]
+    side = OmegaConf.to_container(OmegaConf.load(tmp_path / "export" / "policy.yaml"))
+    assert side["format"] == FORMAT and side["files"] == {"onnx": "policy.onnx"}
+
+    robot = side["robot"]
+    mjcf = PACKAGE_ROOT / robot["mjcf"]
+    assert robot["mjcf"] == "leggedrl/envs/robots/a1.xml" and mjcf.is_file()
+    assert robot["mjcf_sha256"] == hashlib.sha256(mjcf.read_bytes()).hexdigest()
+    assert robot["base_body"] == "base" and robot["termination_geoms"] == ["base"]
+    assert side["physics"] == {
+        "engine": "mujoco",
+        "timestep": 0.005,
+        "integrator": "implicitfast",
+        "cone": "pyramidal",
+        "solver": "newton",
+        "iterations": 4,
+        "ls_iterations": 8,
+        "gravity": pytest.approx([0.0, 0.0, -9.81]),
+    }
+    assert side["ground"]["friction"] == [1.0, 0.005, 0.0001] and side["ground"]["robot_geom_priority"] == 1
+    assert side["ground"]["training_friction_range"] == [0.5, 1.25]
+    assert "kp * (q_target - q) - kd * qdot" in side["pd"]["law"] and "implicitly" in side["pd"]["training"]
+    assert side["observation"]["height_scan_offset"] == 0.5 and side["observation"]["height_scan_clip"] == 1.0
+    commands = side["commands"]
+    assert commands["heading_gain"] == 0.5 and commands["zero_threshold"] == 0.2 and commands["heading_command"]
+    init = side["initial_state"]
+    assert init["base_height"] == 0.42 and init["last_action"] == [0.0] * 12
+    assert init["base_quat_wxyz"] == [1.0, 0.0, 0.0, 0.0]
+    noise = side["training"]["observation_noise"]
+    assert noise["enabled"] and noise["scales"]["base_lin_vel"] == 0.2 and noise["scales"]["joint_vel"] == 0.075
+    assert "height_scan" not in noise["scales"]  # a blind policy has no scan to be noisy
+    assert side["training_config"]["env"]["robot"]["name"] == "a1"
+
+
+def test_an_exported_folder_loads_and_computes_the_actors_mean(tmp_path):
+    pytest.importorskip("onnxruntime", reason="running an exported policy needs onnxruntime")
+    checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat")
+    policy = load_policy(checkpoint)
+    export(policy, tmp_path / "export", torchscript=False)
+    exported = load_exported(tmp_path / "export")
+    assert (exported.obs_dim, exported.action_dim, exported.iteration) == (48, 12, 0)
+    assert exported.config.env.robot.name == "a1" and exported.name == "export"
+    obs = torch.randn(16, 48, generator=torch.Generator().manual_seed(1))
+    with torch.no_grad():
+        torch.testing.assert_close(exported.mean(obs), policy.mean(obs), atol=1e-5, rtol=0)
+
+
+def test_an_old_checkpoint_config_gets_its_moved_modules_renamed(tmp_path):
+    checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat")
+    state = torch.load(checkpoint, weights_only=False)
+    state["config"]["env_transforms"]["observation_noise"]["_target_"] = "leggedrl.build.observation_noise"
+    state["config"]["algo"]["collector"]["_target_"] = "leggedrl.collect.LeanCollector"
+    torch.save(state, tmp_path / "model_1.pt")
+    config = load_policy(tmp_path / "model_1.pt").config
+    assert config.env_transforms.observation_noise._target_ == "leggedrl.runtime.build.observation_noise"
+    assert config.algo.collector._target_ == "leggedrl.collectors.LeanCollector"
+
+    del state["config"]["env"]["decimation"]
+    torch.save(state, tmp_path / "model_2.pt")
+    with pytest.raises(ValueError, match=r"predates the current env: env lacks \['decimation'\]"):
+        load_policy(tmp_path / "model_2.pt")
 
 
 def test_cli_exports_a_perceptive_policy_with_its_height_scan(tmp_path):

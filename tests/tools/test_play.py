@@ -87,6 +87,24 @@ def test_play_records_a_clip_and_a_frame_on_flat_ground(tmp_path):
     print(f"frame to look at: {png}")
 
 
+@pytest.mark.slow  # ~35 s here: rendering 41 frames in software GL
+def test_play_runs_a_shipped_policy_without_a_checkpoint(tmp_path):
+    pytest.importorskip("onnxruntime", reason="running an exported policy needs onnxruntime")
+    video = tmp_path / "a1.mp4"
+    result = run_play(
+        "policy=a1_rough",
+        "terrain=flat",
+        "steps=40",
+        "width=160",
+        "height=128",
+        "command=[0.5,0.0,0.0]",
+        f"video={video}",
+    )
+    assert frame_count(video) == 41 and "0 falls" in result.stdout
+    mean_vx = float(result.stdout.split("measured mean vx ")[1].split(" ")[0])
+    assert 0.2 < mean_vx < 0.7  # it walks forward (the first 0.8 s include the start from standing)
+
+
 def test_play_films_the_heightfield_from_a_chosen_tile(tmp_path):
     checkpoint = write_fresh_checkpoint(tmp_path, *TINY_STAIRS)
     video, png = tmp_path / "stairs.mp4", tmp_path / "stairs.png"
