@@ -341,7 +341,7 @@ def sim2sim(cfg: DictConfig) -> dict[str, Any]:
         )
     first = episodes[0]
     summary: dict[str, Any] = {
-        "policy": str(policy.path),
+        "policy": str(cfg.policy if cfg.policy is not None else cfg.checkpoint),
         "robot": policy.contract["robot"]["name"],
         "command": command.tolist(),
         "steps": steps,
@@ -385,9 +385,9 @@ def _exported(cfg: DictConfig) -> ExportedPolicy:
         return load_exported(cfg.policy)
     from leggedrl.tools.export import export
 
-    out = Path(tempfile.mkdtemp(prefix="leggedrl_sim2sim_"))
-    export(load_policy(cfg.checkpoint, "cpu"), out)
-    return load_exported(out)
+    with tempfile.TemporaryDirectory(prefix="leggedrl_sim2sim_") as out:
+        export(load_policy(cfg.checkpoint, "cpu"), Path(out), torchscript=False)
+        return load_exported(out)  # onnxruntime has read the network: the folder may go
 
 
 # An absolute path: `python -m leggedrl.<tool>` runs this from another module, which a relative one breaks.

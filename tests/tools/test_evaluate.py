@@ -164,7 +164,7 @@ def test_evaluate_runs_a_shipped_policy_that_tracks_its_commands(tmp_path):
                 "tracking.settle_steps=15",
             ],
         )
-    (*rows,) = evaluate(cfg)["tracking"]
+    rows = evaluate(cfg)["tracking"]
     assert all(r["fall_rate"] == 0.0 for r in rows)
     assert all(r["vx_abs_error"] < 0.1 for r in rows), rows  # measured 0.016 and 0.054 here
     assert (tmp_path / "tracking.csv").stat().st_size > 0

@@ -162,3 +162,9 @@ def test_cli_exports_a_perceptive_policy_with_its_height_scan(tmp_path):
     assert (scan["start"], scan["stop"]) == (48, 235) and scan["scale"] == [5.0] * 187
     points = side["observation"]["height_scan_points"]
     assert len(points) == 187 and points[0] == pytest.approx([-0.8, -0.5]) and points[-1] == pytest.approx([0.8, 0.5])
+
+
+def test_a_first_format_export_is_refused_with_what_to_do(tmp_path):
+    (tmp_path / "policy.yaml").write_text("format: leggedrl-policy/1\ninput: {name: observation, size: 48}\n")
+    with pytest.raises(ValueError, match=r"has no training_config: re-export it"):
+        load_exported(tmp_path)

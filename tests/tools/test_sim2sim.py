@@ -40,6 +40,7 @@ def test_the_contract_alone_makes_the_a1_walk_in_plain_mujoco():
     assert summary["mujoco"]["vy_abs_error"] < 0.1 and summary["mujoco"]["yaw_rate_abs_error"] < 0.15
 
 
+@pytest.mark.slow  # 15-25 s here, most of it building the Warp env
 def test_plain_mujoco_and_the_training_env_choose_the_same_actions():
     summary = sim2sim(sim2sim_cfg("pd=servo", "duration_s=2.0"))
     assert summary["fall_rate"] == 0.0 and summary["training_env"]["fell_at"] is None
@@ -66,6 +67,7 @@ def test_actuator_net_policies_and_changed_robot_models_are_refused(tmp_path):
         sim2sim(sim2sim_cfg(f"policy={changed}", "compare_training_env=false"))
 
 
+@pytest.mark.slow  # ~20 s here: a fresh interpreter importing torch, warp and hydra
 def test_the_command_line_prints_the_summary(tmp_path):
     out = tmp_path / "sim2sim.yaml"
     run = subprocess.run(
