@@ -4,8 +4,8 @@ source:
     robot=cassie terrain=rough num_envs=4096 max_iterations=1500 save_interval=100
     curriculum_image_interval=0 logger=none seed=2`'
   iteration: 705
-  training_config: recomposed from conf/ with those overrides; checked against the
-    first export's fields
+  config: recomposed from conf/ with those overrides; checked against the first export's
+    fields
 files:
   onnx: policy.onnx
 input:
