@@ -1,44 +1,54 @@
-"""Stop a run cleanly on SIGTERM / SIGINT: finish the iteration, write a checkpoint, exit.
+"""Stop a run cleanly on SIGTERM / SIGINT: finish the iteration, write a checkpoint, exit with code 75.
 
 Cluster schedulers (and `timeout`) send SIGTERM before killing a job; without this, everything since
-the last periodic checkpoint is lost. The first signal only raises a flag that the training loop reads
-at the end of an iteration; a second SIGINT falls through to Python's KeyboardInterrupt.
+the last periodic checkpoint is lost. The first signal (SIGTERM, or a first Ctrl-C) only raises a flag
+that the training loop reads at the end of an iteration; a second one raises KeyboardInterrupt at once.
+The handlers are TorchRL's `torchrl.checkpoint.StopOnSignal`; what this module adds is the combination
+of the flags of all ranks under torchrun, and the exit status.
+
+A run stopped this way exits with EXIT_PREEMPTED = 75 (EX_TEMPFAIL of sysexits.h: "try again later"),
+so a job script can tell "stopped early with a checkpoint, resume me" from success (0) and failure (1).
 """
 
 from __future__ import annotations
 
-import signal
-import threading
+import logging
 
 import torch
+from torchrl.checkpoint import StopOnSignal
 
 from leggedrl.runtime import distributed
+
+log = logging.getLogger(__name__)
+
+EXIT_PREEMPTED = 75  # EX_TEMPFAIL
+
+
+class Preempted(SystemExit):
+    """Raised after the checkpoint of a stopped run is written; exits the process with EXIT_PREEMPTED."""
+
+    def __init__(self, checkpoint) -> None:
+        super().__init__(EXIT_PREEMPTED)
+        self.checkpoint = checkpoint
 
 
 class StopSignal:
     """Context manager: `with StopSignal() as stop: ... if stop.requested(device): break`."""
 
-    SIGNALS = (signal.SIGTERM, signal.SIGINT)
-
     def __init__(self) -> None:
-        self._flag = False
-        self._previous: dict[int, object] = {}
+        self._signals = StopOnSignal(on_request=self._announce)
+        self._flag = False  # set by request(): a stop asked from code (tests, one rank of many)
 
     def __enter__(self) -> StopSignal:
-        if threading.current_thread() is threading.main_thread():  # signal handlers live there only
-            for sig in self.SIGNALS:
-                self._previous[sig] = signal.signal(sig, self._handle)
+        self._signals.__enter__()
         return self
 
     def __exit__(self, *exc) -> None:
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
-        self._previous.clear()
+        self._signals.__exit__(*exc)
 
-    def _handle(self, signum, frame) -> None:
-        if self._flag and signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        self._flag = True
+    @staticmethod
+    def _announce(name: str) -> None:
+        log.warning("%s received: stopping after this iteration's checkpoint (send it again to stop now)", name)
 
     def request(self) -> None:
         self._flag = True
@@ -49,8 +59,9 @@ class StopSignal:
         Under torchrun every rank must leave the loop at the same iteration, or the next collective
         would hang: the flags are combined by one all-reduce (max) per iteration.
         """
+        local = self._flag or self._signals.requested
         if not (distributed.active() and distributed.world_size() > 1):
-            return self._flag
-        flag = torch.tensor([float(self._flag)], device=device)
+            return local
+        flag = torch.tensor([float(local)], device=device)
         torch.distributed.all_reduce(flag, op=torch.distributed.ReduceOp.MAX)
         return bool(flag.item())
