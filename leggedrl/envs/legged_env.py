@@ -137,7 +137,7 @@ class LeggedEnv(EnvBase):
         self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
         self._bind_state()
         self._setup_graph_env_step(bool(physics.get("graph_env_step", False)))
-        self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS)
+        self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS, num_envs)
         self._randomize_physical_parameters()
         self._make_specs(obs_dim)
 
