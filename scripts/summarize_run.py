@@ -15,15 +15,17 @@ import argparse
 import json
 import statistics
 
+from leggedrl.runtime.run_logger import current_name
+
 COLUMNS = [
-    ("train/mean_reward", "mean reward", "{:.2f}"),
-    ("train/mean_episode_length", "ep. length", "{:.0f}"),
-    ("episode/rew_tracking_lin_vel", "tracking_lin_vel /s", "{:.3f}"),
-    ("episode/rew_tracking_ang_vel", "tracking_ang_vel /s", "{:.3f}"),
-    ("episode/terrain_level", "terrain level", "{:.2f}"),
-    ("perf/iteration_time", "s/iteration", "{:.3f}"),
-    ("perf/total_fps", "steps/s", "{:,.0f}"),
-    ("sim/unstable_worlds", "unstable", "{:.0f}"),
+    ("Train/mean_reward", "mean reward", "{:.2f}"),
+    ("Train/mean_episode_length", "ep. length", "{:.0f}"),
+    ("Episode_Reward/tracking_lin_vel", "tracking_lin_vel /s", "{:.3f}"),
+    ("Episode_Reward/tracking_ang_vel", "tracking_ang_vel /s", "{:.3f}"),
+    ("Curriculum/terrain_levels", "terrain level", "{:.2f}"),
+    ("Perf/iteration_time", "s/iteration", "{:.3f}"),
+    ("Perf/total_fps", "steps/s", "{:,.0f}"),
+    ("Sim/unstable_worlds", "unstable", "{:.0f}"),
 ]
 
 
@@ -37,7 +39,7 @@ def main() -> None:
         with open(path) as f:
             for line in f:
                 if line.strip():
-                    r = json.loads(line)
+                    r = {current_name(k): v for k, v in json.loads(line).items()}  # older runs' names too
                     records[r["iteration"]] = r
     its = sorted(records)
     present = [c for c in COLUMNS if any(c[0] in records[i] for i in its)]
@@ -47,16 +49,16 @@ def main() -> None:
         if i % args.every == 0 or i == its[-1]:
             cells = [fmt.format(records[i][k]) if k in records[i] else "" for k, _, fmt in present]
             print(f"| {i + 1} | " + " | ".join(cells) + " |")
-    times = [records[i]["perf/iteration_time"] for i in its]
+    times = [records[i]["Perf/iteration_time"] for i in its]
     print(
         f"\n{len(its)} iterations ({its[0] + 1}..{its[-1] + 1}); sum of iteration times {sum(times):.1f} s, "
         f"median {statistics.median(times):.3f} s/iteration (first: {times[0]:.1f} s); "
-        f"unstable worlds in total {sum(records[i].get('sim/unstable_worlds', 0) for i in its):.0f}"
+        f"unstable worlds in total {sum(records[i].get('Sim/unstable_worlds', 0) for i in its):.0f}"
     )
     by_type = {}
     for i in its:
         for key, value in records[i].items():
-            if key.startswith("sim/overflow_worlds/") and value:
+            if key.startswith("Sim/overflow_worlds/") and value:
                 buffer = key.rsplit("/", 1)[1]
                 by_type[buffer] = by_type.get(buffer, 0) + value
     if by_type:

@@ -1,6 +1,2 @@
-# Console only (W&B disabled).
-mode: disabled
-project: leggedrl
-entity: null
-group: null
-tags: []
+# No metrics logger: the console summary, train.log and metrics.jsonl only.
+_target_: null

@@ -1,7 +1,10 @@
-# Weights & Biases. offline (default): no account, no network; files under the run dir, sync later
-# with `wandb sync <run_dir>/wandb/offline-run-*`. online: set WANDB_API_KEY. disabled: console only.
-mode: offline          # offline | online | disabled
+# Weights & Biases through TorchRL's WandbLogger (log_dir and the run's name come from train.py).
+# offline (default): no account, no network; files under <run_dir>/wandb, upload later with
+# `wandb sync <run_dir>/wandb/offline-run-*`. Live: logger.offline=false with WANDB_API_KEY set.
+_target_: torchrl.record.loggers.WandbLogger
+_convert_: all          # plain lists/dicts for wandb.init
+offline: true
 project: leggedrl
-entity: null
+entity: null            # the keys below go to wandb.init
 group: null
 tags: []

@@ -7,9 +7,9 @@
 A training run is any directory under DIR (at any depth) holding a `metrics.jsonl` (train.py: one JSON
 object per iteration, the keys of `iteration_metrics` plus "iteration") and its resolved config: the
 `config.json` beside it, else (runs from before that file) the config inside its newest checkpoint.
-The reward of a run is `train/mean_reward` (the mean return of the episodes that
+The reward of a run is `Train/mean_reward` (the mean return of the episodes that
 ended in an iteration) averaged over its last `--window` iterations that have one; its training time
-is the sum of `perf/iteration_time` (collection + learning, without logging or checkpoints).
+is the sum of `Perf/iteration_time` (collection + learning, without logging or checkpoints).
 Writes <study>.png, <study>.csv and <study>.md to DIR (or --out).
 """
 
@@ -32,10 +32,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from leggedrl.runtime import checkpoint as ckpt  # noqa: E402
-from leggedrl.runtime.run_logger import CONFIG_FILE  # noqa: E402
+from leggedrl.runtime.run_logger import CONFIG_FILE, current_name  # noqa: E402
 from leggedrl.tools.report import markdown, save_figure, write_table  # noqa: E402
 
-REWARD, ITERATION_TIME, VALUE_LOSS = "train/mean_reward", "perf/iteration_time", "loss/value_function"
+REWARD, ITERATION_TIME, VALUE_LOSS = "Train/mean_reward", "Perf/iteration_time", "Loss/value_function"
 
 
 @dataclass
@@ -65,7 +65,8 @@ class Run:
 
 
 def read_metrics(path: Path) -> list[dict[str, float]]:
-    """metrics.jsonl, keeping the last record of each iteration (a resumed run may repeat some)."""
+    """metrics.jsonl, keeping the last record of each iteration (a resumed run may repeat some); the
+    metric names of older runs are read as today's (run_logger.current_name)."""
     by_iteration: dict[int, dict[str, float]] = {}
     for number, line in enumerate(path.read_text().splitlines(), start=1):
         if not line.strip():
@@ -76,7 +77,7 @@ def read_metrics(path: Path) -> list[dict[str, float]]:
             raise ValueError(f"{path}:{number} is not a JSON object: {error}") from error
         if "iteration" not in record:
             raise ValueError(f"{path}:{number} has no 'iteration' key")
-        by_iteration[int(record["iteration"])] = record
+        by_iteration[int(record["iteration"])] = {current_name(k): v for k, v in record.items()}
     return [by_iteration[i] for i in sorted(by_iteration)]
 
 

@@ -55,9 +55,9 @@ def write_run(
     directory.mkdir(parents=True, exist_ok=exist_ok)
     with open(directory / "metrics.jsonl", "w") as f:
         for i, reward in enumerate(rewards):
-            record = {"iteration": i, "perf/iteration_time": iteration_time, "train/mean_reward": reward}
+            record = {"iteration": i, "Perf/iteration_time": iteration_time, "Train/mean_reward": reward}
             if value_losses is not None:
-                record["loss/value_function"] = value_losses[i]
+                record["Loss/value_function"] = value_losses[i]
             f.write(json.dumps(record) + "\n")
     if checkpoint:
         torch.save({"config": config, "iteration": len(rewards)}, directory / f"model_{len(rewards)}.pt")
@@ -107,11 +107,19 @@ def test_timeout_study_groups_seeds_by_bootstrap(tmp_path):
 
 def test_a_run_is_grouped_by_the_config_json_its_logger_wrote_before_any_checkpoint(tmp_path):
     config = {"algo": {"value_estimator": {"timeout_bootstrap": "exact"}}, "num_envs": 8}
-    RunLogger({"mode": "disabled"}, tmp_path / "run", config, total_iterations=1, enabled=True)
+    RunLogger({"_target_": None}, tmp_path / "run", config, total_iterations=1, enabled=True)
     write_run(tmp_path / "run", {}, rewards=[1.0, 2.0], checkpoint=False, exist_ok=True)
     (run,) = find_runs(tmp_path)
     assert run.config == config
     assert study("timeout_ablation", tmp_path, tmp_path, window=1)[0]["final_reward_mean"] == 2.0
+
+
+def test_metrics_of_older_runs_are_read_under_todays_names(tmp_path):
+    path = tmp_path / "metrics.jsonl"
+    path.write_text('{"iteration": 0, "train/mean_reward": 1.0, "perf/iteration_time": 2.0, "episode/rew_x": 3}\n')
+    assert read_metrics(path) == [
+        {"iteration": 0, "Train/mean_reward": 1.0, "Perf/iteration_time": 2.0, "Episode_Reward/x": 3}
+    ]
 
 
 def test_metrics_reader_keeps_the_last_record_of_a_repeated_iteration(tmp_path):
