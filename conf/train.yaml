@@ -13,7 +13,11 @@ seed: 1
 max_iterations: 1500
 num_steps_per_env: 24   # rollout length per iteration
 save_interval: 50       # iterations between checkpoints (one is always written at the end)
-resume: null            # path to a checkpoint (or a run directory) to continue from
+resume: null            # continue from: a model_<it>.pt, a run directory (its newest), or `latest`
+                        # (the newest run directory of this run_name under log_root); docs/training.md
+resume_config: composed # composed: this command line's config, checked against the checkpoint's |
+                        # checkpoint: the checkpoint's own config, with this command line's key=value on top
+log_root: logs          # run directories: <log_root>/<run_name>/<date>, sweeps <log_root>/multirun/<date>
 run_name: ${robot.name}_${terrain.name}
 log_interval: 1
 curriculum_image_interval: 250   # iterations between pictures of the robots on the terrain (0: never)
@@ -120,7 +124,17 @@ noise:
 
 hydra:
   run:
-    dir: logs/${run_name}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${log_root}/${run_name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
-    dir: logs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+    dir: ${log_root}/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    # e.g. 3_num_envs-1024__seed-2: a plain path (no `=` or `,`; path_safe, leggedrl/train.py, maps any
+    # other character a shell or a later `resume=`/`checkpoint=` would trip on) to pass back as is
+    subdir: ${hydra.job.num}_${path_safe:${hydra.job.override_dirname}}
+  job:
+    name: train                    # Hydra's log file: <run_dir>/train.log (everything the run logs)
+    config:
+      override_dirname:
+        kv_sep: "-"
+        item_sep: "__"
+        exclude_keys: [device, logger, resume, resume_config, log_root, save_interval, log_interval,
+                       curriculum_image_interval]

@@ -1,11 +1,16 @@
 """Train a legged-robot locomotion policy with PPO: `python -m leggedrl.train robot=a1 terrain=flat`.
 
 The story of a run, in order:
-  1. compose the config (Hydra) and pick the device;
+  1. compose the config (Hydra); with `resume=`, find and read the checkpoint and check it fits the config
+     (runtime/checkpoint.py), then pick the device;
   2. build the env (MuJoCo Warp worlds + TorchRL transforms);
   3. build the training graph (actor, critic, value estimator, PPO loss, optimizer, LR schedule);
-  4. optionally resume from a checkpoint;
+  4. load the checkpoint's state into it when resuming;
   5. loop: collect a rollout -> advantages -> PPO update -> log -> checkpoint.
+
+Exit status: 0 done; 75 stopped by SIGTERM / a first Ctrl-C after writing a checkpoint (resume it); 1 an
+error (a run that fails before its first iteration leaves no run directory). Everything the run logs
+also goes to <run_dir>/train.log (docs/training.md).
 
 Under torchrun (`torchrun --nproc_per_node=N -m leggedrl.train ...`) every rank runs this same story
 on its own device with its own `num_envs` robots and seed `seed + rank`; gradients and the KL are
@@ -14,8 +19,11 @@ averaged over the ranks every minibatch (leggedrl/distributed.py), and rank 0 al
 
 from __future__ import annotations
 
+import logging
 import math
 import os
+import re
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -24,17 +32,40 @@ import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
+from tqdm.contrib.logging import logging_redirect_tqdm
 
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime import distributed
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate
 from leggedrl.runtime.run_logger import RunLogger
-from leggedrl.runtime.stop_signal import StopSignal
+from leggedrl.runtime.stop_signal import Preempted, StopSignal
 from leggedrl.runtime.utils import seed_everything, synchronize
+
+log = logging.getLogger(__name__)
+
+
+def path_safe(text: str) -> str:
+    """`text` as one plain path component: `/` becomes `.`, anything but letters, digits and `._+-` `_`
+    (Hydra's sweep subdir, conf/train.yaml: a list value such as [512,256] would bring `,` `[` `]`)."""
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", text.replace("/", "."))
+
+
+OmegaConf.register_new_resolver("path_safe", path_safe, replace=True)
 
 
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
-    """Run `cfg.max_iterations` PPO iterations; returns the last iteration's metrics."""
+    """Run `cfg.max_iterations` PPO iterations; returns the last iteration's metrics.
+
+    A stop requested by SIGTERM / a first Ctrl-C ends the iteration, writes its checkpoint and raises
+    Preempted (SystemExit with code 75, runtime/stop_signal.py).
+    """
+    # the checkpoint is found, read and checked against the config before anything is built
+    resume_state = None
+    if cfg.resume:
+        found = ckpt.find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
+        resume_path, resume_state = ckpt.load_for_resume(found)
+        cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, *ckpt.resume_overrides())
+        log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
     validate(cfg)
     device = distributed.init(cfg.device)  # this rank's device; without torchrun: resolve_device
     rank, main_rank = distributed.rank(), distributed.is_main()
@@ -49,10 +80,13 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     )
     graph = make_training_graph(cfg, env, device, seed=seed, **sync)
     start_iteration = 0
-    if cfg.resume:
+    if resume_state is not None:
         # on the CPU: load_state_dict puts each tensor on its owner's device, and generator states
         # must stay CPU byte tensors (Generator.set_state refuses CUDA ones)
-        start_iteration = restore(ckpt.load(cfg.resume, map_location="cpu"), graph, env, restore_rng=main_rank)
+        try:
+            start_iteration = restore(resume_state, graph, env, restore_rng=main_rank)
+        except RuntimeError as err:  # e.g. a size mismatch the config comparison could not foresee
+            raise ValueError(f"checkpoint {resume_path} does not fit this run's networks: {err}") from err
         if not main_rank:  # the checkpoint holds rank 0's random streams: draw fresh ones here
             reseed(graph, env, seed + distributed.world_size() * start_iteration)
     distributed.broadcast_parameters(graph.loss)  # every rank starts from rank 0's parameters
@@ -68,8 +102,9 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
 
     frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs) * distributed.world_size()
     metrics: dict[str, float] = {}
+    stopped_at = None
     batches = iter(collector)
-    with StopSignal() as stop:
+    with StopSignal() as stop, logging_redirect_tqdm():  # log records go around the progress bar
         try:
             for iteration in range(start_iteration, int(cfg.max_iterations)):
                 metrics = run_iteration(
@@ -77,15 +112,24 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 )
                 last = iteration == int(cfg.max_iterations) - 1
                 stopping = not last and stop.requested(device)
+                path = run_dir / f"model_{iteration + 1}.pt"
                 if main_rank and ((iteration + 1) % int(cfg.save_interval) == 0 or last or stopping):
-                    save(run_dir / f"model_{iteration + 1}.pt", graph, env, cfg, iteration + 1)
+                    save(path, graph, env, cfg, iteration + 1)
                 if stopping:
-                    print(f"stop requested: checkpoint of iteration {iteration + 1} written, exiting", flush=True)
+                    stopped_at = path
+                    log.warning(
+                        "stopped on request: %s written; resume with resume=%s (exit code %d)",
+                        path,
+                        run_dir,
+                        Preempted(path).code,
+                    )
                     break
         finally:
             logger.close()
             collector.shutdown()
             distributed.shutdown()
+    if stopped_at is not None:
+        raise Preempted(stopped_at)
     return metrics
 
 
@@ -114,7 +158,8 @@ def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, 
 
 
 # How the per-rank episode statistics combine (distributed.reduce_stats; a single process keeps its own):
-# these and the per-type overflow counts ("overflow_worlds/<type>") are summed, the rest averaged.
+# these, the per-type overflow counts ("overflow_worlds/<type>") and the episode ends per reason
+# ("termination/<reason>") are summed, the rest averaged.
 SUMMED_STATS = ("unstable_worlds", "overflow_worlds", "finished_episodes")
 
 
@@ -123,36 +168,48 @@ def _per_episode(key: str) -> bool:
 
 
 def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration) -> dict[str, float]:
+    """The iteration's metrics under rsl_rl / Isaac Lab names (docs/training.md lists them)."""
     stats = env.base_env.pop_episode_stats()
-    overflow_types = tuple(k for k in stats if k.startswith("overflow_worlds/"))
+    counted = tuple(k for k in stats if k.startswith(("overflow_worlds/", "termination/")))
     stats = distributed.reduce_stats(
-        stats, sum_keys=SUMMED_STATS + overflow_types, count_key="finished_episodes", counted=_per_episode
+        stats, sum_keys=SUMMED_STATS + counted, count_key="finished_episodes", counted=_per_episode
     )
     losses = distributed.reduce_stats(losses)  # mean over the ranks
     metrics = {
-        "perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
-        "perf/collection_fps": frames / max(collect_s, 1e-9),
-        "perf/collection_time": collect_s,
-        "perf/learning_time": learn_s,
-        "perf/iteration_time": collect_s + learn_s,
-        "perf/total_timesteps": frames * (iteration + 1),
-        "loss/surrogate": losses["loss_objective"],
-        "loss/value_function": losses["loss_critic"],
-        "loss/entropy": losses["loss_entropy"],
-        "policy/kl": losses["kl"],
-        "policy/clip_fraction": losses["clip_fraction"],
-        "policy/learning_rate": float(graph.optimizer.param_groups[0]["lr"]),  # a tensor with cuda_graph
-        "policy/mean_std": float(_action_std(graph.actor).mean()),
-        "sim/unstable_worlds": stats.pop("unstable_worlds"),
-        "sim/overflow_worlds": stats.pop("overflow_worlds"),
-        **{f"sim/{k}": stats.pop(k) for k in overflow_types},
-        "train/finished_episodes": stats.pop("finished_episodes"),
+        "Perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
+        "Perf/collection_fps": frames / max(collect_s, 1e-9),
+        "Perf/collection_time": collect_s,
+        "Perf/learning_time": learn_s,
+        "Perf/iteration_time": collect_s + learn_s,
+        "Perf/total_timesteps": frames * (iteration + 1),
+        "Loss/surrogate": losses["loss_objective"],
+        "Loss/value_function": losses["loss_critic"],
+        "Loss/entropy": losses["loss_entropy"],
+        "Policy/kl": losses["kl"],
+        "Policy/clip_fraction": losses["clip_fraction"],
+        "Policy/learning_rate": float(graph.optimizer.param_groups[0]["lr"]),  # a tensor with cuda_graph
+        "Policy/mean_noise_std": float(_action_std(graph.actor).mean()),
+        "Sim/unstable_worlds": stats.pop("unstable_worlds"),
+        "Sim/overflow_worlds": stats.pop("overflow_worlds"),
+        "Train/finished_episodes": stats.pop("finished_episodes"),
     }
     if "mean_return" in stats:
-        metrics["train/mean_reward"] = stats.pop("mean_return")
-        metrics["train/mean_episode_length"] = stats.pop("mean_episode_length")
-    metrics.update({f"episode/{k}": v for k, v in stats.items()})
+        metrics["Train/mean_reward"] = stats.pop("mean_return")
+        metrics["Train/mean_episode_length"] = stats.pop("mean_episode_length")
+    for key, value in stats.items():
+        metrics[_metric_name(key)] = value
     return metrics
+
+
+def _metric_name(stat: str) -> str:
+    """An env statistic's metric name (rew_<term>, termination/<reason>, terrain_level[/<type>], ...)."""
+    if stat.startswith("rew_"):
+        return f"Episode_Reward/{stat.removeprefix('rew_')}"
+    if stat.startswith("termination/"):
+        return f"Episode_Termination/{stat.removeprefix('termination/')}"
+    if stat.startswith("terrain_level"):
+        return "Curriculum/terrain_levels" + stat.removeprefix("terrain_level")
+    return f"Sim/{stat}" if stat.startswith("overflow_worlds/") else f"Episode/{stat}"
 
 
 def _action_std(actor) -> torch.Tensor:
@@ -175,6 +232,8 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
             "ground": env.base_env.ground.state_dict(),  # the terrain curriculum's levels
             "rng": ckpt.rng_state(),
             "config": OmegaConf.to_container(cfg, resolve=True),
+            # what resume_config=checkpoint continues from: overrides then reach interpolated entries
+            "config_unresolved": OmegaConf.to_container(cfg, resolve=False),
         },
         path,
     )
@@ -214,16 +273,15 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
 def _restore_ground(saved: dict | None, ground) -> None:
     if not saved:  # a plane, or a checkpoint from before the levels were saved
         if ground.state_dict():
-            print(
+            log.warning(
                 "the checkpoint holds no terrain levels (saved before they were kept); "
-                "the robots start from fresh levels",
-                flush=True,
+                "the robots start from fresh levels"
             )
         return
     try:
         ground.load_state_dict(saved)
     except ValueError as err:  # e.g. resumed with another num_envs: the robots start from fresh levels
-        print(f"terrain curriculum not restored ({err}); the robots start from fresh levels", flush=True)
+        log.warning("terrain curriculum not restored (%s); the robots start from fresh levels", err)
 
 
 def reseed(graph, env, seed: int) -> None:
@@ -267,9 +325,37 @@ def _now(device: torch.device) -> float:
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")
 def main(cfg: DictConfig) -> float:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
-    metrics = train(cfg, run_dir)
+    try:
+        metrics = train(cfg, run_dir)
+    except Preempted:
+        raise
+    except BaseException:
+        if int(os.environ.get("RANK", 0)) == 0:  # the other ranks write into no directory of their own
+            remove_if_unused(run_dir)
+        raise
     # The return value lets Hydra sweepers (e.g. Optuna) optimise the final reward.
-    return metrics.get("train/mean_reward", -math.inf)
+    return metrics.get("Train/mean_reward", -math.inf)
+
+
+def remove_if_unused(run_dir: Path) -> bool:
+    """Remove the run directory of a run that failed before its first iteration (no checkpoint, no
+    metrics): what is left there is Hydra's own files, and `resume=latest` must not pick it."""
+    if not run_dir.is_dir() or run_dir.resolve() == Path.cwd().resolve():
+        return False
+    if ckpt.checkpoints_of(run_dir) or (run_dir / "metrics.jsonl").exists():
+        return False
+    root = logging.getLogger()
+    for handler in list(root.handlers):  # Hydra's train.log handler: closed before its directory goes
+        if isinstance(handler, logging.FileHandler) and Path(handler.baseFilename).parent == run_dir.resolve():
+            root.removeHandler(handler)
+            handler.close()
+    shutil.rmtree(run_dir, ignore_errors=True)
+    try:
+        run_dir.parent.rmdir()  # <log_root>/<run_name>/ too, when this was its only run
+    except OSError:
+        pass
+    print(f"the run failed before its first iteration: removed its directory {run_dir}", file=sys.stderr)
+    return True
 
 
 if __name__ == "__main__":

@@ -1,8 +1,10 @@
-"""A two-iteration training run on the CPU writes checkpoints and W&B (offline) files; resume continues."""
+"""A two-iteration training run on the CPU writes checkpoints and W&B (offline) files; resume continues,
+and resumes that cannot fit (another robot, another observation layout, a corrupt file) say so."""
 
 from __future__ import annotations
 
 import json
+import logging
 
 import pytest
 import torch
@@ -10,19 +12,21 @@ from conftest import compose_cfg
 
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime.build import make_env, make_training_graph
+from leggedrl.runtime.stop_signal import EXIT_PREEMPTED
 from leggedrl.train import restore, train
 
 TINY = ("device=cpu", "num_envs=4", "num_steps_per_env=4", "algo.update.num_minibatches=2", "algo.update.num_epochs=2")
 
 
 @pytest.mark.slow
-def test_two_iterations_write_checkpoints_then_resume_continues(tmp_path, monkeypatch):
+def test_two_iterations_write_checkpoints_then_resume_continues(tmp_path, monkeypatch, caplog):
     monkeypatch.setenv("WANDB_MODE", "offline")
     run = tmp_path / "run"
-    metrics = train(compose_cfg(*TINY, "max_iterations=2", "save_interval=1", "logger.mode=offline"), run)
+    metrics = train(compose_cfg(*TINY, "max_iterations=2", "save_interval=1", "logger=wandb"), run)
     assert (run / "model_1.pt").exists() and (run / "model_2.pt").exists()
     assert list(run.glob("wandb/offline-run-*")), "W&B offline run files"
-    assert metrics["perf/total_fps"] > 0 and "loss/surrogate" in metrics
+    assert metrics["Perf/total_fps"] > 0 and "Loss/surrogate" in metrics and "Policy/mean_noise_std" in metrics
+    assert {f"Episode_Termination/{r}" for r in ("base_contact", "time_out", "unstable")} <= set(metrics)
     lines = (run / "metrics.jsonl").read_text().splitlines()
     assert len(lines) == 2 and json.loads(lines[1])["iteration"] == 1
 
@@ -41,7 +45,9 @@ def test_two_iterations_write_checkpoints_then_resume_continues(tmp_path, monkey
         assert torch.equal(graph.actor.state_dict()[k], v)
 
     resumed = tmp_path / "resumed"
-    train(cfg, resumed)
+    with caplog.at_level(logging.INFO, logger="leggedrl"):
+        train(cfg, resumed)
+    assert f"resuming from {run / 'model_2.pt'} (iteration 2)" in caplog.text  # which file was loaded
     assert sorted(p.name for p in resumed.glob("model_*.pt")) == ["model_3.pt"]
     assert ckpt.load(resumed)["iteration"] == 3
 
@@ -74,7 +80,7 @@ def test_resolve_checkpoint_picks_the_newest_of_a_run_dir(tmp_path):
 @pytest.mark.parametrize("variant", ["algo/collector=torchrl", "sync_free_reset=true"])
 def test_one_iteration_with_the_other_collection_paths(tmp_path, variant):
     metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", variant), tmp_path)
-    assert metrics["perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
+    assert metrics["Perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
 
 
 @pytest.mark.slow
@@ -94,7 +100,9 @@ def test_sigterm_finishes_the_iteration_writes_a_checkpoint_and_stops(tmp_path, 
 
     monkeypatch.setattr(RunLogger, "append_jsonl", append_then_signal)
     run = tmp_path / "run"
-    train(compose_cfg(*TINY, "max_iterations=50", "save_interval=100", "logger=none"), run)
+    with pytest.raises(SystemExit) as stopped:
+        train(compose_cfg(*TINY, "max_iterations=50", "save_interval=100", "logger=none"), run)
+    assert stopped.value.code == EXIT_PREEMPTED == 75  # "try again later": the job script resumes it
     assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_1.pt"]
     assert len((run / "metrics.jsonl").read_text().splitlines()) == 1
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is removed afterwards
@@ -120,9 +128,79 @@ def test_cuda_graph_update_trains_and_its_checkpoint_resumes_eagerly(tmp_path):
     in the checkpoint, so the run resumes under the default update."""
     run = tmp_path / "run"
     metrics = train(compose_cfg(*TINY, "max_iterations=2", "logger=none", "algo.update.cuda_graph=true"), run)
-    assert isinstance(metrics["policy/learning_rate"], float)
+    assert isinstance(metrics["Policy/learning_rate"], float)
     state = ckpt.load(run / "model_2.pt")
     assert isinstance(state["optimizer"]["param_groups"][0]["lr"], float)
     resumed = tmp_path / "resumed"
     train(compose_cfg(*TINY, "max_iterations=3", "logger=none", f"resume={run}"), resumed)
     assert ckpt.load(resumed)["iteration"] == 3
+
+
+def test_sweep_subdirs_are_plain_paths_that_resume_accepts(tmp_path):
+    """A multirun job's folder has no `=` or `,` (nor `/`, `[`): it can be passed back to resume= as is."""
+    from conftest import CONF
+    from hydra import compose, initialize_config_dir
+
+    overrides = ["num_envs=64", "seed=2", "device=cpu", "logger=none", "algo/collector=torchrl",
+                 "algo.actor.hidden_dims=[64,32]"]  # fmt: skip
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        hydra_cfg = compose("train", overrides=overrides, return_hydra_config=True).hydra
+    hydra_cfg.job.num = 3
+    subdir = hydra_cfg.sweep.subdir
+    assert subdir == "3_algo.actor.hidden_dims-_64_32___algo.collector-torchrl__num_envs-64__seed-2"
+    assert not set(subdir) & set("=,/[]'\" ")  # device and logger are left out of the name
+    run = tmp_path / "multirun" / "2026-12-17_10-00-00" / subdir
+    ckpt.save_atomic({"iteration": 1}, run / "model_1.pt")
+    cfg = compose_cfg(f"resume={run}")  # no quoting needed
+    assert ckpt.find_resume(cfg.resume, tmp_path, cfg.run_name) == run
+
+
+def test_a_missing_resume_path_fails_before_anything_is_built_and_leaves_no_run_dir(tmp_path):
+    """The command line: exit status 1, the path named, no env built, no run directory left behind."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    missing = tmp_path / "no_such_run"
+    result = subprocess.run(
+        [sys.executable, "-m", "leggedrl.train", f"resume={missing}", f"log_root={tmp_path / 'logs'}", "device=cpu"],
+        cwd=root, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 1
+    assert f"resume={missing}: no such checkpoint file or run directory" in result.stderr
+    assert "removed its directory" in result.stderr
+    assert not (tmp_path / "logs" / "a1_flat").exists(), "no run directory is left"
+
+
+@pytest.mark.slow
+def test_a_sigterm_run_exits_75_and_its_train_log_holds_what_it_printed(tmp_path):
+    """The command line under a scheduler's SIGTERM: a checkpoint, exit status 75, everything in train.log."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    run = tmp_path / "run"
+    args = [*TINY, "max_iterations=1000", "save_interval=1000", "logger=csv", f"hydra.run.dir={run}"]
+    proc = subprocess.Popen([sys.executable, "-m", "leggedrl.train", *args], cwd=root, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    log = run / "train.log"
+    deadline = time.monotonic() + 400
+    while not (log.exists() and "Learning iteration 1/1000" in log.read_text()):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read() if proc.poll() else "timeout"
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode == EXIT_PREEMPTED, out
+    (written,) = run.glob("model_*.pt")
+    text = log.read_text()
+    assert "SIGTERM received" in text and f"stopped on request: {written} written" in text
+    assert "Mean action noise std" in text  # the per-iteration summary is in the log file too
+    assert (run / "a1_flat" / "scalars" / "Perf" / "total_fps.csv").exists()  # logger=csv
