@@ -59,6 +59,8 @@ def traversability_env(
     if not terrain.get("curriculum", True):
         raise ValueError("terrain.curriculum=false lays difficulties out at random: rows are not levels")
     num_rows, num_cols = int(terrain["num_rows"]), int(terrain["num_cols"])
+    # every row is tested, whatever placement range the preset was written for (rough: [0, 9] of 10 rows)
+    terrain = {**terrain, "level_range": [0, num_rows - 1]}
     commands = {"lin_vel_x": (forward, forward), "lin_vel_y": tuple(lateral), "ang_vel_yaw": (0.0, 0.0)}
     env_cfg = nominal_env_config(policy.config, num_rows * num_cols * robots_per_tile, terrain, commands, seed)
     env = make_env(env_cfg, device, noise=False).base_env

@@ -12,6 +12,7 @@ import torch
 from conftest import CONF
 from fresh_checkpoint import write_fresh_checkpoint
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
 from leggedrl.tools.evaluate import evaluate, run_traversability, tracking_table, traversability_env
 from leggedrl.tools.policy import load_policy
@@ -24,6 +25,8 @@ TINY_ROUGH = (
     "terrain.level_range=[0,1]",
     "terrain.max_init_level=1",
 )
+# a smaller grid alone (rough's level_range [0, 9] left as it is): evaluate derives the rows to test
+SMALLER_ROUGH = ("terrain=rough", "terrain.num_rows=2", "terrain.num_cols=5", "terrain.border_size=2.0")
 # rough's columns for num_cols=5 (choice = col / 5 + 0.001 against the cumulative proportions)
 COLUMN_TYPES = ["slope_up", "stairs_up", "stairs_up", "stairs_down", "obstacles"]
 
@@ -145,3 +148,21 @@ def test_evaluate_command_writes_tables_and_plots(checkpoint, tmp_path):
         flat = compose("evaluate", overrides=[f"checkpoint={checkpoint}", "device=cpu", "terrain=flat"])
     with pytest.raises(ValueError, match="has no tiles"):
         evaluate(flat)
+
+
+def test_a_smaller_terrain_than_its_preset_needs_no_level_range_by_hand(checkpoint):
+    """terrain=rough terrain.num_rows=2 keeps rough's level_range [0, 9]: evaluate tests rows 0..1."""
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("evaluate", overrides=[f"checkpoint={checkpoint}", *SMALLER_ROUGH])
+    terrain = OmegaConf.to_container(cfg.terrain, resolve=True)
+    assert terrain["level_range"] == [0, 9] and terrain["num_rows"] == 2
+    env = traversability_env(
+        load_policy(checkpoint),
+        terrain,
+        robots_per_tile=1,
+        forward=0.75,
+        lateral=[-0.1, 0.1],
+        device=torch.device("cpu"),
+        seed=0,
+    )
+    assert env.ground.levels.tolist() == [0] * 5 + [1] * 5
