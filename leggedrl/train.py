@@ -38,7 +38,7 @@ from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime import distributed
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate
 from leggedrl.runtime.run_logger import RunLogger
-from leggedrl.runtime.stop_signal import Preempted, StopSignal
+from leggedrl.runtime.stop_signal import EXIT_PREEMPTED, Preempted, StopSignal
 from leggedrl.runtime.utils import seed_everything, synchronize
 
 log = logging.getLogger(__name__)
@@ -121,7 +121,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                         "stopped on request: %s written; resume with resume=%s (exit code %d)",
                         path,
                         run_dir,
-                        Preempted(path).code,
+                        EXIT_PREEMPTED,
                     )
                     break
         finally:
