@@ -41,7 +41,7 @@ from leggedrl.runtime.run_logger import RunLogger
 from leggedrl.runtime.stop_signal import EXIT_PREEMPTED, Preempted, StopSignal
 from leggedrl.runtime.utils import seed_everything, synchronize
 
-log = logging.getLogger(__name__)
+log = logging.getLogger("leggedrl.train")  # the same name under `python -m` (where __name__ is __main__)
 
 
 def path_safe(text: str) -> str:

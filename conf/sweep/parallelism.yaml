@@ -21,8 +21,8 @@ study:
 num_steps_per_env: ${oc.select:"study.steps_per_env.b${study.batch_size}.n${num_envs}","not in study.steps_per_env"}
 max_iterations: 1500             # the paper: reward after 1500 updates
 save_interval: 500
-logger:
-  mode: disabled                 # metrics.jsonl in every run directory is what the study reads
+defaults:
+  - override /logger: none       # metrics.jsonl in every run directory is what the study reads
 
 hydra:
   sweeper:

@@ -11,8 +11,8 @@ study:
   name: timeout_ablation
 max_iterations: 1500
 save_interval: 500
-logger:
-  mode: disabled                 # metrics.jsonl in every run directory is what the study reads
+defaults:
+  - override /logger: none       # metrics.jsonl in every run directory is what the study reads
 
 hydra:
   sweeper:
