@@ -209,6 +209,8 @@ def check_compatible(saved: Mapping[str, Any], current: Mapping[str, Any], path:
         if old is None:  # a checkpoint from before this entry existed: nothing to compare
             continue
         old, new = _plain(old), _plain(new)
+        if key == "robot.default_joint_angles":  # the joint names in action order; the angles may be retuned
+            old, new = list(old), list(new or {})
         if old != new:
             mismatches.append(f"  {what} ({key}): checkpoint {old!r}, this run {new!r}")
     if mismatches:

@@ -33,6 +33,7 @@ def fake_checkpoint(path, *overrides: str, iteration: int = 1):
         (("robot=a1",), ("robot=go1",), "robot (robot.name): checkpoint 'a1', this run 'go1'"),
         (("terrain=flat",), ("terrain=rough",), "observation layout (terrain height scan) (env.height_scan)"),
         ((), ("algo.actor.hidden_dims=[64,64]",), "checkpoint [512, 256, 128], this run [64, 64]"),
+        (("robot=a1",), ("robot=anymal_c", "robot.name=a1"), "action space (the robot's joints, in action order)"),
     ],
 )
 def test_a_checkpoint_that_does_not_fit_is_an_error_naming_both_values(tmp_path, saved, resumed, named):
