@@ -37,7 +37,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime import distributed
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate
-from leggedrl.runtime.run_logger import RunLogger
+from leggedrl.runtime.run_logger import CONFIG_FILE, RunLogger
 from leggedrl.runtime.stop_signal import EXIT_PREEMPTED, Preempted, StopSignal
 from leggedrl.runtime.utils import seed_everything, synchronize
 
@@ -331,18 +331,21 @@ def main(cfg: DictConfig) -> float:
         raise
     except BaseException:
         if int(os.environ.get("RANK", 0)) == 0:  # the other ranks write into no directory of their own
-            remove_if_unused(run_dir)
+            remove_if_unused(run_dir, str(cfg.run_name))
         raise
     # The return value lets Hydra sweepers (e.g. Optuna) optimise the final reward.
     return metrics.get("Train/mean_reward", -math.inf)
 
 
-def remove_if_unused(run_dir: Path) -> bool:
-    """Remove the run directory of a run that failed before its first iteration (no checkpoint, no
-    metrics): what is left there is Hydra's own files, and `resume=latest` must not pick it."""
+def remove_if_unused(run_dir: Path, run_name: str) -> bool:
+    """Remove the run directory of a run that failed before its first iteration: what is there is only
+    what the run itself writes before then (Hydra's files, the config, a logger's empty files), and
+    `resume=latest` must not pick it. A directory holding anything else (a checkpoint, metrics.jsonl,
+    files of the user's: `hydra.run.dir` may name any directory) is left alone."""
+    own = {".hydra", "train.log", CONFIG_FILE, "wandb", "curriculum", run_name}  # run_name/: TensorBoard, CSV
     if not run_dir.is_dir() or run_dir.resolve() == Path.cwd().resolve():
         return False
-    if ckpt.checkpoints_of(run_dir) or (run_dir / "metrics.jsonl").exists():
+    if any(entry.name not in own for entry in run_dir.iterdir()):
         return False
     root = logging.getLogger()
     for handler in list(root.handlers):  # Hydra's train.log handler: closed before its directory goes

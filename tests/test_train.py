@@ -175,6 +175,21 @@ def test_a_missing_resume_path_fails_before_anything_is_built_and_leaves_no_run_
     assert not (tmp_path / "logs" / "a1_flat").exists(), "no run directory is left"
 
 
+def test_only_a_run_directory_holding_nothing_but_the_runs_own_files_is_removed(tmp_path):
+    from leggedrl.train import remove_if_unused
+
+    run = tmp_path / "a1_flat" / "2026-12-17_10-00-00"
+    (run / ".hydra").mkdir(parents=True)
+    (run / "train.log").write_text("")
+    (run / "a1_flat").mkdir()  # a CSV / TensorBoard logger's directory
+    assert remove_if_unused(run, "a1_flat") and not (tmp_path / "a1_flat").exists()
+    for kept in ("model_1.pt", "metrics.jsonl", "notes.txt"):  # a checkpoint, metrics, a file of the user's
+        (run / ".hydra").mkdir(parents=True, exist_ok=True)
+        (run / kept).write_text("")
+        assert not remove_if_unused(run, "a1_flat") and (run / kept).exists()
+        (run / kept).unlink()
+
+
 @pytest.mark.slow
 def test_a_sigterm_run_exits_75_and_its_train_log_holds_what_it_printed(tmp_path):
     """The command line under a scheduler's SIGTERM: a checkpoint, exit status 75, everything in train.log."""
