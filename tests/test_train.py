@@ -108,7 +108,8 @@ def test_sigterm_finishes_the_iteration_writes_a_checkpoint_and_stops(tmp_path, 
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is removed afterwards
 
 
-def test_stop_signal_flag_and_second_sigint():
+@pytest.mark.parametrize(("first", "second"), [("SIGINT", "SIGINT"), ("SIGTERM", "SIGTERM"), ("SIGTERM", "SIGINT")])
+def test_a_first_signal_asks_to_stop_and_a_second_stops_at_once(first, second):
     import os
     import signal
 
@@ -116,10 +117,11 @@ def test_stop_signal_flag_and_second_sigint():
 
     with StopSignal() as stop:
         assert not stop.requested(torch.device("cpu"))
-        os.kill(os.getpid(), signal.SIGINT)
+        os.kill(os.getpid(), getattr(signal, first))
         assert stop.requested(torch.device("cpu"))
         with pytest.raises(KeyboardInterrupt):
-            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), getattr(signal, second))
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handlers are put back
 
 
 @pytest.mark.slow
