@@ -140,7 +140,7 @@ class LeggedEnv(EnvBase):
         flag = lambda: torch.zeros(n, 1, dtype=torch.bool, device=device)  # noqa: E731
         self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
         self._bind_state()
-        self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS)
+        self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS, num_envs)
         self._overflow_advised: set[str] = set()
         self._randomize_physical_parameters()
         self._make_specs(obs_dim)
