@@ -14,6 +14,7 @@ forward kinematics (`mj_kinematics`) applied, as leggedrl/tools/video.py does fo
 
 from __future__ import annotations
 
+import copy
 import logging
 import threading
 import time
@@ -74,6 +75,7 @@ class PolicyLoop:
         self.steps = 0
         self.lock = threading.Lock()  # one step at a time (a GUI "reset" button runs in another thread)
         self.td = self.env.reset()
+        self.acted_on = self.td["observation"]
 
     @property
     def dt(self) -> float:
@@ -88,9 +90,15 @@ class PolicyLoop:
         """Command in, one policy step, fallen robots reset."""
         with self.lock, torch.no_grad():
             command = torch.tensor(self.command, dtype=torch.float32, device=self.device)
-            self.base.commands.values[:, :3] = command
-            self.td["action"] = self.policy.mean(self.td["observation"])
+            self.base.commands.values[:, :3] = command  # what the env rewards and observes from now on
+            # ... and what the policy sees already now, also in a world just reset (a reset draws the
+            # initial command). The policy's input is the env's observation layout (load_policy).
+            observation = self.td["observation"]
+            observation[:, self.base.obs_layout["commands"]] = command * self.base.command_obs_scale
+            self.td["action"] = self.policy.mean(observation)
+            self.acted_on = observation
             _, self.td = self.env.step_and_maybe_reset(self.td)
+            self.base.commands.values[:, :3] = command  # over the initial command a reset in the step drew
             self.steps += 1
 
     def reset(self) -> None:
@@ -111,14 +119,16 @@ class PolicyLoop:
         return tuple(float(v) for v in self.base.commands.velocity[self.world])
 
     def observed_command(self) -> tuple[float, float, float]:
-        """The command in the followed world's last observation, unscaled: what the policy acts on."""
+        """The command in the observation the policy last acted on (followed world, unscaled)."""
         layout = self.base.obs_layout["commands"]
-        observed = self.td["observation"][self.world, layout] / self.base.command_obs_scale
+        observed = self.acted_on[self.world, layout] / self.base.command_obs_scale
         return tuple(float(v) for v in observed)
 
     def render_model(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
-        """The env's own CPU model (robot + ground, one world) and a data to pose it with."""
-        model = self.base.sim.mj_model
+        """A copy of the env's CPU model (robot + ground, one world), robot painted as in videos, and a
+        data to pose it with. A copy: MuJoCo's viewer lets its user edit the model it shows."""
+        model = copy.copy(self.base.sim.mj_model)
+        model.geom_rgba[model.geom_bodyid != 0] = ROBOT_RGBA
         return model, mujoco.MjData(model)
 
     def command_bounds(self) -> list[tuple[float, float]]:
@@ -396,6 +406,7 @@ def run_mujoco_viewer(cfg: DictConfig) -> None:
             with window.lock():
                 data.qpos[:] = loop.qpos()
                 mujoco.mj_kinematics(model, data)
+                mujoco.mj_comPos(model, data)  # the tracking camera aims at the base's subtree centre of mass
             window.sync()
 
         def keep_going() -> bool:
