@@ -1,6 +1,6 @@
 """The live viewer: its scene pieces on hand-made MuJoCo models, and the viser page driven by headless Chromium.
 
-The browser test starts the viewer on a free loopback port with a fresh (untrained) checkpoint, opens the
+The browser test starts the viewer on a free loopback port (port=0) with a fresh (untrained) checkpoint, opens the
 page in Debian's Chromium through playwright, and checks that the client connects, that commands set with
 the page's sliders reach the env (the followed world's command buffer and the observation the policy acts
 on), and that the world picker changes the world followed. An untrained policy does not track a command,
@@ -10,7 +10,6 @@ so no velocity is asserted. Without viser, playwright or a chromium binary the t
 from __future__ import annotations
 
 import shutil
-import socket
 import threading
 import time
 
@@ -61,7 +60,7 @@ def test_the_scene_draws_the_visible_robot_geoms_at_their_body_poses():
     from leggedrl.tools.view import ViserScene
 
     model = mujoco.MjModel.from_xml_string(HFIELD_XML)
-    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)  # port 0: any free one
     try:
         scene = ViserScene(server, model, mujoco.MjData(model), terrain_radius=None)
         qpos = np.array([1.0, 2.0, 0.7, np.cos(0.3), 0.0, 0.0, np.sin(0.3)])  # yawed by 0.6 rad
@@ -75,12 +74,6 @@ def test_the_scene_draws_the_visible_robot_geoms_at_their_body_poses():
         assert len(scene.chunk_handles) == 1  # the terrain was sent
     finally:
         server.stop()
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def view_config(*overrides: str):
@@ -123,7 +116,7 @@ def test_the_page_steers_the_followed_robot(tmp_path):
     from leggedrl.tools.view import ViserViewer
 
     checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat")
-    cfg = view_config(f"checkpoint={checkpoint}", "device=cpu", "num_envs=2", f"port={free_port()}")
+    cfg = view_config(f"checkpoint={checkpoint}", "device=cpu", "num_envs=2", "port=0")  # any free port
     viewer = ViserViewer(cfg)
     loop = viewer.loop
     runner = threading.Thread(target=viewer.run, daemon=True)
