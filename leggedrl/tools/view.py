@@ -159,10 +159,12 @@ class ViserScene:
     """The followed world in a viser scene: one frame per robot body, holding its geoms as primitives,
     and the ground (a grid for the plane, one mesh per heightfield chunk, sent when the robot comes near)."""
 
-    def __init__(self, server, model: mujoco.MjModel, data: mujoco.MjData, terrain_radius: float | None):
+    def __init__(
+        self, server, model: mujoco.MjModel, data: mujoco.MjData, base_body: int, terrain_radius: float | None
+    ):
         if terrain_radius is not None and terrain_radius <= 0:
             raise ValueError(f"terrain_radius={terrain_radius} is invalid: it must be > 0, or None to send all")
-        self.server, self.model, self.data = server, model, data
+        self.server, self.model, self.data, self.base_body = server, model, data, base_body
         self.terrain_radius = terrain_radius
         self.bodies = self._add_robot()
         self.chunks = np.flatnonzero(model.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD)
@@ -190,14 +192,14 @@ class ViserScene:
         return frames
 
     def show(self, qpos: np.ndarray) -> np.ndarray:
-        """Pose the robot at `qpos`; returns its base position (of the first body with geoms)."""
+        """Pose the robot at `qpos`; returns its base body's position."""
         self.data.qpos[:] = qpos
         mujoco.mj_kinematics(self.model, self.data)
         with self.server.atomic():  # all bodies move in the same frame
             for body, frame in self.bodies.items():
                 frame.position = self.data.xpos[body]
                 frame.wxyz = self.data.xquat[body]
-        base = self.data.xpos[next(iter(self.bodies))].copy()
+        base = self.data.xpos[self.base_body].copy()
         self._show_terrain_near(base[:2])
         return base
 
@@ -286,12 +288,16 @@ class ViserViewer:
         self.cfg = cfg
         self.loop = loop if loop is not None else PolicyLoop(cfg)
         self.server = viser.ViserServer(host=str(cfg.host), port=int(cfg.port), verbose=False)
-        self.server.scene.set_up_direction("+z")
-        model, data = self.loop.render_model()
-        radius = None if cfg.terrain_radius is None else float(cfg.terrain_radius)
-        self.scene = ViserScene(self.server, model, data, radius)
-        self._add_gui()
-        self._last_base = self.scene.show(self.loop.qpos())
+        try:
+            self.server.scene.set_up_direction("+z")
+            model, data = self.loop.render_model()
+            radius = None if cfg.terrain_radius is None else float(cfg.terrain_radius)
+            self.scene = ViserScene(self.server, model, data, self.loop.base.info.base_body_id, radius)
+            self._add_gui()
+            self._last_base = self.scene.show(self.loop.qpos())
+        except Exception:
+            self.server.stop()  # its threads would outlive the error
+            raise
         self.server.on_client_connect(self._aim_camera)
         self.stopped = threading.Event()
         self.idle = threading.Event()  # set while no run() is in progress
@@ -325,9 +331,9 @@ class ViserViewer:
         self.loop.command = tuple(float(s.value) for s in self.sliders)
 
     def _zero_command(self) -> None:
-        for slider in self.sliders:
-            slider.value = 0.0  # fires on_update, which sets the loop's command
         self.loop.command = (0.0, 0.0, 0.0)
+        for slider in self.sliders:
+            slider.value = 0.0  # the page shows it
 
     def frame(self) -> None:
         """One policy step, then the scene and the readout."""

@@ -62,7 +62,7 @@ def test_the_scene_draws_the_visible_robot_geoms_at_their_body_poses():
     model = mujoco.MjModel.from_xml_string(HFIELD_XML)
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)  # port 0: any free one
     try:
-        scene = ViserScene(server, model, mujoco.MjData(model), terrain_radius=None)
+        scene = ViserScene(server, model, mujoco.MjData(model), base_body=1, terrain_radius=None)
         qpos = np.array([1.0, 2.0, 0.7, np.cos(0.3), 0.0, 0.0, np.sin(0.3)])  # yawed by 0.6 rad
         base = scene.show(qpos)
         np.testing.assert_allclose(base, [1.0, 2.0, 0.7])
