@@ -38,7 +38,7 @@ HFIELD_XML = """
 
 
 def test_the_heightfield_mesh_holds_mujocos_surface_heights():
-    from leggedrl.tools.view import heightfield_mesh
+    from leggedrl.tools.viser_scene import heightfield_mesh
 
     model = mujoco.MjModel.from_xml_string(HFIELD_XML)
     vertices, faces = heightfield_mesh(model, 0)
@@ -57,7 +57,7 @@ def test_the_scene_draws_the_visible_robot_geoms_at_their_body_poses():
     pytest.importorskip("viser", reason="the viewer needs viser (pip install viser)")
     import viser
 
-    from leggedrl.tools.view import ViserScene
+    from leggedrl.tools.viser_scene import ViserScene
 
     model = mujoco.MjModel.from_xml_string(HFIELD_XML)
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)  # port 0: any free one
@@ -81,7 +81,7 @@ def view_config(*overrides: str):
         return compose("view", overrides=list(overrides))
 
 
-def wait_for(condition, what: str, timeout_s: float = 60.0):
+def wait_for(condition, what: str, timeout_s: float = 120.0):
     """Poll `condition()` until it is truthy (returned) or fail naming `what`."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -100,7 +100,9 @@ def chromium_page(playwright):
     browser = playwright.chromium.launch(
         executable_path=executable, args=["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
     )
-    return browser, browser.new_page(viewport={"width": 1280, "height": 800})
+    page = browser.new_page(viewport={"width": 800, "height": 600})  # software rendering: fewer pixels, less CPU
+    page.set_default_timeout(120_000)  # [ms] a CI machine shared with other jobs can be slow to render
+    return browser, page
 
 
 def slider_thumb(page, label: str):
