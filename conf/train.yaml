@@ -107,6 +107,14 @@ env_transforms:
     _partial_: true
     enabled: ${noise.enabled}
     scales: ${noise.scales}
+  obs_history:                     # after the noise: each stacked frame carries its own noise
+    _target_: leggedrl.runtime.build.observation_history
+    _partial_: true
+    length: ${obs_history}
+
+# The policy (and critic) input: the last obs_history observations, concatenated oldest first (1: only the
+# current one). A TorchRL transform (leggedrl/transforms/history.py); docs/history_latency.md
+obs_history: 1
 
 # Observation noise, per observation component: uniform in [-scale, +scale] after scaling
 # (legged_gym noise_scales x obs_scales, noise_level 1). Applied by a TorchRL transform.

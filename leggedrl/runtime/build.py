@@ -25,7 +25,7 @@ from leggedrl.envs.sim import BufferSizes
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import PPOUpdate
 from leggedrl.runtime.config import apply_robot_overrides
-from leggedrl.transforms import UniformObservationNoise
+from leggedrl.transforms import ObservationHistory, UniformObservationNoise
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +95,14 @@ def observation_noise(env: LeggedEnv, scales: dict[str, float], enabled: bool = 
         return None
     scales = {k: v for k, v in scales.items() if k in env.obs_layout}
     return UniformObservationNoise(per_element(env.obs_layout, scales), generator=env.generator)
+
+
+def observation_history(env: EnvBase, length: int) -> Transform | None:
+    """The last `length` observations as the policy's input (docs/history_latency.md); None for 1 (just the
+    current one, the paper's policy)."""
+    if not isinstance(length, int) or length < 1:
+        raise ValueError(f"obs_history={length!r} is invalid: it must be an integer >= 1 (1: no history)")
+    return ObservationHistory(length) if length > 1 else None
 
 
 @dataclass

@@ -93,6 +93,7 @@ class TrainConfig:
     env: EnvConfig = field(default_factory=EnvConfig)
     env_transforms: dict[str, Any] = field(default_factory=dict)
     noise: dict[str, Any] = field(default_factory=dict)
+    obs_history: int = 1  # observations stacked as the policy's input (1: the current one only)
     # config groups, each its own package
     robot: dict[str, Any] = field(default_factory=dict)
     terrain: dict[str, Any] = field(default_factory=dict)

@@ -1,5 +1,6 @@
 """Reusable TorchRL transforms (they know TorchRL, not MuJoCo, and work on any TorchRL env)."""
 
+from leggedrl.transforms.history import ObservationHistory
 from leggedrl.transforms.noise import UniformObservationNoise
 
-__all__ = ["UniformObservationNoise"]
+__all__ = ["ObservationHistory", "UniformObservationNoise"]
