@@ -90,6 +90,9 @@ env:
   init_state:
     joint_pos_scale_range: [0.5, 1.5]
     base_vel_range: 0.5
+  latency:                          # per world, drawn uniformly in [lo, hi] at each reset (docs/history_latency.md)
+    action_delay_steps: [0, 0]      # physics substeps before a new joint target acts (the old one held meanwhile)
+    observation_delay_steps: [0, 0] # policy steps by which the observation the policy sees lags the state
 
 # Reset done worlds every step under a mask instead of asking the GPU whether any is done (TorchRL's
 # maybe_reset blocks on that every step); needed by the CUDA-graph rollout (leggedrl/envs/sync_free_reset.py)

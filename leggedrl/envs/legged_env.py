@@ -25,6 +25,7 @@ from leggedrl.envs import observations as obs_lib
 from leggedrl.envs.buffer_probe import overflow_advice
 from leggedrl.envs.commands import VelocityCommands
 from leggedrl.envs.episode_stats import EpisodeStats
+from leggedrl.envs.latency import make_delays
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
 from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
@@ -58,6 +59,7 @@ class LeggedEnv(EnvBase):
         clip_observations: float = 100.0,
         height_scan: Mapping[str, Any] | None = None,
         random_initial_episode_length: bool = True,
+        latency: Mapping[str, Any] | None = None,
     ):
         device = torch.device(device)
         if num_envs < 1:
@@ -101,7 +103,6 @@ class LeggedEnv(EnvBase):
         self._penalized_idx = _xyz_index(info.penalized_sensor_adr, device)
         self._termination_idx = _xyz_index(info.termination_sensor_adr, device)
         self.joint_targets = torch.zeros(num_envs, self.num_joints, **f32)
-        self.actuator_net = self._make_actuator_net(robot)
         self.clip_actions = float(clip_actions)
         self.clip_observations = float(clip_observations)
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32).expand(num_envs, 3)
@@ -121,6 +122,14 @@ class LeggedEnv(EnvBase):
         self._setup_height_scan(height_scan)
         self.obs_layout = obs_lib.observation_layout(self.num_joints, self.num_height_points)
         obs_dim = max(s.stop for s in self.obs_layout.values())
+
+        # ---- actuation, with the optional per-world latency (leggedrl/envs/latency.py; None where off)
+        delays = make_delays(latency, num_envs, self.num_joints, obs_dim, device, self.generator)
+        self.action_delay, self.observation_delay = delays
+        self.actuator_net = self._make_actuator_net(robot)
+        if self.action_delay is not None:  # the targets change within the decimation loop: set per substep
+            hook = self.action_delay.substep_hook(self.joint_targets, self.sim.ctrl, drive=self.sim.before_substep)
+            self.sim.before_substep = hook
 
         # ---- state buffers (preallocated; the step writes into them)
         n, j, nf = num_envs, self.num_joints, len(info.foot_sensor_adr)
@@ -181,7 +190,7 @@ class LeggedEnv(EnvBase):
         self.last_actions.copy_(self.actions)
         self.actions.copy_(actions)
         self.joint_targets.copy_(self.default_joint_pos + self.action_scale * actions)
-        if self.actuator_net is None:
+        if self.actuator_net is None and self.action_delay is None:
             self.sim.ctrl.copy_(self.joint_targets)  # PD servos track the targets
 
     def _post_physics(self) -> None:
@@ -206,6 +215,8 @@ class LeggedEnv(EnvBase):
         self.episode_return += reward
 
         obs_lib.write_observation(self, self.obs_buf)
+        if self.observation_delay is not None:
+            self.observation_delay.step_(self.obs_buf)
         self.last_joint_vel.copy_(self.joint_vel)
         self._push_robots()
         self._reward_out.copy_(reward.unsqueeze(-1))
@@ -238,7 +249,10 @@ class LeggedEnv(EnvBase):
         self.commands.update_heading(yaw_from_quat(self.base_quat))
         if self.has_height_scan:
             self._measure_heights()
-        obs = obs_lib.write_observation(self, self.obs_buf).clone()
+        obs_lib.write_observation(self, self.obs_buf)
+        if self.observation_delay is not None:
+            self.observation_delay.reset_(mask, self.obs_buf)
+        obs = self.obs_buf.clone()
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
         return TensorDict(
             {"observation": obs, "done": flags, "terminated": flags.clone(), "truncated": flags.clone()},
@@ -322,6 +336,8 @@ class LeggedEnv(EnvBase):
         qvel.copy_(torch.where(mask.unsqueeze(1), new_qvel, qvel))
         targets = torch.where(mask.unsqueeze(1), new_qpos[:, self._qpos_idx], self.joint_targets)
         self.joint_targets.copy_(targets)
+        if self.action_delay is not None:
+            self.action_delay.reset(mask, targets)
         if self.actuator_net is None:
             self.sim.ctrl.copy_(targets)
         else:
@@ -337,7 +353,8 @@ class LeggedEnv(EnvBase):
             return None
         net.requires_grad_(False)
         qpos, qvel, ctrl = self.sim.qpos, self.sim.qvel, self.sim.ctrl
-        qpos_idx, qvel_idx, targets = self._qpos_idx, self._qvel_idx, self.joint_targets
+        qpos_idx, qvel_idx = self._qpos_idx, self._qvel_idx
+        targets = self.joint_targets if self.action_delay is None else self.action_delay.applied
 
         def drive() -> None:
             with torch.no_grad():

@@ -50,6 +50,14 @@ class PhysicsConfig:
 
 
 @dataclass
+class LatencyConfig:
+    """`env.latency`: per-world delays, each drawn uniformly in [lo, hi] at every reset (leggedrl/envs/latency.py)."""
+
+    action_delay_steps: list[int] = field(default_factory=lambda: [0, 0])  # physics substeps
+    observation_delay_steps: list[int] = field(default_factory=lambda: [0, 0])  # policy steps
+
+
+@dataclass
 class EnvConfig:
     """`env` of conf/train.yaml: the arguments of `leggedrl.envs.LeggedEnv`."""
 
@@ -71,6 +79,7 @@ class EnvConfig:
     height_scan: Any = None
     domain_rand: dict[str, Any] = field(default_factory=dict)
     init_state: dict[str, Any] = field(default_factory=dict)
+    latency: LatencyConfig = field(default_factory=LatencyConfig)
 
 
 @dataclass

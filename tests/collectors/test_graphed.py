@@ -22,6 +22,12 @@ TINY_ROUGH = (
     "terrain.level_range=[0,1]",
     "terrain.max_init_level=1",
 )
+# random per-world delays on both paths and a 3-step observation history (docs/history_latency.md)
+LATENCY_HISTORY = (
+    "env.latency.action_delay_steps=[0,6]",
+    "env.latency.observation_delay_steps=[0,2]",
+    "obs_history=3",
+)
 
 
 def build(*overrides: str, seed: int = 0):
@@ -86,6 +92,9 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
     }
     if base.actuator_net is not None:
         owners["actuator"] = base.actuator_net
+    for name in ("action_delay", "observation_delay"):
+        if getattr(base, name) is not None:
+            owners[name] = getattr(base, name)
     found = {}
     for owner_name, owner in owners.items():
         items = dict(vars(owner))
@@ -94,13 +103,15 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
         for name, value in items.items():
             if isinstance(value, torch.Tensor):
                 found[f"{owner_name}.{name}"] = value
+    for name, value in env.transform.named_buffers():  # the transforms' state (the observation history)
+        found[f"transform.{name}"] = value
     return found
 
 
 @pytest.mark.parametrize(
     "overrides",
-    [(), TINY_ROUGH, ("robot=anymal_c",)],
-    ids=["flat", "rough", "actuator_net"],
+    [(), TINY_ROUGH, ("robot=anymal_c",), LATENCY_HISTORY, ("robot=anymal_c", *LATENCY_HISTORY)],
+    ids=["flat", "rough", "actuator_net", "latency_history", "actuator_net_latency_history"],
 )
 def test_rollout_is_capturable(overrides):
     """What a CUDA graph needs: no host read in a rollout (with the real policy, resets, pushes and
