@@ -37,7 +37,7 @@ from leggedrl.envs.terrain.render import load_preset
 from leggedrl.runtime.build import make_env
 from leggedrl.runtime.utils import resolve_device
 from leggedrl.tools import report as eval_report
-from leggedrl.tools.policy import CheckpointPolicy, Policy, load_any, nominal_env_config, place_on_tiles
+from leggedrl.tools.policy import CheckpointPolicy, Policy, load_any, nominal_env_config, place_on_tiles, refuse_history
 
 # ---------------------------------------------------------------------------------------------- traversability
 
@@ -216,6 +216,7 @@ def evaluate(cfg: DictConfig) -> dict[str, list[dict[str, Any]]]:
     """Both tests as configured (conf/evaluate.yaml); writes the tables and plots, returns the tables."""
     device = resolve_device(cfg.device)
     policy = load_any(cfg.checkpoint, cfg.get("policy"), device)
+    refuse_history(policy, "evaluate")
     terrain = OmegaConf.to_container(cfg.terrain if cfg.get("terrain") else policy.config.terrain, resolve=True)
     # beside a checkpoint; for an exported policy (maybe inside the installed package) in the working directory
     home = policy.path.parent / "eval" if isinstance(policy, CheckpointPolicy) else Path("eval") / policy.name

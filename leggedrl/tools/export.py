@@ -33,7 +33,14 @@ from leggedrl.envs.actuators import resolve_drive
 from leggedrl.envs.commands import HEADING_GAIN
 from leggedrl.envs.observations import HEIGHT_SCAN_CLIP, HEIGHT_SCAN_OFFSET, command_scale
 from leggedrl.envs.scene import GROUND_FRICTION, ROBOT_GEOM_PRIORITY, ROBOTS_DIR, build_scene, plane_ground
-from leggedrl.tools.policy import CheckpointPolicy, load_policy, observation_layout_of, policy_dims, scan_points_of
+from leggedrl.tools.policy import (
+    CheckpointPolicy,
+    history_length_of,
+    load_policy,
+    observation_layout_of,
+    policy_dims,
+    scan_points_of,
+)
 
 FORMAT = "leggedrl-policy/2"
 ONNX_OPSET = 17
@@ -93,7 +100,9 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
     robot = env.robot
     drive = resolve_drive(robot)
     model, info = build_scene(robot, env.physics, plane_ground)
-    obs_dim, action_dim = policy_dims(config)
+    input_dim, action_dim = policy_dims(config)
+    history = history_length_of(config)
+    obs_dim = input_dim // history  # one observation; the network takes `history` of them
     layout = observation_layout_of(config)
     scales = _observation_scales(config)
     physics = env.physics
@@ -104,7 +113,7 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
         "format": FORMAT,
         "source": dict(source),
         "files": dict(files),
-        "input": {"name": INPUT_NAME, "size": obs_dim},
+        "input": {"name": INPUT_NAME, "size": input_dim},
         "output": {"name": OUTPUT_NAME, "size": action_dim},
         "robot": {
             "name": str(robot.name),
@@ -164,6 +173,11 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
             "height_scan_frame": "base position, rotated by the base yaw only; x forward, y left [m]",
             "height_scan_offset": HEIGHT_SCAN_OFFSET,
             "height_scan_clip": HEIGHT_SCAN_CLIP,
+            "history_length": history,
+            "history_rule": (
+                "the network input is the last history_length observations concatenated, oldest first "
+                "(input size = history_length x size); after a reset every slot holds the first observation"
+            ),
         },
         "commands": {
             "ranges": OmegaConf.to_container(env.commands.ranges),

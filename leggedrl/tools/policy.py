@@ -130,9 +130,28 @@ Policy = CheckpointPolicy | ExportedPolicy
 
 
 def policy_dims(config: DictConfig) -> tuple[int, int]:
-    """(observation size, action size) the run's env produced, from its config alone."""
+    """(network input size, action size) of the run's policy, from its config alone: the observation's size
+    times the number of observations it takes (its history)."""
     layout = observation_layout_of(config)
-    return max(s.stop for s in layout.values()), len(config.env.robot.default_joint_angles)
+    frame = max(s.stop for s in layout.values())
+    return frame * history_length_of(config), len(config.env.robot.default_joint_angles)
+
+
+def history_length_of(config: DictConfig) -> int:
+    """How many observations the run's policy takes, concatenated oldest first (`obs_history`,
+    leggedrl/transforms/history.py); 1 for a run without a history."""
+    node = (config.get("env_transforms") or {}).get("obs_history") or {}
+    return int(node.get("length", 1))
+
+
+def refuse_history(policy: Policy, tool: str) -> None:
+    """`tool` builds one observation per step itself: a policy that takes a history cannot run there."""
+    length = history_length_of(policy.config)
+    if length > 1:
+        raise ValueError(
+            f"{tool} feeds the policy one observation per step, but {policy.name} takes the last {length} "
+            f"(it was trained with obs_history={length}); run it with python -m leggedrl.play, whose env stacks them"
+        )
 
 
 def observation_layout_of(config: DictConfig) -> dict[str, slice]:

@@ -32,7 +32,14 @@ from omegaconf import DictConfig, OmegaConf
 import leggedrl
 from leggedrl.envs.terrain.render import load_preset
 from leggedrl.runtime.build import make_env
-from leggedrl.tools.policy import ExportedPolicy, fixed_commands, load_exported, load_policy, nominal_env_config
+from leggedrl.tools.policy import (
+    ExportedPolicy,
+    fixed_commands,
+    load_exported,
+    load_policy,
+    nominal_env_config,
+    refuse_history,
+)
 
 PACKAGE_ROOT = Path(leggedrl.__file__).resolve().parent.parent  # policy.yaml's robot.mjcf is relative to it
 PD_MODES = ("explicit", "servo")
@@ -319,6 +326,7 @@ def action_difference(a: Episode, b: Episode) -> np.ndarray:
 def sim2sim(cfg: DictConfig) -> dict[str, Any]:
     """The check as conf/sim2sim.yaml configures it; returns the summary (also printed by main)."""
     policy = _exported(cfg)
+    refuse_history(policy, "sim2sim")
     dt = float(policy.contract["control"]["policy_dt"])
     steps = int(round(float(cfg.duration_s) / dt))
     settle = int(round(float(cfg.settle_s) / dt))

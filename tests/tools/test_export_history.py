@@ -1,0 +1,58 @@
+"""A policy that takes an observation history: its checkpoint loads, its export records the history and computes
+the actor's mean on the stacked input, and the tools that build one observation per step refuse it by name."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from conftest import CONF
+from fresh_checkpoint import write_fresh_checkpoint
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+
+from leggedrl.tools.export import export
+from leggedrl.tools.policy import history_length_of, load_exported, load_policy, refuse_history
+
+pytest.importorskip("onnx", reason="the ONNX export needs the onnx package (pip install onnx)")
+
+
+@pytest.fixture(scope="module")
+def history_checkpoint(tmp_path_factory):
+    return write_fresh_checkpoint(tmp_path_factory.mktemp("history"), "terrain=flat", "obs_history=3")
+
+
+def test_the_export_records_the_history_and_takes_the_stacked_input(history_checkpoint, tmp_path):
+    onnxruntime = pytest.importorskip("onnxruntime", reason="running an exported policy needs onnxruntime")
+    policy = load_policy(history_checkpoint)
+    assert (policy.obs_dim, history_length_of(policy.config)) == (3 * 48, 3)
+    export(policy, tmp_path, torchscript=False)
+    side = OmegaConf.to_container(OmegaConf.load(tmp_path / "policy.yaml"))
+    assert side["input"]["size"] == 144
+    assert side["observation"]["size"] == 48 and side["observation"]["history_length"] == 3
+    assert "oldest first" in side["observation"]["history_rule"]
+    assert max(c["stop"] for c in side["observation"]["components"].values()) == 48  # components: one frame
+
+    obs = torch.randn(8, 144, generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        expected = policy.actor(TensorDict({"observation": obs}, batch_size=[8]))["loc"]
+    session = onnxruntime.InferenceSession(str(tmp_path / "policy.onnx"), providers=["CPUExecutionProvider"])
+    (onnx_out,) = session.run(["action"], {"observation": obs.numpy()})
+    np.testing.assert_allclose(onnx_out, expected.numpy(), atol=1e-5, rtol=0)
+    exported = load_exported(tmp_path)
+    assert exported.obs_dim == 144 and history_length_of(exported.config) == 3
+
+
+def test_sim2sim_and_evaluate_refuse_a_history_policy_by_name(history_checkpoint):
+    pytest.importorskip("onnxruntime", reason="running an exported policy needs onnxruntime")
+    from leggedrl.tools.sim2sim import sim2sim
+
+    policy = load_policy(history_checkpoint)
+    with pytest.raises(ValueError, match=r"evaluate feeds .* takes the last 3 .*obs_history=3"):
+        refuse_history(policy, "evaluate")
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("sim2sim", overrides=[f"checkpoint={history_checkpoint}", "policy=null"])
+    with pytest.raises(ValueError, match="sim2sim feeds the policy one observation"):
+        sim2sim(cfg)
+    refuse_history(load_exported("a1_rough"), "sim2sim")  # a shipped policy (no history) passes
