@@ -109,6 +109,7 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
     physics_dt, decimation = float(physics.dt), int(env.decimation)
     mjcf = ROBOTS_DIR / str(robot.mjcf)
     noise = config.get("noise") or {}
+    latency = env.get("latency") or {}
     return {
         "format": FORMAT,
         "source": dict(source),
@@ -205,6 +206,11 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
                 "scales": {k: float(v) for k, v in (noise.get("scales") or {}).items() if k in layout},
             },
             "episode_length_s": float(env.episode_length_s),
+            # per-world delays drawn at each reset in training: the latency the policy learned to tolerate
+            "latency": {
+                "action_delay_substeps": [int(v) for v in latency.get("action_delay_steps", [0, 0])],
+                "observation_delay_steps": [int(v) for v in latency.get("observation_delay_steps", [0, 0])],
+            },
         },
         "training_config": OmegaConf.to_container(config, resolve=True),
     }

@@ -152,3 +152,24 @@ def test_zero_latency_is_the_undelayed_step_bit_for_bit():
         line.low = line.high = 0
     for got, want in zip(rollout(env), reference, strict=True):
         assert torch.equal(got, want)
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("robot", ["a1", "anymal_c"])  # PD servos set per substep; the actuator net's drive
+def test_the_captured_rollout_with_latency_and_history_matches_eager(robot):
+    from test_gpu import _collect
+
+    overrides = (
+        f"robot={robot}",
+        "env.latency.action_delay_steps=[0,6]",
+        "env.latency.observation_delay_steps=[0,2]",
+        "obs_history=3",
+    )
+    eager, _ = _collect(False, overrides)
+    graphed, collector = _collect(True, overrides)
+    assert isinstance(collector._graph, torch.cuda.CUDAGraph)
+    for i, (e, g) in enumerate(zip(eager, graphed)):
+        assert torch.equal(g["next", "done"], e["next", "done"]), f"rollout {i}: done flags differ"
+        for key in (("next", "reward"), ("next", "observation"), "action"):
+            diff = (g[key] - e[key]).abs().max().item()
+            assert diff < 1e-2, f"rollout {i}: {key} differs by up to {diff:.3g}"

@@ -20,7 +20,9 @@ pytest.importorskip("onnx", reason="the ONNX export needs the onnx package (pip 
 
 @pytest.fixture(scope="module")
 def history_checkpoint(tmp_path_factory):
-    return write_fresh_checkpoint(tmp_path_factory.mktemp("history"), "terrain=flat", "obs_history=3")
+    return write_fresh_checkpoint(
+        tmp_path_factory.mktemp("history"), "terrain=flat", "obs_history=3", "env.latency.action_delay_steps=[0,2]"
+    )
 
 
 def test_the_export_records_the_history_and_takes_the_stacked_input(history_checkpoint, tmp_path):
@@ -33,6 +35,8 @@ def test_the_export_records_the_history_and_takes_the_stacked_input(history_chec
     assert side["observation"]["size"] == 48 and side["observation"]["history_length"] == 3
     assert "oldest first" in side["observation"]["history_rule"]
     assert max(c["stop"] for c in side["observation"]["components"].values()) == 48  # components: one frame
+    latency = side["training"]["latency"]
+    assert latency == {"action_delay_substeps": [0, 2], "observation_delay_steps": [0, 0]}
 
     obs = torch.randn(8, 144, generator=torch.Generator().manual_seed(0))
     with torch.no_grad():
