@@ -154,6 +154,16 @@ def test_zero_latency_is_the_undelayed_step_bit_for_bit():
         assert torch.equal(got, want)
 
 
+def test_one_training_iteration_with_latency(tmp_path):
+    from test_train import TINY
+
+    from leggedrl.train import train
+
+    latency = ("env.latency.action_delay_steps=[0,3]", "env.latency.observation_delay_steps=[0,1]")
+    metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", *latency), tmp_path)
+    assert metrics["perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
+
+
 @pytest.mark.gpu
 @pytest.mark.parametrize("robot", ["a1", "anymal_c"])  # PD servos set per substep; the actuator net's drive
 def test_the_captured_rollout_with_latency_and_history_matches_eager(robot):
