@@ -94,6 +94,9 @@ env:
   init_state:
     joint_pos_scale_range: [0.5, 1.5]
     base_vel_range: 0.5
+  latency:                          # per world, drawn uniformly in [lo, hi] at each reset (docs/history_latency.md)
+    action_delay_steps: [0, 0]      # physics substeps before a new joint target acts (the old one held meanwhile)
+    observation_delay_steps: [0, 0] # policy steps by which the observation the policy sees lags the state
 
 # Reset done worlds every step under a mask instead of asking the GPU whether any is done (TorchRL's
 # maybe_reset blocks on that every step); needed by the CUDA-graph rollout (leggedrl/envs/sync_free_reset.py)
@@ -111,6 +114,14 @@ env_transforms:
     _partial_: true
     enabled: ${noise.enabled}
     scales: ${noise.scales}
+  obs_history:                     # after the noise: each stacked frame carries its own noise
+    _target_: leggedrl.runtime.build.observation_history
+    _partial_: true
+    length: ${obs_history}
+
+# The policy (and critic) input: the last obs_history observations, concatenated oldest first (1: only the
+# current one). A TorchRL transform (leggedrl/transforms/history.py); docs/history_latency.md
+obs_history: 1
 
 # Observation noise, per observation component: uniform in [-scale, +scale] after scaling
 # (legged_gym noise_scales x obs_scales, noise_level 1). Applied by a TorchRL transform.

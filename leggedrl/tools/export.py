@@ -33,7 +33,14 @@ from leggedrl.envs.actuators import resolve_drive
 from leggedrl.envs.commands import HEADING_GAIN
 from leggedrl.envs.observations import HEIGHT_SCAN_CLIP, HEIGHT_SCAN_OFFSET, command_scale
 from leggedrl.envs.scene import GROUND_FRICTION, ROBOT_GEOM_PRIORITY, ROBOTS_DIR, build_scene, plane_ground
-from leggedrl.tools.policy import CheckpointPolicy, load_policy, observation_layout_of, policy_dims, scan_points_of
+from leggedrl.tools.policy import (
+    CheckpointPolicy,
+    history_length_of,
+    load_policy,
+    observation_layout_of,
+    policy_dims,
+    scan_points_of,
+)
 
 FORMAT = "leggedrl-policy/2"
 ONNX_OPSET = 17
@@ -93,18 +100,21 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
     robot = env.robot
     drive = resolve_drive(robot)
     model, info = build_scene(robot, env.physics, plane_ground)
-    obs_dim, action_dim = policy_dims(config)
+    input_dim, action_dim = policy_dims(config)
+    history = history_length_of(config)
+    obs_dim = input_dim // history  # one observation; the network takes `history` of them
     layout = observation_layout_of(config)
     scales = _observation_scales(config)
     physics = env.physics
     physics_dt, decimation = float(physics.dt), int(env.decimation)
     mjcf = ROBOTS_DIR / str(robot.mjcf)
     noise = config.get("noise") or {}
+    latency = env.get("latency") or {}
     return {
         "format": FORMAT,
         "source": dict(source),
         "files": dict(files),
-        "input": {"name": INPUT_NAME, "size": obs_dim},
+        "input": {"name": INPUT_NAME, "size": input_dim},
         "output": {"name": OUTPUT_NAME, "size": action_dim},
         "robot": {
             "name": str(robot.name),
@@ -164,6 +174,11 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
             "height_scan_frame": "base position, rotated by the base yaw only; x forward, y left [m]",
             "height_scan_offset": HEIGHT_SCAN_OFFSET,
             "height_scan_clip": HEIGHT_SCAN_CLIP,
+            "history_length": history,
+            "history_rule": (
+                "the network input is the last history_length observations concatenated, oldest first "
+                "(input size = history_length x size); after a reset every slot holds the first observation"
+            ),
         },
         "commands": {
             "ranges": OmegaConf.to_container(env.commands.ranges),
@@ -191,6 +206,11 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
                 "scales": {k: float(v) for k, v in (noise.get("scales") or {}).items() if k in layout},
             },
             "episode_length_s": float(env.episode_length_s),
+            # per-world delays drawn at each reset in training: the latency the policy learned to tolerate
+            "latency": {
+                "action_delay_substeps": [int(v) for v in latency.get("action_delay_steps", [0, 0])],
+                "observation_delay_steps": [int(v) for v in latency.get("observation_delay_steps", [0, 0])],
+            },
         },
         "training_config": OmegaConf.to_container(config, resolve=True),
     }
