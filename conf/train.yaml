@@ -87,6 +87,15 @@ env:
     push_robots: true
     push_interval_s: 10.0          # the paper: every 10 s (legged_gym's code: 15 s)
     max_push_vel_xy: 1.0
+    # Drawn per world at every reset (null: off; docs/randomization.md). A robot changes these with its
+    # robot.domain_rand_overrides, merged over them by leggedrl/runtime/config.py
+    com_offset_range: null         # [m] base CoM shift U(-r, r) per axis: [rx, ry, rz], e.g. [0.05, 0.05, 0.02]
+    link_mass_scale_range: null    # every robot body's mass (and inertia) x U(lo, hi), e.g. [0.8, 1.2]
+    kp_scale_range: null           # each joint's kp x U(lo, hi), e.g. [0.8, 1.2]
+    kd_scale_range: null           # each joint's kd x U(lo, hi), e.g. [0.8, 1.2]
+    motor_strength_range: null     # each joint's torque x U(lo, hi) before the torque limit, e.g. [0.9, 1.1]
+    joint_friction_range: null     # [N m] each joint's dry friction (MuJoCo frictionloss) U(lo, hi)
+    armature_range: null           # [kg m^2] each joint's reflected rotor inertia (MuJoCo armature) U(lo, hi)
   init_state:
     joint_pos_scale_range: [0.5, 1.5]
     base_vel_range: 0.5

@@ -22,10 +22,12 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from leggedrl.envs import observations as obs_lib
+from leggedrl.envs.actuators import resolve_drive
 from leggedrl.envs.buffer_probe import overflow_advice
 from leggedrl.envs.commands import VelocityCommands
 from leggedrl.envs.episode_stats import EpisodeStats
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
+from leggedrl.envs.randomization import PhysicsRandomizer, batched_model_fields, enabled_keys
 from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
@@ -80,6 +82,7 @@ class LeggedEnv(EnvBase):
             device,
             self.decimation,
             BufferSizes(**buffers),
+            batched_fields=batched_model_fields(domain_rand, resolve_drive(robot).torque_controlled),
             cuda_graphs=bool(physics.get("cuda_graphs", True)),
         )
         self.info = info
@@ -143,6 +146,7 @@ class LeggedEnv(EnvBase):
         self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS)
         self._overflow_advised: set[str] = set()
         self._randomize_physical_parameters()
+        self.randomizer = self._make_randomizer(robot)
         self._make_specs(obs_dim)
 
     # =========================================================================== TorchRL API
@@ -326,13 +330,13 @@ class LeggedEnv(EnvBase):
             self.sim.ctrl.copy_(targets)
         else:
             self.actuator_net.reset(mask)
+        if self.randomizer is not None:
+            self.randomizer.reset(mask)  # CoM, link masses, gains, motor strength, joint friction, armature
 
     def _make_actuator_net(self, robot: Mapping[str, Any]):
         """The torch model of a torque-controlled `robot.actuator` (legged_gym's actuator network:
         torque = net(target - q, qdot)) at every physics substep; None for PD servos."""
-        from leggedrl.envs.actuators import resolve_drive
-
-        net = resolve_drive(robot).make(self.num_envs, self.num_joints, self.device)
+        net = resolve_drive(robot).make(self.num_envs, self.num_joints, self.device, scene=self.info)
         if net is None:
             return None
         net.requires_grad_(False)
@@ -358,6 +362,25 @@ class LeggedEnv(EnvBase):
         if added:
             lo, hi = added
             self.sim.body_mass[:, self.info.base_body_id] += lo + (hi - lo) * torch.rand(n, device=dev, generator=g)
+
+    def _make_randomizer(self, robot: Mapping[str, Any]) -> PhysicsRandomizer | None:
+        """The reset-time randomisations of `env.domain_rand` (docs/randomization.md); None when all are off."""
+        if not enabled_keys(self.domain_rand):
+            return None
+        drive = resolve_drive(robot)
+        f32 = dict(dtype=torch.float32, device=self.device)
+        return PhysicsRandomizer(
+            self.domain_rand,
+            self.sim,
+            base_body_id=self.info.base_body_id,
+            dof_index=self._qvel_idx,
+            kp=torch.tensor(self.info.kp, **f32),
+            kd=torch.tensor(self.info.kd, **f32),
+            torque_controlled=drive.torque_controlled,
+            motor=self.actuator_net,
+            generator=self.generator,
+            drive_name=drive.name,
+        )
 
     def _push_robots(self) -> None:
         """Every push_interval_s of each robot's episode, overwrite its base xy velocity."""

@@ -111,6 +111,13 @@ class Simulation:
         self.body_mass = t(m.body_mass)  # (N, nbody) batched per world
         self.reset_mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
 
+    def batched_view(self, field: str) -> torch.Tensor:
+        """A torch view of a model field batched per world (`batched_fields`): (N, ...), writes reach the sim."""
+        view = wp.to_torch(getattr(self.model, field))
+        if view.shape[0] != self.num_envs:
+            raise ValueError(f"model field {field!r} is not batched per world: name it in Simulation(batched_fields=)")
+        return view
+
     # ----------------------------------------------------------------------------- stepping
     def _substeps(self) -> None:
         for _ in range(self.decimation):

@@ -50,6 +50,26 @@ class PhysicsConfig:
 
 
 @dataclass
+class DomainRandConfig:
+    """`env.domain_rand`: friction and added base mass drawn at construction, pushes, and the ranges drawn
+    per world at every reset (null: off; leggedrl/envs/randomization.py, docs/randomization.md)."""
+
+    randomize_friction: bool = True
+    friction_range: list[float] = field(default_factory=lambda: [0.5, 1.25])
+    added_mass_range: Any = None  # [kg] [lo, hi] added to the base, or null
+    push_robots: bool = True
+    push_interval_s: float = 10.0
+    max_push_vel_xy: float = 1.0  # [m/s]
+    com_offset_range: list[float] | None = None  # [m] half-range per axis (x, y, z), or one for all three
+    link_mass_scale_range: list[float] | None = None
+    kp_scale_range: list[float] | None = None
+    kd_scale_range: list[float] | None = None
+    motor_strength_range: list[float] | None = None
+    joint_friction_range: list[float] | None = None  # [N m]
+    armature_range: list[float] | None = None  # [kg m^2]
+
+
+@dataclass
 class EnvConfig:
     """`env` of conf/train.yaml: the arguments of `leggedrl.envs.LeggedEnv`."""
 
@@ -69,7 +89,7 @@ class EnvConfig:
     rewards: dict[str, Any] = field(default_factory=dict)
     obs_scales: dict[str, Any] = field(default_factory=dict)
     height_scan: Any = None
-    domain_rand: dict[str, Any] = field(default_factory=dict)
+    domain_rand: DomainRandConfig = field(default_factory=DomainRandConfig)
     init_state: dict[str, Any] = field(default_factory=dict)
 
 
@@ -110,14 +130,19 @@ register()  # on import: leggedrl.train and the tests import this module before 
 
 
 # Keys of a robot file that adjust the env's settings for that robot, and where they land.
-ROBOT_OVERRIDES = {"reward_overrides": "rewards", "height_scan_overrides": "height_scan"}
+ROBOT_OVERRIDES = {
+    "reward_overrides": "rewards",
+    "height_scan_overrides": "height_scan",
+    "domain_rand_overrides": "domain_rand",
+}
 
 
 def apply_robot_overrides(cfg: DictConfig) -> DictConfig:
-    """The config with `robot.reward_overrides` merged into `env.rewards` and `robot.height_scan_overrides`
-    into `env.height_scan` (a copy; `cfg` is left as it is).
+    """The config with `robot.reward_overrides` merged into `env.rewards`, `robot.height_scan_overrides`
+    into `env.height_scan` and `robot.domain_rand_overrides` into `env.domain_rand` (a copy; `cfg` is left
+    as it is).
 
-    A robot file lives in its own package (`robot`) and says what it changes in these two keys; this
+    A robot file lives in its own package (`robot`) and says what it changes in these keys; this
     is the one place that merges them, so the env, the checkpoint and the tools see the same values.
     Applying it twice gives the same result (robot values win over the task defaults both times).
     """

@@ -1,11 +1,12 @@
-"""Joint actuators: PD through MuJoCo position servos, and the LSTM actuator network; the
+"""Joint actuators: PD through MuJoCo position servos, a DC motor model, and the LSTM actuator network; the
 series-elastic actuator simulator that makes the net's training data, and the fitting."""
 
-from leggedrl.envs.actuators.drives import ACTUATORS_DIR, LSTMNet, PDServos, resolve_drive
+from leggedrl.envs.actuators.drives import ACTUATORS_DIR, DCMotor, LSTMNet, PDServos, resolve_drive
 from leggedrl.envs.actuators.models import (
     SHIPPED_ANYMAL_NET,
     Actuator,
     ActuatorNet,
+    DCMotorActuator,
     LSTMActuator,
     PDActuator,
     load_lstm_actuator,
@@ -16,6 +17,8 @@ __all__ = [
     "SHIPPED_ANYMAL_NET",
     "Actuator",
     "ActuatorNet",
+    "DCMotor",
+    "DCMotorActuator",
     "LSTMActuator",
     "LSTMNet",
     "PDActuator",

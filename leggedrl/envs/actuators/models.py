@@ -1,4 +1,5 @@
-"""Pluggable joint actuator models: an ideal PD drive and an LSTM actuator network.
+"""Pluggable joint actuator models: an ideal PD drive, a DC motor (PD within a torque-speed envelope) and
+an LSTM actuator network.
 
 All models share one interface (:class:`Actuator`): ``torque(pos_error, joint_vel)`` maps
 tensors of shape ``[num_envs, num_joints]`` to joint torques of the same shape, and
@@ -180,6 +181,52 @@ class PDActuator(Actuator):
         """PD law with a symmetric per-joint clip."""
         raw = self.kp * pos_error - self.kd * joint_vel
         return torch.clamp(raw, -self.torque_limit, self.torque_limit)
+
+
+class DCMotorActuator(Actuator):
+    """PD with a DC motor's torque-speed envelope (Isaac Lab's ``DCMotor``), stateless.
+
+    ``tau = clip(kp * e - kd * qdot, tau_min(qdot), tau_max(qdot))`` with the linear envelope
+    ``tau_max = clip(saturation * (1 - qdot / velocity_limit), 0, limit)`` and
+    ``tau_min = clip(saturation * (-1 - qdot / velocity_limit), -limit, 0)``: a motor turning at
+    ``velocity_limit`` has no torque left in its direction of motion, and braking against the motion it
+    may give up to ``limit``. ``kp``/``kd`` are per world ``[N, J]`` buffers, so gain randomisation can
+    write each world's values in place.
+    """
+
+    def __init__(
+        self,
+        kp: Tensor | float | list[float],
+        kd: Tensor | float | list[float],
+        saturation_torque: Tensor | float | list[float],
+        velocity_limit: Tensor | float | list[float],
+        torque_limit: Tensor | float | list[float],
+        num_envs: int = 1,
+    ) -> None:
+        num_joints = torch.as_tensor(kp).numel()
+        super().__init__(num_envs, num_joints)
+        per_world = lambda value, name: _as_joint_tensor(value, num_joints, name).repeat(self.num_envs, 1)  # noqa: E731
+        self.register_buffer("kp", per_world(kp, "kp"))
+        self.register_buffer("kd", per_world(kd, "kd"))
+        self.register_buffer("saturation_torque", _as_joint_tensor(saturation_torque, num_joints, "saturation_torque"))
+        self.register_buffer("velocity_limit", _as_joint_tensor(velocity_limit, num_joints, "velocity_limit"))
+        self.register_buffer("torque_limit", _as_joint_tensor(torque_limit, num_joints, "torque_limit"))
+        for name in ("saturation_torque", "velocity_limit", "torque_limit"):
+            values = getattr(self, name)
+            if not torch.all(values > 0):
+                raise ValueError(f"DCMotor {name} must be > 0 for every joint, got {values.tolist()}")
+
+    def torque_envelope(self, joint_vel: Tensor) -> tuple[Tensor, Tensor]:
+        """The least and the greatest torque ``[N, J]`` the motors can give at ``joint_vel``."""
+        speed_ratio = joint_vel / self.velocity_limit
+        upper = torch.clamp(self.saturation_torque * (1.0 - speed_ratio), min=0.0)
+        lower = torch.clamp(self.saturation_torque * (-1.0 - speed_ratio), max=0.0)
+        return torch.maximum(lower, -self.torque_limit), torch.minimum(upper, self.torque_limit)
+
+    def torque(self, pos_error: Tensor, joint_vel: Tensor) -> Tensor:
+        """The PD torque, limited to the envelope at the current joint velocity."""
+        lower, upper = self.torque_envelope(joint_vel)
+        return torch.clamp(self.kp * pos_error - self.kd * joint_vel, lower, upper)
 
 
 class LSTMActuator(Actuator):
