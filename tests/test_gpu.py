@@ -72,7 +72,23 @@ def _collect(graphs: bool, overrides: tuple[str, ...], rollouts: int = 3):
     return batches, collector
 
 
-@pytest.mark.parametrize("overrides", [(), TINY_ROUGH, ("robot=anymal_c",)], ids=["flat", "rough", "actuator_net"])
+# every reset-time randomisation on, with the A1 on DC motors (docs/randomization.md)
+RANDOMIZED_DC_MOTOR = (
+    "+robot/actuator=a1_dc_motor",
+    "env.domain_rand.com_offset_range=[0.05,0.05,0.02]",
+    "env.domain_rand.link_mass_scale_range=[0.8,1.2]",
+    "env.domain_rand.kp_scale_range=[0.8,1.2]",
+    "env.domain_rand.motor_strength_range=[0.9,1.1]",
+    "env.domain_rand.joint_friction_range=[0.0,0.3]",
+    "env.domain_rand.armature_range=[0.0,0.01]",
+)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [(), TINY_ROUGH, ("robot=anymal_c",), RANDOMIZED_DC_MOTOR],
+    ids=["flat", "rough", "actuator_net", "randomized_dc_motor"],
+)
 def test_graphed_rollout_matches_eager(overrides):
     """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run
     from the same seeds (random streams included), with resets and pushes inside the window."""

@@ -22,6 +22,16 @@ TINY_ROUGH = (
     "terrain.level_range=[0,1]",
     "terrain.max_init_level=1",
 )
+# every reset-time randomisation on (docs/randomization.md): redrawn for the reset worlds inside the rollout
+RANDOMIZED = (
+    "env.domain_rand.com_offset_range=[0.05,0.05,0.02]",
+    "env.domain_rand.link_mass_scale_range=[0.8,1.2]",
+    "env.domain_rand.kp_scale_range=[0.8,1.2]",
+    "env.domain_rand.kd_scale_range=[0.8,1.2]",
+    "env.domain_rand.motor_strength_range=[0.9,1.1]",
+    "env.domain_rand.joint_friction_range=[0.0,0.3]",
+    "env.domain_rand.armature_range=[0.0,0.01]",
+)
 
 
 def build(*overrides: str, seed: int = 0):
@@ -86,6 +96,8 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
     }
     if base.actuator_net is not None:
         owners["actuator"] = base.actuator_net
+    if base.randomizer is not None:
+        owners["randomizer"] = base.randomizer
     found = {}
     for owner_name, owner in owners.items():
         items = dict(vars(owner))
@@ -99,8 +111,8 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
 
 @pytest.mark.parametrize(
     "overrides",
-    [(), TINY_ROUGH, ("robot=anymal_c",)],
-    ids=["flat", "rough", "actuator_net"],
+    [(), TINY_ROUGH, ("robot=anymal_c",), RANDOMIZED, ("+robot/actuator=a1_dc_motor", *RANDOMIZED)],
+    ids=["flat", "rough", "actuator_net", "randomized", "dc_motor"],
 )
 def test_rollout_is_capturable(overrides):
     """What a CUDA graph needs: no host read in a rollout (with the real policy, resets, pushes and
