@@ -39,6 +39,14 @@ class Cone(_Choice):
     elliptic = "elliptic"
 
 
+class ResumeConfig(_Choice):
+    """Which config a resumed run continues with: this command line's (checked against the checkpoint's)
+    or the checkpoint's own (with this command line's key=value overrides on top)."""
+
+    composed = "composed"
+    checkpoint = "checkpoint"
+
+
 @dataclass
 class PhysicsConfig:
     dt: float = 0.005  # [s] physics step
@@ -113,7 +121,9 @@ class TrainConfig:
     max_iterations: int = 1500
     num_steps_per_env: int = 24
     save_interval: int = 50
-    resume: str | None = None
+    resume: str | None = None  # a checkpoint, a run directory or `latest`
+    resume_config: ResumeConfig = ResumeConfig.composed
+    log_root: str = "logs"  # run directories: <log_root>/<run_name>/<date>
     run_name: str = MISSING
     log_interval: int = 1
     curriculum_image_interval: int = 250
