@@ -4,7 +4,7 @@
 # Each phase runs in its own time box (<PHASE>_S seconds, default 600), all within SESSION_S (default
 # unlimited); outputs go under $OUT (default ./bench_out): session.log with every table, one directory per
 # training run, and an archive of it all (phase `pack`). Phases:
-#   tests        the GPU tests (tests/test_gpu.py: graph vs eager rollouts and updates)
+#   tests        the GPU tests (pytest -m gpu: graph vs eager rollouts and updates, latency, ...)
 #   bench_flat   benchmarks/throughput.py, A1 flat, BENCH_ENVS (4096 8192 16384), default config, plus
 #                the pre-graph path ('legacy': eager collector, TorchRL's reset, eager update, hand-set
 #                buffers) at 4096
@@ -60,7 +60,7 @@ train() {  # train NAME ITERATIONS OVERRIDES...
 run_phase() {
   echo "=== $1 ($(date -u +%H:%M:%S))" | tee -a "$log"
   case $1 in
-    tests) box "$(phase_s tests)" python -m pytest -q tests/test_gpu.py 2>&1 | tail -n 30 | tee -a "$log" ;;
+    tests) box "$(phase_s tests)" python -m pytest -q -m gpu -p no:cacheprovider tests 2>&1 | tail -n 40 | tee -a "$log" ;;
     bench_flat)
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-4096 8192 16384} \
         --json "$OUT/bench_flat.json" terrain=flat $EXTRA 2>&1 | tee -a "$log"
