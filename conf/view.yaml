@@ -1,10 +1,11 @@
-# `python -m leggedrl.view checkpoint=PATH [viewer=mujoco] [num_envs=4] [port=8080] [terrain=stairs_up]`
+# `python -m leggedrl.view checkpoint=PATH | policy=a1_rough [viewer=mujoco] [num_envs=4] [port=8080] [terrain=stairs_up]`
 defaults:
   - _self_
   - terrain: null      # a preset of conf/terrain (terrain=stairs_up terrain.num_rows=4 ...); null: the run's own
   - override hydra/job_logging: stdout
 
-checkpoint: ???        # a model_<iteration>.pt, or a run directory (its newest checkpoint)
+checkpoint: null       # a model_<iteration>.pt, or a run directory (its newest checkpoint) ...
+policy: null           # ... or a shipped policy (a1_rough, ...: leggedrl/policies/) or an export folder
 device: auto
 viewer: viser          # viser: a 3D view in the browser (works over SSH); mujoco: MuJoCo's window (local display)
 num_envs: 4            # worlds run side by side; the viewer shows the one picked (each on its own terrain tile)

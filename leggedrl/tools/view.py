@@ -1,4 +1,4 @@
-"""Watch a policy live and steer it: `python -m leggedrl.view checkpoint=PATH`.
+"""Watch a policy live and steer it: `python -m leggedrl.view checkpoint=PATH` (or `policy=a1_rough`).
 
 The checkpoint's deterministic policy runs a few worlds under nominal conditions (leggedrl/tools/policy.py)
 at about real time, on the run's terrain. The velocity command is read from the viewer every step, for
@@ -33,7 +33,7 @@ from leggedrl.tools.policy import (
     COMMAND_KEYS,
     fixed_commands,
     freeze_terrain_levels,
-    load_policy,
+    load_any,
     nominal_env_config,
     place_on_tiles,
 )
@@ -58,7 +58,7 @@ class PolicyLoop:
 
     def __init__(self, cfg: DictConfig):
         self.device = resolve_device(cfg.device)
-        self.policy = load_policy(cfg.checkpoint, self.device)
+        self.policy = load_any(cfg.checkpoint, cfg.get("policy"), self.device)
         terrain = OmegaConf.to_container(cfg.terrain, resolve=True) if cfg.get("terrain") else None
         self.env_cfg = nominal_env_config(self.policy.config, int(cfg.num_envs), terrain, fixed_commands(cfg.command))
         self.env = make_env(self.env_cfg, self.device, noise=False)
