@@ -101,7 +101,8 @@ def bench(cfg, num_envs: int, device, steps: int, iterations: int) -> dict[str, 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--num-envs", type=int, nargs="+", default=[1024, 4096, 8192])
+    # str, then split below: `--num-envs 4096 terrain=flat` must not read the override as a num_envs
+    parser.add_argument("--num-envs", nargs="+", default=["1024", "4096", "8192"])
     parser.add_argument("--steps", type=int, default=200, help="timed env steps per measurement")
     parser.add_argument("--iterations", type=int, default=3, help="timed training iterations")
     parser.add_argument(
@@ -115,6 +116,10 @@ def main() -> None:
     parser.add_argument("--json", type=str, default=None, help="also write the rows to this file")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for every variant, e.g. robot=a1 terrain=flat")
     args = parser.parse_args()
+    args.overrides += [v for v in args.num_envs if not v.isdigit()]
+    args.num_envs = [int(v) for v in args.num_envs if v.isdigit()]
+    if not args.num_envs:
+        parser.error("--num-envs needs at least one number")
     variants = {"default": []}
     for spec in args.variant:
         name, _, extra = spec.partition("=")

@@ -90,17 +90,29 @@ RANDOMIZED_DC_MOTOR = (
     ids=["flat", "rough", "actuator_net", "randomized_dc_motor"],
 )
 def test_graphed_rollout_matches_eager(overrides):
-    """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run
-    from the same seeds (random streams included), with resets and pushes inside the window."""
+    """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run from the
+    same seeds (random streams included), with resets and pushes inside the window.
+
+    MJWarp on a GPU is not bit-deterministic where contacts are gathered with atomics (heightfields, many
+    contacts): on an H200 two eager rough runs already differed by 0.66 in an observation within the first,
+    eager, rollout. So a second eager run is the noise floor, and the graph may differ from eager by at most
+    twice as much as eager differs from itself, or 1e-2, whichever is larger (flat ground and the
+    randomized DC-motor A1 met 1e-2 outright on the H200)."""
     eager, _ = _collect(False, overrides)
+    again, _ = _collect(False, overrides)
     graphed, collector = _collect(True, overrides)
     assert isinstance(collector._graph, torch.cuda.CUDAGraph)
-    for i, (e, g) in enumerate(zip(eager, graphed)):
-        assert torch.equal(g["next", "done"], e["next", "done"]), f"rollout {i}: done flags differ"
+    for i, (e, a, g) in enumerate(zip(eager, again, graphed)):
         assert e["next", "done"].any(), f"rollout {i}: no reset inside the window"
+        done_noise = (a["next", "done"] != e["next", "done"]).sum().item()
+        done_diff = (g["next", "done"] != e["next", "done"]).sum().item()
+        assert done_diff <= 2 * done_noise, f"rollout {i}: {done_diff} done flags differ (eager vs eager: {done_noise})"
         for key in (("next", "reward"), ("next", "observation"), "action"):
+            noise = (a[key] - e[key]).abs().max().item()
             diff = (g[key] - e[key]).abs().max().item()
-            assert diff < 1e-2, f"rollout {i}: {key} differs by up to {diff:.3g}"
+            assert diff <= max(1e-2, 2 * noise), (
+                f"rollout {i}: {key} differs by {diff:.3g} (eager vs eager {noise:.3g})"
+            )
 
 
 def _ppo_update_on_cuda(update_class, batches):
