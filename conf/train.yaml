@@ -23,6 +23,12 @@ log_root: logs          # run directories: <log_root>/<run_name>/<date>, sweeps 
 run_name: ${robot.name}_${terrain.name}
 log_interval: 1
 curriculum_image_interval: 250   # iterations between pictures of the robots on the terrain (0: never)
+video_interval: 0       # iterations between training videos (0: never): a clip of the policy in its own
+video:                  # one-world env, <run_dir>/videos/*.mp4 and the logger (leggedrl/tools/training_video.py)
+  steps: 200            # policy steps a clip lasts (50 Hz: 4 s)
+  width: 480
+  height: 360
+  command: [1.0, 0.0, 0.0]   # vx [m/s], vy [m/s], yaw rate [rad/s]
 
 env:
   _target_: leggedrl.envs.LeggedEnv

@@ -28,19 +28,23 @@ import sys
 import time
 from pathlib import Path
 
-import hydra
-import torch
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
-from tqdm.contrib.logging import logging_redirect_tqdm
+# Training videos render offscreen; MuJoCo picks its GL backend when first imported (tools/video.py).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
-from leggedrl.runtime import checkpoint as ckpt
-from leggedrl.runtime import distributed
-from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate
-from leggedrl.runtime.config import apply_robot_overrides
-from leggedrl.runtime.run_logger import CONFIG_FILE, RunLogger
-from leggedrl.runtime.stop_signal import EXIT_PREEMPTED, Preempted, StopSignal
-from leggedrl.runtime.utils import seed_everything, synchronize
+import hydra  # noqa: E402
+import torch  # noqa: E402
+from hydra.core.hydra_config import HydraConfig  # noqa: E402
+from omegaconf import DictConfig, OmegaConf  # noqa: E402
+from tqdm.contrib.logging import logging_redirect_tqdm  # noqa: E402
+
+from leggedrl.runtime import checkpoint as ckpt  # noqa: E402
+from leggedrl.runtime import distributed  # noqa: E402
+from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate  # noqa: E402
+from leggedrl.runtime.config import apply_robot_overrides  # noqa: E402
+from leggedrl.runtime.run_logger import CONFIG_FILE, RunLogger  # noqa: E402
+from leggedrl.runtime.stop_signal import EXIT_PREEMPTED, Preempted, StopSignal  # noqa: E402
+from leggedrl.runtime.utils import seed_everything, synchronize  # noqa: E402
+from leggedrl.tools.training_video import TrainingVideos  # noqa: E402
 
 log = logging.getLogger("leggedrl.train")  # the same name under `python -m` (where __name__ is __main__)
 
@@ -104,6 +108,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         enabled=main_rank,
     )
 
+    videos = TrainingVideos.from_config(cfg, run_dir, device) if main_rank else None
     frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs) * distributed.world_size()
     metrics: dict[str, float] = {}
     stopped_at = None
@@ -115,6 +120,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     cfg, env, graph, collector, batches, logger, run_dir, device, frames_per_iteration, iteration
                 )
                 last = iteration == int(cfg.max_iterations) - 1
+                if videos is not None and (iteration + 1) % int(cfg.video_interval) == 0:
+                    videos.record(iteration + 1, graph.actor, logger.metrics_logger)
                 stopping = not last and stop.requested(device)
                 path = run_dir / f"model_{iteration + 1}.pt"
                 if main_rank and ((iteration + 1) % int(cfg.save_interval) == 0 or last or stopping):
@@ -129,6 +136,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     )
                     break
         finally:
+            if videos is not None:
+                videos.close()
             logger.close()
             collector.shutdown()
             distributed.shutdown()

@@ -5,6 +5,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+# before anything imports mujoco, which picks its GL backend then: offscreen rendering in-process
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import pytest
 import torch
 from hydra import compose, initialize_config_dir

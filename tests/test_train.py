@@ -221,3 +221,19 @@ def test_a_sigterm_run_exits_75_and_its_train_log_holds_what_it_printed(tmp_path
     assert "SIGTERM received" in text and f"stopped on request: {written} written" in text
     assert "Mean action noise std" in text  # the per-iteration summary is in the log file too
     assert (run / "a1_flat" / "scalars" / "Perf" / "total_fps.csv").exists()  # logger=csv
+
+
+def test_training_videos_film_their_own_world_and_leave_training_as_it_was(tmp_path):
+    """video_interval=1: a clip per iteration in <run>/videos/, filmed in a separate one-world env, so the
+    training itself (losses, rewards) is identical to a run without videos."""
+    imageio = pytest.importorskip("imageio.v3", reason="videos need imageio + imageio-ffmpeg")
+    common = (*TINY, "max_iterations=2", "logger=csv", "video.steps=3", "video.width=96", "video.height=64")
+    plain = train(compose_cfg(*common), tmp_path / "plain")
+    filmed = train(compose_cfg(*common, "video_interval=1"), tmp_path / "filmed")
+    clips = sorted((tmp_path / "filmed" / "videos").glob("*.mp4"))
+    assert [c.name for c in clips] == ["iteration_00001.mp4", "iteration_00002.mp4"]
+    assert imageio.imread(clips[0]).shape == (4, 64, 96, 3)  # the start frame + one per step
+    assert not (tmp_path / "plain" / "videos").exists()
+    for key in ("Loss/surrogate", "Loss/value_function", "Train/mean_reward"):
+        if key in plain:
+            assert filmed[key] == plain[key], key

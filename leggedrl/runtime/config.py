@@ -127,6 +127,8 @@ class TrainConfig:
     run_name: str = MISSING
     log_interval: int = 1
     curriculum_image_interval: int = 250
+    video_interval: int = 0  # iterations between training videos (0: never)
+    video: dict[str, Any] = field(default_factory=dict)
     sync_free_reset: bool = True  # needed by the CUDA-graph rollout
     cuda_graphs: bool = True  # false: every launch eager (debugging)
     env: EnvConfig = field(default_factory=EnvConfig)
