@@ -10,6 +10,8 @@ import sys
 import tarfile
 from pathlib import Path
 
+import pytest
+
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
 RUNNER = SCRIPT.with_name("reproduce_benchmarks.sh")
 
@@ -62,6 +64,7 @@ def _runner(tmp_path: Path, *phases: str, **env: str) -> subprocess.CompletedPro
     )
 
 
+@pytest.mark.slow
 def test_runner_trains_resumes_and_packs(tmp_path):
     first = _runner(tmp_path, "train_flat", FLAT_ITERS="1")
     assert first.returncode == 0, first.stdout + first.stderr

@@ -89,6 +89,7 @@ def test_base_velocities_match_mujoco_local_frame(env):
     np.testing.assert_allclose(env.projected_gravity[0].numpy(), g.numpy(), atol=1e-6)
 
 
+@pytest.mark.slow
 def test_robot_stands_on_default_pose_and_feet_carry_its_weight(env):
     td = full_reset(env)
     env.sim.qvel.zero_()

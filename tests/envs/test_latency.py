@@ -161,7 +161,7 @@ def test_one_training_iteration_with_latency(tmp_path):
 
     latency = ("env.latency.action_delay_steps=[0,3]", "env.latency.observation_delay_steps=[0,1]")
     metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", *latency), tmp_path)
-    assert metrics["perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
+    assert metrics["Perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
 
 
 @pytest.mark.gpu

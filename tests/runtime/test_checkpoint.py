@@ -55,8 +55,9 @@ def test_resume_config_checkpoint_continues_with_the_saved_config_and_the_comman
     with_robot = [*overrides, "robot=a1"]
     with pytest.raises(ValueError, match="drop 'robot=a1'"):
         ckpt.config_for_resume(compose_cfg(*with_robot), ckpt.load(path), path, with_robot, GROUPS)
-    with pytest.raises(ValueError, match="resume_config='saved' is not one of"):
-        ckpt.config_for_resume(compose_cfg("resume_config=saved"), ckpt.load(path), path)
+    with pytest.raises(Exception, match="resume_config=saved") as refused:  # at compose time, by the schema
+        compose_cfg("resume_config=saved")
+    assert "expected one of [composed, checkpoint]" in str(refused.value.__cause__)
 
 
 def test_a_truncated_checkpoint_names_its_file_and_a_run_dir_falls_back_to_the_previous_one(tmp_path, caplog):

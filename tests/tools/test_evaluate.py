@@ -36,6 +36,7 @@ def checkpoint(tmp_path_factory):
     return write_fresh_checkpoint(tmp_path_factory.mktemp("run"), *TINY_ROUGH)
 
 
+@pytest.mark.slow
 def test_traversability_places_robots_and_keeps_levels_fixed(checkpoint):
     policy = load_policy(checkpoint)
     terrain = dict(policy.config.terrain)
@@ -109,6 +110,7 @@ def test_tracking_table_bins_by_command_speed():
         tracking_table(per_robot, [0.0, 1.0, 0.5])
 
 
+@pytest.mark.slow
 def test_evaluate_command_writes_tables_and_plots(checkpoint, tmp_path):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         cfg = compose(

@@ -146,6 +146,7 @@ def test_an_old_checkpoint_config_gets_its_moved_modules_renamed(tmp_path):
         load_policy(tmp_path / "model_2.pt")
 
 
+@pytest.mark.slow
 def test_cli_exports_a_perceptive_policy_with_its_height_scan(tmp_path):
     checkpoint = write_fresh_checkpoint(tmp_path, *TINY_ROUGH)
     out = tmp_path / "exported"

@@ -75,6 +75,7 @@ def png_shape(path: Path) -> tuple[int, ...]:
     return matplotlib.image.imread(path).shape
 
 
+@pytest.mark.slow
 def test_play_records_a_clip_and_a_frame_on_flat_ground(tmp_path):
     checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat")
     video, png = tmp_path / "flat.mp4", tmp_path / "flat.png"
@@ -105,6 +106,7 @@ def test_play_runs_a_shipped_policy_without_a_checkpoint(tmp_path):
     assert 0.2 < mean_vx < 0.7  # it walks forward (the first 0.8 s include the start from standing)
 
 
+@pytest.mark.slow
 def test_play_films_the_heightfield_from_a_chosen_tile(tmp_path):
     checkpoint = write_fresh_checkpoint(tmp_path, *TINY_STAIRS)
     video, png = tmp_path / "stairs.mp4", tmp_path / "stairs.png"
@@ -145,6 +147,7 @@ with WorldCamera(env, cfg.env.robot, cfg.env.physics, width=64, height=48, terra
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("radius", ["1.0", "all"])
 def test_the_camera_hides_only_the_terrain_chunks_beyond_its_radius(radius):
     backend = offscreen_gl()

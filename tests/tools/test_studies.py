@@ -24,6 +24,7 @@ def sweep_cfg(*overrides: str):
         return compose("train", overrides=list(overrides), return_hydra_config=True)
 
 
+@pytest.mark.slow
 def test_parallelism_sweep_gives_the_papers_batch_sizes():
     cfg = sweep_cfg("+sweep=parallelism")
     params = cfg.hydra.sweeper.params

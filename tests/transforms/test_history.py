@@ -138,4 +138,4 @@ def test_one_training_iteration_with_a_history(tmp_path):
     from leggedrl.train import train
 
     metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", "obs_history=3"), tmp_path)
-    assert metrics["perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()
+    assert metrics["Perf/collection_fps"] > 0 and (tmp_path / "model_1.pt").exists()

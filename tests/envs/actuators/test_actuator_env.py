@@ -17,6 +17,7 @@ def anymal():
     ).base_env
 
 
+@pytest.mark.slow
 def test_actuator_net_holds_anymal_standing(anymal):
     env = anymal
     assert env.actuator_net is not None

@@ -146,6 +146,7 @@ def test_generated_data_fields_and_coverage() -> None:
     assert np.abs(data["torque_true"]).max() > 50.0
 
 
+@pytest.mark.slow
 def test_fit_cli_end_to_end_lowers_loss(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     data_file, net_file = tmp_path / "sea.npz", tmp_path / "net.pt"
     assert (

@@ -100,7 +100,7 @@ def test_a_foot_pressed_into_the_full_size_terrain_gets_a_shallow_contact_everyw
     assert dist.min() > -0.03, f"contacts {np.sort(dist)[:5]} m deep for a 2.7 cm penetration"
 
 
-def test_curriculum_levels_survive_a_checkpoint_round_trip(capsys):
+def test_curriculum_levels_survive_a_checkpoint_round_trip(caplog):
     """A resumed rough run keeps its robots' levels (and tiles); a mismatched save is refused clearly."""
     from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
     from leggedrl.train import _restore_ground
@@ -120,10 +120,10 @@ def test_curriculum_levels_survive_a_checkpoint_round_trip(capsys):
     before = other.levels.clone()
     _restore_ground(trained.state_dict(), other)  # another num_envs: fresh levels, said so
     assert torch.equal(other.levels, before)
-    assert "terrain curriculum not restored" in capsys.readouterr().out
+    assert "terrain curriculum not restored" in caplog.text
     _restore_ground(None, other)  # a checkpoint from before the levels were saved: said so too
     assert torch.equal(other.levels, before)
-    assert "holds no terrain levels" in capsys.readouterr().out
+    assert "holds no terrain levels" in caplog.text
 
 
 def test_a_checkpoint_holds_the_levels_and_resume_puts_them_back(rough_env, tmp_path):
