@@ -233,16 +233,12 @@ def _action_std(actor) -> torch.Tensor:
 
 
 def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
+    """A checkpoint assembled from its owners: the training graph, the env, the global random streams, the config."""
     ckpt.save_atomic(
         {
             "iteration": iteration,
-            "actor": graph.actor.state_dict(),
-            "critic": graph.critic.state_dict(),
-            "optimizer": _plain_lr(graph.optimizer.state_dict()),
-            "lr_scheduler": graph.lr_scheduler.state_dict() if graph.lr_scheduler else None,
-            "update_generator": graph.update.generator.get_state(),
-            "env_generator": env.base_env.generator.get_state(),
-            "ground": env.base_env.ground.state_dict(),  # the terrain curriculum's levels
+            **graph.state_dict(),
+            **env.base_env.state_dict(),
             "rng": ckpt.rng_state(),
             "config": OmegaConf.to_container(cfg, resolve=True, enum_to_str=True),
             # what resume_config=checkpoint continues from: overrides then reach interpolated entries
@@ -252,49 +248,17 @@ def save(path: Path, graph, env, cfg: DictConfig, iteration: int) -> None:
     )
 
 
-def _plain_lr(optimizer_state: dict) -> dict:
-    """The learning rate as a float and `capturable` off, also where the CUDA-graph update keeps the LR
-    on the device (algo/update=cuda_graph), so a checkpoint resumes under either update."""
-    for group in optimizer_state["param_groups"]:
-        group["lr"] = float(group["lr"])
-        group["capturable"] = False
-    return optimizer_state
-
-
 def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
-    """Load a checkpoint into the training graph; returns the iteration to continue from.
+    """Load a checkpoint into the training graph and the env; returns the iteration to continue from.
 
-    The learning rate lives in the optimizer's state, so it resumes where it was (rsl_rl v1.0.2
-    snapped it back to the initial value, rsl_rl #221). `restore_rng=False` leaves the random
-    generators and the curriculum's levels alone (ranks other than 0: the checkpoint holds rank 0's).
-    The levels come back only where the env has as many robots as the run that saved them;
-    call this before the env's first reset, so every robot starts on its restored tile.
+    `restore_rng=False` leaves the random generators and the curriculum's levels alone (ranks other than 0:
+    the checkpoint holds rank 0's). Call this before the env's first reset.
     """
-    graph.actor.load_state_dict(state["actor"])
-    graph.critic.load_state_dict(state["critic"])
-    graph.optimizer.load_state_dict(state["optimizer"])
-    if graph.lr_scheduler is not None and state.get("lr_scheduler"):
-        graph.lr_scheduler.load_state_dict(state["lr_scheduler"])
+    graph.load_state_dict(state, restore_rng=restore_rng)
     if restore_rng:
-        graph.update.generator.set_state(state["update_generator"])
-        env.base_env.generator.set_state(state["env_generator"])
+        env.base_env.load_state_dict(state)
         ckpt.set_rng_state(state["rng"])
-        _restore_ground(state.get("ground"), env.base_env.ground)
     return int(state["iteration"])
-
-
-def _restore_ground(saved: dict | None, ground) -> None:
-    if not saved:  # a plane, or a checkpoint from before the levels were saved
-        if ground.state_dict():
-            log.warning(
-                "the checkpoint holds no terrain levels (saved before they were kept); "
-                "the robots start from fresh levels"
-            )
-        return
-    try:
-        ground.load_state_dict(saved)
-    except ValueError as err:  # e.g. resumed with another num_envs: the robots start from fresh levels
-        log.warning("terrain curriculum not restored (%s); the robots start from fresh levels", err)
 
 
 def reseed(graph, env, seed: int) -> None:

@@ -426,6 +426,17 @@ class LeggedEnv(EnvBase):
         world = scan_points_world(self.height_points, self.base_pos, self.base_quat)
         self.measured_heights.copy_(self.ground.heights(world))
 
+    # =========================================================================== checkpoints
+    def state_dict(self) -> dict[str, Any]:
+        """What a resumed run needs of the env: its random stream and the terrain curriculum's levels."""
+        return {"env_generator": self.generator.get_state(), "ground": self.ground.state_dict()}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Call before the first reset, so every robot starts on its restored tile. Levels saved for another
+        number of robots (or none) leave fresh levels, with a warning."""
+        self.generator.set_state(state["env_generator"])
+        restore_ground(state.get("ground"), self.ground)
+
     # =========================================================================== logging
     def pop_episode_stats(self) -> dict[str, float]:
         """Means over the episodes that ended since the last call (one host sync)."""
@@ -441,6 +452,21 @@ class LeggedEnv(EnvBase):
         for line in overflow_advice(fresh, self.sim.buffers):
             log.warning(line)
         self._overflow_advised.update(fresh)
+
+
+def restore_ground(saved: Mapping[str, Any] | None, ground) -> None:
+    """The curriculum's levels from a checkpoint, where they fit this ground."""
+    if not saved:  # a plane, or a checkpoint from before the levels were saved
+        if ground.state_dict():
+            log.warning(
+                "the checkpoint holds no terrain levels (saved before they were kept); "
+                "the robots start from fresh levels"
+            )
+        return
+    try:
+        ground.load_state_dict(saved)
+    except ValueError as err:  # e.g. resumed with another num_envs: the robots start from fresh levels
+        log.warning("terrain curriculum not restored (%s); the robots start from fresh levels", err)
 
 
 def _xyz_index(adr: np.ndarray, device) -> torch.Tensor:

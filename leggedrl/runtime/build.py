@@ -115,6 +115,37 @@ class TrainingGraph:
     lr_scheduler: Any
     update: PPOUpdate
 
+    def state_dict(self) -> dict[str, Any]:
+        """What a checkpoint needs of the learning side: networks, optimizer (learning rate included),
+        LR schedule, the update's minibatch generator."""
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "optimizer": _plain_lr(self.optimizer.state_dict()),
+            "lr_scheduler": self.lr_scheduler.state_dict() if self.lr_scheduler else None,
+            "update_generator": self.update.generator.get_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any], restore_rng: bool = True) -> None:
+        """The learning rate lives in the optimizer's state, so it resumes where it was (rsl_rl v1.0.2
+        snapped it back to the initial value, rsl_rl #221). `restore_rng=False` keeps the generator."""
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        if self.lr_scheduler is not None and state.get("lr_scheduler"):
+            self.lr_scheduler.load_state_dict(state["lr_scheduler"])
+        if restore_rng:
+            self.update.generator.set_state(state["update_generator"])
+
+
+def _plain_lr(optimizer_state: dict) -> dict:
+    """The learning rate as a float and `capturable` off, also where the CUDA-graph update keeps the LR
+    on the device (algo/update=cuda_graph), so a checkpoint resumes under either update."""
+    for group in optimizer_state["param_groups"]:
+        group["lr"] = float(group["lr"])
+        group["capturable"] = False
+    return optimizer_state
+
 
 MATMUL_PRECISIONS = ("highest", "high", "medium")
 

@@ -102,8 +102,8 @@ def test_a_foot_pressed_into_the_full_size_terrain_gets_a_shallow_contact_everyw
 
 def test_curriculum_levels_survive_a_checkpoint_round_trip(caplog):
     """A resumed rough run keeps its robots' levels (and tiles); a mismatched save is refused clearly."""
+    from leggedrl.envs.legged_env import restore_ground as _restore_ground
     from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
-    from leggedrl.train import _restore_ground
 
     cfg = compose_cfg(*SMALL).terrain
     trained = HeightfieldGround(cfg, 6, torch.device("cpu"), torch.Generator().manual_seed(0))
