@@ -33,11 +33,11 @@ class EpisodeStats:
         m = mask.float()
         self.term_sums += (env.reward_fn.episode_sums * m.unsqueeze(1)).sum(0)
         self.scalars[0] += m.sum()
-        self.scalars[1] += (env.episode_return * m).sum()
-        self.scalars[2] += (env.episode_length.float() * m).sum()
+        self.scalars[1] += (env.state.episode_return * m).sum()
+        self.scalars[2] += (env.state.episode_length.float() * m).sum()
         unstable = mask & self._unstable
-        base_contact = mask & env.terminated & ~self._unstable
-        self.terminations += torch.stack([base_contact.sum(), (mask & ~env.terminated).sum(), unstable.sum()])
+        base_contact = mask & env.state.terminated & ~self._unstable
+        self.terminations += torch.stack([base_contact.sum(), (mask & ~env.state.terminated).sum(), unstable.sum()])
 
     def count_unstable(self, unstable: torch.Tensor, overflowed: torch.Tensor, overflow_bits: torch.Tensor) -> None:
         """unstable, overflowed: bool (N,); overflow_bits: the fatal overflow bits each world raised (int (N,))."""

@@ -32,6 +32,7 @@ from leggedrl.envs.randomization import PhysicsRandomizer, batched_model_fields,
 from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
+from leggedrl.envs.state import RobotState
 from leggedrl.envs.terrain.ground import make_ground
 
 log = logging.getLogger(__name__)
@@ -132,20 +133,11 @@ class LeggedEnv(EnvBase):
         self.actuator_net = self._make_actuator_net(robot)
         if self.action_delay is not None:  # the targets change within the decimation loop: set per substep
             hook = self.action_delay.substep_hook(self.joint_targets, self.sim.ctrl, drive=self.sim.before_substep)
-            self.sim.before_substep = hook
+            self.sim.set_substep_hook(hook)
 
         # ---- state buffers (preallocated; the step writes into them)
-        n, j, nf = num_envs, self.num_joints, len(info.foot_sensor_adr)
+        n, j = num_envs, self.num_joints
         zeros = lambda *shape: torch.zeros(*shape, **f32)  # noqa: E731
-        self.actions, self.last_actions = zeros(n, j), zeros(n, j)
-        self.last_joint_vel = zeros(n, j)
-        self.feet_air_time, self.first_contact = zeros(n, nf), zeros(n, nf)
-        self.last_foot_contact = torch.zeros(n, nf, dtype=torch.bool, device=device)
-        self._filtered_contact = torch.zeros(n, nf, dtype=torch.bool, device=device)
-        self.episode_length = torch.zeros(n, dtype=torch.long, device=device)
-        self.episode_return = zeros(n)
-        self.terminated = torch.zeros(n, dtype=torch.bool, device=device)
-        self.measured_heights = zeros(n, max(self.num_height_points, 1))
         self.obs_buf = zeros(n, obs_dim)
         self._action_in = zeros(n, j)
         self._reward_out = zeros(n, 1)
@@ -191,37 +183,37 @@ class LeggedEnv(EnvBase):
 
     def _apply_actions(self) -> None:
         actions = self._action_in.clamp(-self.clip_actions, self.clip_actions)
-        self.last_actions.copy_(self.actions)
-        self.actions.copy_(actions)
+        self.state.last_actions.copy_(self.state.actions)
+        self.state.actions.copy_(actions)
         self.joint_targets.copy_(self.default_joint_pos + self.action_scale * actions)
         if self.actuator_net is None and self.action_delay is None:
             self.sim.ctrl.copy_(self.joint_targets)  # PD servos track the targets
 
     def _post_physics(self) -> None:
         """Everything after the substeps, written into fixed buffers (so it can live in a CUDA graph)."""
-        self.episode_length += 1
+        self.state.episode_length += 1
         self._refresh_state()
-        resample = (self.episode_length % self.resample_steps) == 0
+        resample = (self.state.episode_length % self.resample_steps) == 0
         self.commands.resample(resample)
-        self.commands.update_heading(yaw_from_quat(self.base_quat))
+        self.commands.update_heading(yaw_from_quat(self.state.base_quat))
         if self.has_height_scan:
             self._measure_heights()
 
         unstable = self._detect_unstable()
-        base_contact = torch.any(torch.linalg.vector_norm(self.termination_forces, dim=-1) > 1.0, dim=1)
+        base_contact = torch.any(torch.linalg.vector_norm(self.state.termination_forces, dim=-1) > 1.0, dim=1)
         terminated = base_contact | unstable
-        truncated = (self.episode_length >= self.max_episode_length) & ~terminated
-        self.terminated.copy_(terminated)
+        truncated = (self.state.episode_length >= self.max_episode_length) & ~terminated
+        self.state.terminated.copy_(terminated)
 
         self._update_feet_contact()
         reward = self.reward_fn(self, valid=~unstable)
-        self.feet_air_time *= ~self._filtered_contact
-        self.episode_return += reward
+        self.state.feet_air_time *= ~self.state.filtered_contact
+        self.state.episode_return += reward
 
         obs_lib.write_observation(self, self.obs_buf)
         if self.observation_delay is not None:
             self.observation_delay.step_(self.obs_buf)
-        self.last_joint_vel.copy_(self.joint_vel)
+        self.state.last_joint_vel.copy_(self.state.joint_vel)
         self._push_robots()
         self._reward_out.copy_(reward.unsqueeze(-1))
         self._terminated_out.copy_(terminated.unsqueeze(-1))
@@ -238,19 +230,19 @@ class LeggedEnv(EnvBase):
         self._reset_physics(mask)
 
         keep = ~mask
-        self.episode_length *= keep
+        self.state.episode_length *= keep
         if full and self.random_initial_episode_length:
             # legged_gym's init_at_random_ep_len: stagger the time-outs of the first episodes
-            self.episode_length.random_(0, self.max_episode_length, generator=self.generator)
+            self.state.episode_length.random_(0, self.max_episode_length, generator=self.generator)
         self.commands.resample(mask)
-        for buf in (self.actions, self.last_actions, self.last_joint_vel, self.feet_air_time):
+        for buf in (self.state.actions, self.state.last_actions, self.state.last_joint_vel, self.state.feet_air_time):
             buf *= keep.unsqueeze(1)
-        self.episode_return *= keep
+        self.state.episode_return *= keep
         self.reward_fn.episode_sums *= keep.unsqueeze(1)
-        self.terminated &= keep
+        self.state.terminated &= keep
 
         self._refresh_state()
-        self.commands.update_heading(yaw_from_quat(self.base_quat))
+        self.commands.update_heading(yaw_from_quat(self.state.base_quat))
         if self.has_height_scan:
             self._measure_heights()
         obs_lib.write_observation(self, self.obs_buf)
@@ -271,41 +263,44 @@ class LeggedEnv(EnvBase):
         Written into fixed buffers (never rebound), so the attributes hold the latest state whether
         the step ran eagerly or as a captured graph.
         """
-        for name, value in self._derived_state().items():
-            getattr(self, name).copy_(value)
+        self.state.refresh(self._derived_state())
 
     def _bind_state(self) -> None:
-        """Views of the sim's memory, and the buffers `_refresh_state` fills."""
+        """The declared state (envs/state.py): views of the sim's memory, and the buffers the step fills."""
         qpos, qvel = self.sim.qpos, self.sim.qvel
-        self.base_pos = qpos[:, 0:3]
-        self.base_quat = qpos[:, 3:7]
-        self.base_ang_vel = qvel[:, 3:6]  # MuJoCo's free joint: angular velocity in the body frame
-        self.torques = self.sim.actuator_force
-        for name, value in self._derived_state().items():
-            setattr(self, name, value.clone())
+        views = {
+            "base_pos": qpos[:, 0:3],
+            "base_quat": qpos[:, 3:7],
+            "base_ang_vel": qvel[:, 3:6],  # MuJoCo's free joint: angular velocity in the body frame
+            "torques": self.sim.actuator_force,
+        }
+        nf = len(self.info.foot_sensor_adr)
+        derived = self._derived_state()
+        self.state = RobotState.allocate(views, derived, self.num_joints, nf, self.num_height_points)
 
     def _derived_state(self) -> dict[str, torch.Tensor]:
-        qvel, sens = self.sim.qvel, self.sim.sensordata
-        ground_z = self.ground.heights(self.base_pos[:, :2]) if self.ground.has_heights else 0.0
+        qpos, qvel, sens = self.sim.qpos, self.sim.qvel, self.sim.sensordata
+        base_pos, base_quat = qpos[:, 0:3], qpos[:, 3:7]  # the state's views (it may not exist yet)
+        ground_z = self.ground.heights(base_pos[:, :2]) if self.ground.has_heights else 0.0
         return {
             # the free joint's linear velocity is in the world frame
-            "base_lin_vel": quat_rotate_inverse(self.base_quat, qvel[:, 0:3]),
-            "projected_gravity": quat_rotate_inverse(self.base_quat, self.gravity_dir),
+            "base_lin_vel": quat_rotate_inverse(base_quat, qvel[:, 0:3]),
+            "projected_gravity": quat_rotate_inverse(base_quat, self.gravity_dir),
             "joint_pos": self.sim.qpos[:, self._qpos_idx],
             "joint_vel": qvel[:, self._qvel_idx],
             "foot_forces": sens[:, self._foot_idx],
             "penalized_forces": sens[:, self._penalized_idx],
             "termination_forces": sens[:, self._termination_idx],
-            "base_height": self.base_pos[:, 2] - ground_z,
+            "base_height": base_pos[:, 2] - ground_z,
         }
 
     def _update_feet_contact(self) -> None:
         """legged_gym's air-time bookkeeping; a one-step contact dropout in stance is ignored."""
-        contact = self.foot_forces[..., 2].abs() > 1.0
-        torch.logical_or(contact, self.last_foot_contact, out=self._filtered_contact)
-        self.last_foot_contact.copy_(contact)
-        self.first_contact.copy_(((self.feet_air_time > 0) & self._filtered_contact).float())
-        self.feet_air_time += self.dt
+        contact = self.state.foot_forces[..., 2].abs() > 1.0
+        torch.logical_or(contact, self.state.last_foot_contact, out=self.state.filtered_contact)
+        self.state.last_foot_contact.copy_(contact)
+        self.state.first_contact.copy_(((self.state.feet_air_time > 0) & self.state.filtered_contact).float())
+        self.state.feet_air_time += self.dt
 
     def _detect_unstable(self) -> torch.Tensor:
         """Worlds whose state is no longer trustworthy: non-finite, exploding or buffer overflow."""
@@ -364,7 +359,7 @@ class LeggedEnv(EnvBase):
             with torch.no_grad():
                 ctrl.copy_(net.torque(targets - qpos[:, qpos_idx], qvel[:, qvel_idx]))
 
-        self.sim.before_substep = drive
+        self.sim.set_substep_hook(drive)
         return net
 
     def _randomize_physical_parameters(self) -> None:
@@ -403,7 +398,7 @@ class LeggedEnv(EnvBase):
         """Every push_interval_s of each robot's episode, overwrite its base xy velocity."""
         if not self.domain_rand.get("push_robots", False):
             return
-        push = (self.episode_length % self.push_interval) == 0
+        push = (self.state.episode_length % self.push_interval) == 0
         v = float(self.domain_rand["max_push_vel_xy"])
         kick = v * (2 * torch.rand(self.num_envs, 2, device=self.device, generator=self.generator) - 1)
         self.sim.qvel[:, 0:2] = torch.where(push.unsqueeze(1), kick, self.sim.qvel[:, 0:2])
@@ -423,8 +418,8 @@ class LeggedEnv(EnvBase):
     def _measure_heights(self) -> None:
         from leggedrl.envs.terrain.generation import scan_points_world
 
-        world = scan_points_world(self.height_points, self.base_pos, self.base_quat)
-        self.measured_heights.copy_(self.ground.heights(world))
+        world = scan_points_world(self.height_points, self.state.base_pos, self.state.base_quat)
+        self.state.measured_heights.copy_(self.ground.heights(world))
 
     # =========================================================================== checkpoints
     def state_dict(self) -> dict[str, Any]:

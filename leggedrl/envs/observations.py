@@ -69,15 +69,15 @@ def command_scale(obs_scales: Mapping[str, Any]) -> torch.Tensor:
 def write_observation(env: LeggedEnv, out: torch.Tensor) -> torch.Tensor:
     """Fill the preallocated (N, D) buffer `out` from the env state and clip it."""
     s, lay = env.obs_scales, env.obs_layout
-    out[:, lay["base_lin_vel"]] = env.base_lin_vel * s["lin_vel"]
-    out[:, lay["base_ang_vel"]] = env.base_ang_vel * s["ang_vel"]
-    out[:, lay["projected_gravity"]] = env.projected_gravity
+    out[:, lay["base_lin_vel"]] = env.state.base_lin_vel * s["lin_vel"]
+    out[:, lay["base_ang_vel"]] = env.state.base_ang_vel * s["ang_vel"]
+    out[:, lay["projected_gravity"]] = env.state.projected_gravity
     out[:, lay["commands"]] = env.commands.velocity * env.command_obs_scale
-    out[:, lay["joint_pos"]] = (env.joint_pos - env.default_joint_pos) * s["dof_pos"]
-    out[:, lay["joint_vel"]] = env.joint_vel * s["dof_vel"]
-    out[:, lay["actions"]] = env.actions
+    out[:, lay["joint_pos"]] = (env.state.joint_pos - env.default_joint_pos) * s["dof_pos"]
+    out[:, lay["joint_vel"]] = env.state.joint_vel * s["dof_vel"]
+    out[:, lay["actions"]] = env.state.actions
     if "height_scan" in lay:
-        heights = env.base_pos[:, 2:3] - HEIGHT_SCAN_OFFSET - env.measured_heights
+        heights = env.state.base_pos[:, 2:3] - HEIGHT_SCAN_OFFSET - env.state.measured_heights
         out[:, lay["height_scan"]] = heights.clamp(-HEIGHT_SCAN_CLIP, HEIGHT_SCAN_CLIP) * s["height_measurements"]
     # A blown-up world must not poison the batch; it is reset and counted by the env.
     torch.nan_to_num_(out, nan=0.0, posinf=0.0, neginf=0.0)

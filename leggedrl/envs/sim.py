@@ -119,6 +119,16 @@ class Simulation:
         return view
 
     # ----------------------------------------------------------------------------- stepping
+    def set_substep_hook(self, hook) -> None:
+        """Torch work to run before every physics substep (an actuator writing `ctrl` from the state).
+
+        Set while building the env, before the first step: the step's CUDA graph records the hook's
+        kernels when it is captured, so a hook set later would never run on CUDA.
+        """
+        if self._step_graph is not None:
+            raise RuntimeError("the substep hook must be set before the first step (its graph is already recorded)")
+        self.before_substep = hook
+
     def _substeps(self) -> None:
         for _ in range(self.decimation):
             if self.before_substep is not None:

@@ -78,7 +78,7 @@ def run_traversability(env: LeggedEnv, policy: Policy, steps: int | None = None)
     steps = _episode_steps(env, steps)
     grid = env.ground.grid
     td = env.reset()
-    start = env.base_pos[:, :2].clone()
+    start = env.state.base_pos[:, :2].clone()
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
     crossed = torch.zeros_like(alive)
     for _ in range(steps):
@@ -86,7 +86,7 @@ def run_traversability(env: LeggedEnv, policy: Policy, steps: int | None = None)
             td["action"] = policy.mean(td["observation"])
         td = env.step(td)["next"]
         alive &= ~td["terminated"].view(-1)
-        crossed |= alive & (torch.linalg.vector_norm(env.base_pos[:, :2] - start, dim=1) > grid.tile_length / 2)
+        crossed |= alive & (torch.linalg.vector_norm(env.state.base_pos[:, :2] - start, dim=1) > grid.tile_length / 2)
     return traversability_table(env, crossed.cpu().numpy(), (~alive).cpu().numpy())
 
 
@@ -158,7 +158,7 @@ def run_tracking(
         td = env.step(td)["next"]
         alive &= ~td["terminated"].view(-1)
         if t >= settle_steps:
-            vx, vy, wz = env.base_lin_vel[:, 0], env.base_lin_vel[:, 1], env.base_ang_vel[:, 2]
+            vx, vy, wz = env.state.base_lin_vel[:, 0], env.state.base_lin_vel[:, 1], env.state.base_ang_vel[:, 2]
             sample = torch.stack(
                 [vx, (vx - commands[:, 0]).abs(), (vy - commands[:, 1]).abs(), (wz - commands[:, 2]).abs()], dim=1
             )

@@ -70,7 +70,7 @@ def play(cfg: DictConfig) -> dict[str, float]:
             with torch.no_grad():
                 td["action"] = policy.mean(td["observation"])
             stepped, td = env.step_and_maybe_reset(td)
-            velocity += torch.cat([base.base_lin_vel[:, :2], base.base_ang_vel[:, 2:]], dim=1).mean(0)
+            velocity += torch.cat([base.state.base_lin_vel[:, :2], base.state.base_ang_vel[:, 2:]], dim=1).mean(0)
             falls += stepped["next", "terminated"].sum()
             video.add(frame := camera.frame())
     if cfg.png:

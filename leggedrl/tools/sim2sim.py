@@ -292,7 +292,7 @@ def run_training_env(policy: ExportedPolicy, command: np.ndarray, steps: int) ->
         episode.observations.append(td["observation"][0].numpy().copy())
         episode.actions.append(td["action"][0].clamp(-env.clip_actions, env.clip_actions).numpy().astype(np.float64))
         td = env.step(td)["next"]
-        v = torch.cat([env.base_lin_vel[0, :2], env.base_ang_vel[0, 2:]])
+        v = torch.cat([env.state.base_lin_vel[0, :2], env.state.base_ang_vel[0, 2:]])
         episode.velocity.append(v.numpy().astype(np.float64))
         if bool(td["terminated"].any()):
             episode.fell_at = t

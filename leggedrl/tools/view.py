@@ -110,7 +110,7 @@ class PolicyLoop:
 
     def measured_velocity(self) -> tuple[float, float, float]:
         """The followed world's base vx, vy [m/s] (base frame) and yaw rate [rad/s]."""
-        lin, ang = self.base.base_lin_vel[self.world], self.base.base_ang_vel[self.world]
+        lin, ang = self.base.state.base_lin_vel[self.world], self.base.state.base_ang_vel[self.world]
         return float(lin[0]), float(lin[1]), float(ang[2])
 
     def commanded(self) -> tuple[float, float, float]:

@@ -94,6 +94,7 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
     base = env.base_env
     owners = {
         "env": base,
+        "state": base.state,
         "ground": base.ground,
         "commands": base.commands,
         "rewards": base.reward_fn,

@@ -16,7 +16,7 @@ from leggedrl.envs.math_utils import quat_rotate_inverse
 
 def full_reset(env):
     td = env.reset()
-    env.episode_length.zero_()  # undo the random initial episode lengths for deterministic tests
+    env.state.episode_length.zero_()  # undo the random initial episode lengths for deterministic tests
     return td
 
 
@@ -40,7 +40,7 @@ def test_observation_layout_and_scales_on_known_state(env):
     env.sim.qvel[:, 0:3] = torch.tensor([1.0, 0.0, 0.2])  # world frame
     env.sim.qvel[:, 3:6] = torch.tensor([0.1, -0.2, 0.3])  # body frame
     env.sim.qvel[:, 6:] = 2.0
-    env.actions.fill_(0.5)
+    env.state.actions.fill_(0.5)
     env.commands.values[:, :3] = torch.tensor([0.5, -0.25, 0.8])
     env._refresh_state()
     from leggedrl.envs.observations import write_observation
@@ -83,10 +83,10 @@ def test_base_velocities_match_mujoco_local_frame(env):
     local = np.zeros(6)
     # XBODY: the body's regular frame (BODY would be its inertial frame)
     mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, env.info.base_body_id, local, 1)
-    np.testing.assert_allclose(env.base_ang_vel[0].numpy(), local[:3], atol=1e-5)
-    np.testing.assert_allclose(env.base_lin_vel[0].numpy(), local[3:], atol=1e-5)
+    np.testing.assert_allclose(env.state.base_ang_vel[0].numpy(), local[:3], atol=1e-5)
+    np.testing.assert_allclose(env.state.base_lin_vel[0].numpy(), local[3:], atol=1e-5)
     g = quat_rotate_inverse(torch.tensor(quat, dtype=torch.float32), torch.tensor([0.0, 0.0, -1.0]))
-    np.testing.assert_allclose(env.projected_gravity[0].numpy(), g.numpy(), atol=1e-6)
+    np.testing.assert_allclose(env.state.projected_gravity[0].numpy(), g.numpy(), atol=1e-6)
 
 
 @pytest.mark.slow
@@ -95,16 +95,16 @@ def test_robot_stands_on_default_pose_and_feet_carry_its_weight(env):
     env.sim.qvel.zero_()
     for _ in range(100):  # 2 s: the drop from the spawn height has settled
         _, td = step(env, td)
-    assert torch.all(env.base_pos[:, 2] > 0.2), env.base_pos[:, 2]
+    assert torch.all(env.state.base_pos[:, 2] > 0.2), env.state.base_pos[:, 2]
     weight = float(env.sim.mj_model.body_subtreemass[1]) * 9.81
-    total_fz = env.foot_forces[..., 2].abs().sum(dim=1)
+    total_fz = env.state.foot_forces[..., 2].abs().sum(dim=1)
     np.testing.assert_allclose(total_fz.numpy(), weight, rtol=0.15)
-    assert not env.terminated.any()
+    assert not env.state.terminated.any()
 
 
 def test_truncated_at_time_out_and_true_final_observation(env):
     td = full_reset(env)
-    env.episode_length[:] = torch.tensor([env.max_episode_length - 1, 0, 0, 0])
+    env.state.episode_length[:] = torch.tensor([env.max_episode_length - 1, 0, 0, 0])
     out, nxt = step(env, td)
     assert out["next", "truncated"].squeeze(-1).tolist() == [True, False, False, False]
     assert not out["next", "terminated"].any()
@@ -112,7 +112,7 @@ def test_truncated_at_time_out_and_true_final_observation(env):
     # "next" holds the final observation of world 0; the next root holds its reset observation
     assert torch.equal(out["next", "observation"][1:], nxt["observation"][1:])
     assert not torch.equal(out["next", "observation"][0], nxt["observation"][0])
-    assert env.episode_length[0] == 0 and env.episode_length[1] == 1
+    assert env.state.episode_length[0] == 0 and env.state.episode_length[1] == 1
 
 
 def test_terminated_on_base_contact(env):
@@ -137,14 +137,14 @@ def test_masked_reset_leaves_other_worlds_untouched(env):
     td = full_reset(env)
     for _ in range(3):
         _, td = step(env, td, torch.randn(4, 12) * 0.3)
-    before = env.sim.qpos.clone(), env.sim.qvel.clone(), env.commands.values.clone(), env.episode_length.clone()
+    before = env.sim.qpos.clone(), env.sim.qvel.clone(), env.commands.values.clone(), env.state.episode_length.clone()
     mask = torch.tensor([[False], [True], [False], [False]])
     env.reset(TensorDict({"_reset": mask}, batch_size=[4]))
-    after = env.sim.qpos, env.sim.qvel, env.commands.values, env.episode_length
+    after = env.sim.qpos, env.sim.qvel, env.commands.values, env.state.episode_length
     keep = [0, 2, 3]
     for b, a in zip(before, after):
         assert torch.equal(b[keep], a[keep])
-    assert env.episode_length[1] == 0
+    assert env.state.episode_length[1] == 0
     assert abs(float(env.sim.qpos[1, 2]) - env.init_height) < 1e-6
     assert not torch.equal(before[0][1], env.sim.qpos[1])
 
@@ -177,11 +177,11 @@ def test_friction_is_randomised_per_world(env, cfg):
 
 def test_pushes_set_base_velocity_at_the_interval(env):
     td = full_reset(env)
-    env.episode_length[:] = torch.tensor([env.push_interval - 1, 0, 0, 0])
+    env.state.episode_length[:] = torch.tensor([env.push_interval - 1, 0, 0, 0])
     step(env, td)
     v = env.sim.qvel[:, :2]
     assert torch.all(v[0].abs() <= env.domain_rand["max_push_vel_xy"])
-    assert not torch.allclose(v[0], env.base_lin_vel[0, :2], atol=1e-4)
+    assert not torch.allclose(v[0], env.state.base_lin_vel[0, :2], atol=1e-4)
 
 
 def test_commands_zero_small_and_respect_ranges(env):
@@ -200,14 +200,14 @@ def test_commands_zero_small_and_respect_ranges(env):
 def test_state_attributes_are_fixed_buffers_updated_in_place(env):
     """A reference to the env's state stays current across steps and resets (needed by graph mode)."""
     td = full_reset(env)
-    held = env.base_lin_vel, env.joint_pos, env.foot_forces
+    held = env.state.base_lin_vel, env.state.joint_pos, env.state.foot_forces
     for _ in range(2):
         _, td = step(env, td, torch.randn(4, 12) * 0.3)
     env.reset(TensorDict({"_reset": torch.tensor([[True], [False], [False], [False]])}, batch_size=[4]))
-    assert all(a is b for a, b in zip(held, (env.base_lin_vel, env.joint_pos, env.foot_forces)))
+    assert all(a is b for a, b in zip(held, (env.state.base_lin_vel, env.state.joint_pos, env.state.foot_forces)))
     expected = quat_rotate_inverse(env.sim.qpos[:, 3:7], env.sim.qvel[:, 0:3])
-    torch.testing.assert_close(env.base_lin_vel, expected)
-    torch.testing.assert_close(env.joint_pos, env.sim.qpos[:, 7:])
+    torch.testing.assert_close(env.state.base_lin_vel, expected)
+    torch.testing.assert_close(env.state.joint_pos, env.sim.qpos[:, 7:])
 
 
 def test_buffer_overflow_is_detected_reset_and_counted_by_type():

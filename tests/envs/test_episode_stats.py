@@ -16,9 +16,11 @@ def test_finished_episodes_are_counted_per_reason():
     stats.count_unstable(unstable, torch.zeros(n, dtype=torch.bool), torch.zeros(n, dtype=torch.int32))
     env = SimpleNamespace(
         reward_fn=SimpleNamespace(episode_sums=torch.ones(n, 1)),
-        episode_return=torch.ones(n),
-        episode_length=torch.full((n,), 10),
-        terminated=torch.tensor([True, True, False, False, True]),  # world 4 terminated but keeps running
+        state=SimpleNamespace(
+            episode_return=torch.ones(n),
+            episode_length=torch.full((n,), 10),
+            terminated=torch.tensor([True, True, False, False, True]),  # world 4 terminated but keeps running
+        ),
     )
     stats.record(torch.tensor([True, True, True, True, False]), env)  # worlds 0-3 end
     out = stats.pop(episode_length_s=1.0)

@@ -60,7 +60,7 @@ def test_off_by_default_and_then_nothing_is_batched_or_drawn(env, monkeypatch):
         monkeypatch.setattr(randomization, name, refuse)
     before = model_fields(env)
     td = env.reset()
-    env.episode_length[:2] = env.max_episode_length - 1  # two worlds time out and are reset inside
+    env.state.episode_length[:2] = env.max_episode_length - 1  # two worlds time out and are reset inside
     for _ in range(3):
         td["action"] = torch.zeros(env.num_envs, env.num_joints)
         _, td = env.step_and_maybe_reset(td)
@@ -111,13 +111,13 @@ def test_the_physics_carries_the_drawn_masses():
     """Heavier links, heavier robot: the feet of a standing A1 carry 1.3 x its MJCF weight."""
     env = make("env.domain_rand.link_mass_scale_range=[1.3,1.3]", num_envs=2)
     td = env.reset()
-    env.episode_length.zero_()
+    env.state.episode_length.zero_()
     env.sim.qvel.zero_()
     for _ in range(75):
         td["action"] = torch.zeros(2, 12)
         _, td = env.step_and_maybe_reset(td)
     weight = 1.3 * float(env.sim.mj_model.body_subtreemass[1]) * 9.81
-    np.testing.assert_allclose(env.foot_forces[..., 2].abs().sum(dim=1).numpy(), weight, rtol=0.1)
+    np.testing.assert_allclose(env.state.foot_forces[..., 2].abs().sum(dim=1).numpy(), weight, rtol=0.1)
 
 
 def test_torque_motors_take_the_strength_as_their_gain_and_a_dc_motor_its_gain_scales():

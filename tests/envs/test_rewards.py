@@ -15,24 +15,26 @@ def fake_env():
     commands = SimpleNamespace(velocity=torch.tensor([[1.0, 0.0, 0.5], [0.05, 0.0, 0.0]]))
     return SimpleNamespace(
         commands=commands,
-        base_lin_vel=torch.tensor([[0.5, 0.5, 0.1], [0.0, 0.0, -0.2]]),
-        base_ang_vel=torch.tensor([[0.1, -0.2, 0.0], [0.3, 0.0, 0.4]]),
-        projected_gravity=torch.tensor([[0.1, 0.0, -0.99], [0.0, -0.2, -0.98]]),
-        torques=torch.tensor([[1.0, -2.0], [0.0, 3.0]]),
+        state=SimpleNamespace(  # the fields of envs/state.py RobotState that the terms read
+            base_lin_vel=torch.tensor([[0.5, 0.5, 0.1], [0.0, 0.0, -0.2]]),
+            base_ang_vel=torch.tensor([[0.1, -0.2, 0.0], [0.3, 0.0, 0.4]]),
+            projected_gravity=torch.tensor([[0.1, 0.0, -0.99], [0.0, -0.2, -0.98]]),
+            torques=torch.tensor([[1.0, -2.0], [0.0, 3.0]]),
+            joint_pos=torch.tensor([[0.0, 1.2], [-1.1, 0.0]]),
+            joint_vel=torch.tensor([[1.0, 2.0], [0.0, -1.0]]),
+            last_joint_vel=torch.tensor([[0.0, 2.0], [1.0, -1.0]]),
+            actions=torch.tensor([[0.5, 0.0], [1.0, 1.0]]),
+            last_actions=torch.tensor([[0.0, 0.0], [0.0, 2.0]]),
+            penalized_forces=torch.tensor([[[0.0, 0.0, 0.2], [0.0, 0.0, 0.05]], [[5.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]),
+            foot_forces=torch.tensor([[[0.0, 0.0, 120.0], [0.0, 0.0, 0.0]], [[0.0, 0.0, 30.0], [0.0, 0.0, 0.0]]]),
+            feet_air_time=torch.tensor([[0.7, 0.2], [0.3, 0.9]]),
+            first_contact=torch.tensor([[1.0, 0.0], [1.0, 1.0]]),
+            base_height=torch.tensor([0.3, 0.2]),
+            terminated=torch.tensor([False, True]),
+        ),
         torque_limits=torch.tensor([1.5, 2.5]),
-        joint_pos=torch.tensor([[0.0, 1.2], [-1.1, 0.0]]),
         default_joint_pos=torch.tensor([0.1, 1.0]),
         soft_joint_limits=torch.tensor([[-1.0, 1.0], [-1.0, 1.0]]),
-        joint_vel=torch.tensor([[1.0, 2.0], [0.0, -1.0]]),
-        last_joint_vel=torch.tensor([[0.0, 2.0], [1.0, -1.0]]),
-        actions=torch.tensor([[0.5, 0.0], [1.0, 1.0]]),
-        last_actions=torch.tensor([[0.0, 0.0], [0.0, 2.0]]),
-        penalized_forces=torch.tensor([[[0.0, 0.0, 0.2], [0.0, 0.0, 0.05]], [[5.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]),
-        foot_forces=torch.tensor([[[0.0, 0.0, 120.0], [0.0, 0.0, 0.0]], [[0.0, 0.0, 30.0], [0.0, 0.0, 0.0]]]),
-        feet_air_time=torch.tensor([[0.7, 0.2], [0.3, 0.9]]),
-        first_contact=torch.tensor([[1.0, 0.0], [1.0, 1.0]]),
-        base_height=torch.tensor([0.3, 0.2]),
-        terminated=torch.tensor([False, True]),
         dt=0.02,
         reward_cfg={
             "tracking_sigma": 0.25,
@@ -92,7 +94,7 @@ def test_weighted_sum_scales_by_dt_clips_and_adds_termination_after_clip():
 
 def test_invalid_worlds_get_no_reward_and_leave_episode_sums_untouched():
     env = fake_env()
-    env.base_lin_vel[1, 2] = 1e6  # a blown-up world: finite but absurd
+    env.state.base_lin_vel[1, 2] = 1e6  # a blown-up world: finite but absurd
     fn = RewardFunction({"lin_vel_z": -1.0, "termination": -10.0}, 0.02, False, 2, "cpu")
     total = fn(env, valid=torch.tensor([True, False]))
     assert total[1] == 0 and torch.all(fn.episode_sums[1] == 0)

@@ -100,19 +100,19 @@ def test_maybe_reset_touches_only_the_done_worlds():
     for _ in range(3):
         _, carrier = env.step_and_maybe_reset(carrier.set("action", torch.zeros(4, 12)))
     base = env.base_env
-    qpos, length, obs = base.sim.qpos.clone(), base.episode_length.clone(), carrier["observation"].clone()
+    qpos, length, obs = base.sim.qpos.clone(), base.state.episode_length.clone(), carrier["observation"].clone()
 
     nothing_done = carrier.clone()
     env.maybe_reset(nothing_done)
     assert torch.equal(nothing_done["observation"], obs)
-    assert torch.equal(base.sim.qpos, qpos) and torch.equal(base.episode_length, length)
+    assert torch.equal(base.sim.qpos, qpos) and torch.equal(base.state.episode_length, length)
 
     some_done = carrier.clone()
     some_done["done"] = torch.tensor([[True], [False], [True], [False]])
     env.maybe_reset(some_done)
     reset, kept = torch.tensor([True, False, True, False]), torch.tensor([False, True, False, True])
-    assert torch.equal(base.episode_length[reset], torch.zeros(2, dtype=length.dtype))
-    assert torch.equal(base.episode_length[kept], length[kept])
+    assert torch.equal(base.state.episode_length[reset], torch.zeros(2, dtype=length.dtype))
+    assert torch.equal(base.state.episode_length[kept], length[kept])
     assert torch.equal(base.sim.qpos[kept], qpos[kept]) and not torch.equal(base.sim.qpos[reset], qpos[reset])
     assert torch.equal(some_done["observation"][kept], obs[kept])
     assert not torch.equal(some_done["observation"][reset], obs[reset])

@@ -59,7 +59,7 @@ def test_a_robot_can_set_its_own_height_scan():
         ),
         torch.device("cpu"),
     )
-    assert env.base_env.measured_heights.shape == (2, 121)
+    assert env.base_env.state.measured_heights.shape == (2, 121)
     assert env.observation_spec["observation"].shape == (2, 169)
     assert not compose_cfg("robot=cassie", "terrain=flat").env.height_scan.enabled
     assert compose_cfg("robot=a1", "terrain=rough").env.height_scan.x_range == [-0.8, 0.8]

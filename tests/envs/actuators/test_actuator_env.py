@@ -22,15 +22,15 @@ def test_actuator_net_holds_anymal_standing(anymal):
     env = anymal
     assert env.actuator_net is not None
     td = env.reset()
-    env.episode_length.zero_()
+    env.state.episode_length.zero_()
     env.sim.qvel.zero_()
     for _ in range(50):  # 1 s
         td["action"] = torch.zeros(3, 12)
         _, td = env.step_and_maybe_reset(td)
-    assert not env.terminated.any()
-    assert torch.all(env.base_pos[:, 2] > 0.4), env.base_pos[:, 2]
+    assert not env.state.terminated.any()
+    assert torch.all(env.state.base_pos[:, 2] > 0.4), env.state.base_pos[:, 2]
     # the motors apply the net's torque (servos are plain torque motors with the net on)
-    assert env.torques.abs().max() > 1.0
+    assert env.state.torques.abs().max() > 1.0
 
 
 def test_hidden_state_resets_only_for_reset_worlds(anymal):

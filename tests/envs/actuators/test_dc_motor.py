@@ -102,7 +102,7 @@ def settled(*overrides: str):
     cfg = compose_cfg("device=cpu", "num_envs=2", *overrides)
     env = make_env(cfg, torch.device("cpu"), noise=False).base_env
     td = env.reset()
-    env.episode_length.zero_()
+    env.state.episode_length.zero_()
     env.sim.qvel.zero_()
     for _ in range(100):
         td["action"] = torch.zeros(2, 12)
@@ -114,13 +114,15 @@ def test_a1_on_dc_motors_stands_on_its_default_pose_and_feet_carry_its_weight():
     env = settled(A1_DC_MOTOR)
     assert isinstance(env.actuator_net, DCMotorActuator)
     assert np.all(env.sim.mj_model.actuator_biasprm[:, :3] == 0.0)  # servos switched to torque motors
-    assert not env.terminated.any()
-    assert torch.all(env.base_pos[:, 2] > 0.2), env.base_pos[:, 2]
+    assert not env.state.terminated.any()
+    assert torch.all(env.state.base_pos[:, 2] > 0.2), env.state.base_pos[:, 2]
     weight = float(env.sim.mj_model.body_subtreemass[1]) * 9.81
-    np.testing.assert_allclose(env.foot_forces[..., 2].abs().sum(dim=1).numpy(), weight, rtol=0.15)
-    assert env.torques.abs().max() > 1.0  # the torque motors carry the load
+    np.testing.assert_allclose(env.state.foot_forces[..., 2].abs().sum(dim=1).numpy(), weight, rtol=0.15)
+    assert env.state.torques.abs().max() > 1.0  # the torque motors carry the load
     # standing needs a few N m, far inside the envelope: the motors are the PD law, so the pose (the
     # default one, sagged by gravity against kp = 20) is the PD servos' pose
     servos = settled()
-    np.testing.assert_allclose(env.joint_pos.numpy(), servos.joint_pos.numpy(), atol=0.06)  # stance differs a little
-    assert (env.joint_pos - env.default_joint_pos).abs().max() < 0.3
+    np.testing.assert_allclose(
+        env.state.joint_pos.numpy(), servos.state.joint_pos.numpy(), atol=0.06
+    )  # stance differs a little
+    assert (env.state.joint_pos - env.default_joint_pos).abs().max() < 0.3

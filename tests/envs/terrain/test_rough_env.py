@@ -34,9 +34,9 @@ def test_observation_has_the_187_point_height_scan(rough_env):
     td = env.reset()
     assert td["observation"].shape == (4, 235)
     assert env.obs_layout["height_scan"] == slice(48, 235)
-    world = scan_points_world(env.height_points, env.base_pos, env.base_quat)
+    world = scan_points_world(env.height_points, env.state.base_pos, env.state.base_quat)
     direct = env.ground.sampler.sample(world)
-    expected = (env.base_pos[:, 2:3] - 0.5 - direct).clamp(-1, 1) * 5.0
+    expected = (env.state.base_pos[:, 2:3] - 0.5 - direct).clamp(-1, 1) * 5.0
     torch.testing.assert_close(td["observation"][:, 48:], expected)
 
 
@@ -44,8 +44,8 @@ def test_robots_spawn_on_their_tiles_above_the_surface(rough_env):
     env = rough_env
     env.reset()
     origins = env.ground.tile_origins[env.ground.levels, env.ground.cols]
-    assert torch.all((env.base_pos[:, :2] - origins[:, :2]).abs() <= 1.0 + 1e-5)
-    height = env.base_pos[:, 2] - env.ground.heights(env.base_pos[:, :2])
+    assert torch.all((env.state.base_pos[:, :2] - origins[:, :2]).abs() <= 1.0 + 1e-5)
+    height = env.state.base_pos[:, 2] - env.ground.heights(env.state.base_pos[:, :2])
     assert torch.all(height > 0.3), height
     assert set(env.ground.levels.tolist()) <= {0, 1}
 
