@@ -1,5 +1,5 @@
 # @package robot
-# Unitree A1: legged_gym's a1_config.py settings (shared/reference/legged_gym_facts.md section 2).
+# Unitree A1: legged_gym's a1_config.py settings (docs/parity.md section 2).
 # A robot is this file plus its MJCF; everything robot-specific lives here.
 name: a1
 mjcf: a1.xml                 # in leggedrl/envs/robots/

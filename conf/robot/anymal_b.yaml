@@ -1,6 +1,6 @@
 # @package robot
 # ANYbotics ANYmal B: legged_gym's anymal_b_config.py, which inherits everything from ANYmal C rough
-# (shared/reference/legged_gym_facts.md section 2; robots/FACTS.md section 3.2): same default pose,
+# (docs/parity.md section 2; docs/robots.md section 3.2): same default pose,
 # gains, action scale, actuator network, base-mass randomization and rewards; only the asset differs.
 name: anymal_b
 mjcf: anymal_b.xml           # in leggedrl/envs/robots/

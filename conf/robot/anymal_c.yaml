@@ -1,6 +1,6 @@
 # @package robot
 # ANYbotics ANYmal C: legged_gym's anymal_c_rough_config.py settings
-# (shared/reference/legged_gym_facts.md section 2; robots/FACTS.md section 4.3).
+# (docs/parity.md section 2; docs/robots.md section 4.3).
 # A robot is this file plus its MJCF; everything robot-specific lives here.
 name: anymal_c
 mjcf: anymal_c.xml           # in leggedrl/envs/robots/

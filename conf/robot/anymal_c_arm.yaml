@@ -2,7 +2,7 @@
 # ANYmal C with a fixed arm (a rigid 10.43 kg payload on the base, see anymal_c_arm.xml): the paper
 # retrains it "without any modifications to the rewards or algorithm hyper-parameters", so these are
 # ANYmal C's settings, legged_gym's anymal_c_rough_config.py
-# (shared/reference/legged_gym_facts.md section 2; robots/FACTS.md section 4.3).
+# (docs/parity.md section 2; docs/robots.md section 4.3).
 # A robot is this file plus its MJCF; everything robot-specific lives here.
 name: anymal_c_arm
 mjcf: anymal_c_arm.xml       # in leggedrl/envs/robots/

@@ -1,6 +1,6 @@
 # @package robot
 # Agility Cassie: legged_gym's cassie_config.py / cassie.py settings
-# (shared/reference/legged_gym_facts.md section 2; robots/FACTS.md section 6.4). The MJCF is
+# (docs/parity.md section 2; docs/robots.md section 6.4). The MJCF is
 # legged_gym's 12-joint open chain (no springs, no closed linkage), see cassie.xml's header.
 # These gains cannot hold Cassie up without a policy (toe kp 40 < m g h / 2 = 105 N m/rad; see
 # cassie.xml): kept as legged_gym's anyway, since the policy does the balancing there too.

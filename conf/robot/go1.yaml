@@ -1,6 +1,6 @@
 # @package robot
 # Unitree Go1. legged_gym has no Go1; these are walk-these-ways' go1_config.py settings
-# (shared/reference/robots/FACTS.md section 2.3), which equal legged_gym's A1 ones (a1.yaml):
+# (docs/robots.md section 2.3), which equal legged_gym's A1 ones (a1.yaml):
 # same default pose, kp 20 / kd 0.5, action scale 0.25. walk-these-ways' hip_scale_reduction (0.5)
 # and its own reward set are not carried over: the rewards are legged_gym's A1 overrides.
 # Torque limits are the official Go1 motor limits in go1.xml (23.7 / 23.7 / 35.55 N m), not

@@ -1,5 +1,5 @@
 <!--
-  Unitree A1, written for leggedrl from the figures in shared/reference/robots/FACTS.md section 1
+  Unitree A1, written for leggedrl from the figures in docs/robots.md section 1
   (legged_gym's a1.urdf: masses, COMs, inertias, joint origins/axes/ranges, effort limits).
 
   Collision set (primitives only, legged_gym's choice; capsules instead of its boxes because

@@ -1,9 +1,9 @@
 <!--
-  ANYbotics ANYmal B, written for leggedrl from the figures in shared/reference/robots/FACTS.md
+  ANYbotics ANYmal B, written for leggedrl from the figures in docs/robots.md
   section 3.1 (legged_gym's anymal_b.urdf: masses, COMs, inertias, joint origins/axes, effort limits;
-  its frames are already parallel to the base). Inertials with the fixed links merged as FACTS.md 3.1
+  its frames are already parallel to the base). Inertials with the fixed links merged as docs/robots.md 3.1
   does: the shank body carries the ADAPTER foot tube (0.140 kg) and the FOOT (0.05 kg in the
-  legged_gym copy). Total 30.62 kg. Not menagerie's inertials (33.33 kg, FACTS.md 3.1: untraceable).
+  legged_gym copy). Total 30.62 kg. Not menagerie's inertials (33.33 kg, docs/robots.md 3.1: untraceable).
 
   Joint ranges +-9.42 rad (URDF; effectively unlimited). Torque limit 80 N m on every joint (URDF
   effort). legged_gym's ANYmal B inherits everything from ANYmal C rough, including the ANYdrive

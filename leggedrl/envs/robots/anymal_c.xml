@@ -1,14 +1,14 @@
 <!--
-  ANYbotics ANYmal C, written for leggedrl from the figures in shared/reference/robots/FACTS.md
+  ANYbotics ANYmal C, written for leggedrl from the figures in docs/robots.md
   section 4 (legged_gym's anymal_c.urdf, whose masses and kinematics equal ANYbotics'
   anymal_c_simple_description). The URDF's rotated drive/structure frames are collapsed into
-  "aligned" body frames (FACTS.md 0 and 4.1): every body frame is parallel to the base at q = 0,
+  "aligned" body frames (docs/robots.md 0 and 4.1): every body frame is parallel to the base at q = 0,
   every HAA axis is +x and every HFE/KFE axis is +y, so legged_gym's default angles apply as written
-  and no body needs a quat. Inertials: FACTS.md 4.1 (fixed links merged; base 26.373 kg including
-  battery, HAA drives, shells, sensors; total 52.135 kg). Not menagerie's base inertial, which FACTS.md
+  and no body needs a quat. Inertials: docs/robots.md 4.1 (fixed links merged; base 26.373 kg including
+  battery, HAA drives, shells, sensors; total 52.135 kg). Not menagerie's base inertial, which docs/robots.md
   4.2 shows to be a copy of its ANYmal B base (44.97 kg total).
 
-  Joint ranges: legged_gym's copy has none; these are the ANYbotics ones (FACTS.md 4.1 notes):
+  Joint ranges: legged_gym's copy has none; these are the ANYbotics ones (docs/robots.md 4.1 notes):
   LF/LH HAA [-0.72, 0.49], RF/RH HAA [-0.49, 0.72], HFE/KFE +-9.42 (effectively free).
   Torque limit 80 N m on every joint (URDF effort). The ANYdrive is series-elastic; legged_gym uses
   an LSTM actuator network for it (conf/robot/anymal_c.yaml: actuator lstm) and PD 80 / 2 otherwise.
@@ -19,7 +19,7 @@
   Collision set (primitives only; approximations marked *; +- on x: + front / - hind legs, on y:
   + left / - right legs):
     base    * box half (0.5245, 0.07, 0.09) + two x-axis capsules r 0.09 at y = +-0.07 reaching
-              x = +-0.5245 (FACTS.md 4.4's envelope of the ANYbotics base + face shapes; legged_gym
+              x = +-0.5245 (docs/robots.md 4.4's envelope of the ANYbotics base + face shapes; legged_gym
               has one capsule r 0.1, half-len 0.375)                        -> termination
     THIGH   * beam capsule r 0.035 from the HFE (0, +-0.03, 0) to the KFE height (0, +-0.03, -0.285)
               (the ANYbotics beam box, half (0.0375, 0.03, 0.1413), as a capsule) -> penalized

@@ -1,23 +1,23 @@
 <!--
   ANYbotics ANYmal C with a fixed arm (the paper's "ANYmal C with a fixed robotic arm, which adds about
-  20 % of additional weight"), written for leggedrl. There is no public model of it (FACTS.md
-  section 5, robots/anymal_c_arm/SOURCE.txt), so it is anymal_c.xml (FACTS.md section 4; see that
+  20 % of additional weight"), written for leggedrl. There is no public model of it (docs/robots.md
+  section 5, robots/anymal_c_arm/SOURCE.txt), so it is anymal_c.xml (docs/robots.md section 4; see that
   file's header for every figure and approximation of the robot itself) plus a rigid payload.
 
   Written out in full rather than through <include file="anymal_c.xml"/>: MJCF include pastes a
   whole model at one place and cannot add a child to the included base body. Keep the two files'
   robot parts identical when changing one.
 
-  Payload (FACTS.md section 5): option A, +20 % of the WHOLE robot's mass = 10.43 kg (robot total
+  Payload (docs/robots.md section 5): option A, +20 % of the WHOLE robot's mass = 10.43 kg (robot total
   62.56 kg), chosen over option B (+20 % of the base only, 5.27 kg) because the paper speaks of
-  "20 % of additional weight" of the robot, and weight is what the legs carry. Placement is FACTS.md's
+  "20 % of additional weight" of the robot, and weight is what the legs carry. Placement is docs/robots.md's
   assumption (an arm folded on the top front of the base): a uniform solid box of half-size
   (0.15, 0.06, 0.08) centred at (0.15, 0, 0.17) in the base frame, its underside resting on the top
   face of the base (z = 0.09). Inertia about its centre (uniform box): ixx iyy izz =
   0.03476 0.10045 0.09071 kg m^2. It is a separate jointless child body "arm" (MuJoCo keeps it as a
   rigid part of the base; the merged base would be 36.80 kg at COM (0.0297, -0.0001, 0.0543)), so the
   base body itself is unchanged and legged_gym's +-5 kg base-mass randomization still acts on the
-  base. Its collision box "arm" ends an episode on ground contact, like the base (FACTS.md 5 advice).
+  base. Its collision box "arm" ends an episode on ground contact, like the base (docs/robots.md 5 advice).
   The whole-robot COM moves from (-0.009, 0, -0.063) to (0.017, 0, -0.024) relative to the base
   origin, forward and up; torque limits stay 80 N m.
 -->
@@ -63,7 +63,7 @@
       <geom name="base_right" type="capsule" size="0.09" fromto="-0.4345 -0.07 0 0.4345 -0.07 0"/>
       <site name="imu" pos="0 0 0"/>
 
-      <!-- The fixed arm: a rigid 10.43 kg payload (option A of FACTS.md 5), no joint. -->
+      <!-- The fixed arm: a rigid 10.43 kg payload (option A of docs/robots.md 5), no joint. -->
       <body name="arm" pos="0.15 0 0.17">
         <inertial pos="0 0 0" mass="10.43" diaginertia="0.03476 0.10045 0.09071"/>
         <geom name="arm" type="box" size="0.15 0.06 0.08"/>

@@ -1,32 +1,32 @@
 <!--
-  Agility Robotics Cassie, written for leggedrl from the figures in shared/reference/robots/FACTS.md
+  Agility Robotics Cassie, written for leggedrl from the figures in docs/robots.md
   section 6: kinematics, masses, COMs, ranges and effort limits of legged_gym's cassie.urdf (6.2),
   inertia tensors of Agility's model as given in menagerie (6.3), see "Inertials" below.
 
   Mechanism: legged_gym's 12-joint OPEN CHAIN, not the real closed linkage. Per leg: hip_abduction
   (+x), hip_rotation (+z), hip_flexion, thigh_joint (= knee), ankle_joint (= tarsus), toe_joint, the
   last four about -y, all 12 driven by the PD law. Reasons:
-    * fidelity to the paper: legged_gym trains exactly this model (FACTS.md 6.1): no knee / heel
+    * fidelity to the paper: legged_gym trains exactly this model (docs/robots.md 6.1): no knee / heel
       springs, no achilles or plantar rods, a PD-driven tarsus, and the knee-to-shin offset dropped
       (the leg is shorter: it stands at ~0.855 m against 1.006 m for the real geometry);
     * training speed: the real linkage needs 4 `connect` equalities, a ball joint and 10 more DOFs
       (nv 32 instead of 18), stiff springs (1250-1500 N m/rad) and menagerie's 0.5 ms timestep;
       the open chain runs at legged_gym's 5 ms with no equality rows in the solver.
-  If the real mechanism is ever wanted, FACTS.md 6.1 gives the linkage fit
+  If the real mechanism is ever wanted, docs/robots.md 6.1 gives the linkage fit
   tarsus = 0.2368 - 0.9885 * knee (a JOINT equality) as the cheapest step towards it.
 
-  Body frames are FACTS.md's "aligned" frames (same origins as the URDF links, axes parallel to the
+  Body frames are docs/robots.md's "aligned" frames (same origins as the URDF links, axes parallel to the
   pelvis at q = 0), so no body needs a quat and legged_gym's joint angles apply unchanged.
 
-  Inertials: masses and COMs are legged_gym's (FACTS.md 6.2; the pelvis includes the 0.1 kg `base`
+  Inertials: masses and COMs are legged_gym's (docs/robots.md 6.2; the pelvis includes the 0.1 kg `base`
   link; total 30.47 kg, against 33.31 kg for the full robot with its rods, knee and springs). The
-  inertia TENSORS are not legged_gym's: FACTS.md 6.2 shows that the URDF ones are Agility's tensors
+  inertia TENSORS are not legged_gym's: docs/robots.md 6.2 shows that the URDF ones are Agility's tensors
   shifted to the link origins with the products of inertia sign-flipped (the toe's izz looks like a
   typo as well), so this file uses Agility's tensors about the COM from menagerie (6.3), expressed
   in the aligned frames (menagerie evaluated at q = 0, where its body frames match legged_gym's;
   the COMs agree to within 1 mm, which checks that correspondence). Pelvis tensor: menagerie's pelvis.
 
-  Armature (reflected rotor inertia, Agility's figures, FACTS.md 6.3): hip roll / yaw 0.038125, hip
+  Armature (reflected rotor inertia, Agility's figures, docs/robots.md 6.3): hip roll / yaw 0.038125, hip
   pitch / knee 0.09344, toe 0.01225 kg m^2; the ankle (tarsus) 0, as it has no motor on the real robot.
   legged_gym sets armature 0, but its URDF's wrong toe inertia (0.0104 kg m^2 about the toe axis)
   plays the same role there. Without it the 0.15 kg toe (0.00045 kg m^2 about its axis) under
@@ -41,13 +41,13 @@
   legged_gym's default pose the toe capsule is also tilted about 3 deg toe-up (toe_joint -1.57; -1.62
   would be flat), so the robot first stands on its heels.
 
-  Collision set (primitives only; legged_gym's set, FACTS.md 6.5):
+  Collision set (primitives only; legged_gym's set, docs/robots.md 6.5):
     pelvis  sphere r 0.25 at the pelvis origin                                    -> termination
     toes    capsule r 0.02, half-len 0.0625, centred at (0.03, 0, -0.03) in the toe frame along
             (-0.66, 0, -0.751) (legged_gym's cylinder, simulated as a capsule like Isaac Gym does;
             the axis's 0.0008 y component is dropped)                              -> foot contact
   No leg collision shapes: like legged_gym (which penalizes no Cassie bodies), the legs pass through
-  the ground; only the toes touch it. Menagerie's leg capsules (FACTS.md 6.5) fit these frames if ever
+  the ground; only the toes touch it. Menagerie's leg capsules (docs/robots.md 6.5) fit these frames if ever
   needed. The legs do get visual capsules (class "visual": contype/conaffinity 0, density 0), so that
   videos show them; they collide with nothing and add no mass.
 

@@ -1,10 +1,10 @@
 <!--
-  Unitree Go1, written for leggedrl from the figures in shared/reference/robots/FACTS.md section 2.1
+  Unitree Go1, written for leggedrl from the figures in docs/robots.md section 2.1
   (Unitree's official unitree_ros go1.urdf: masses, COMs, inertias, joint origins/axes/ranges, effort
   limits). legged_gym has no Go1; the training settings in conf/robot/go1.yaml are walk-these-ways'
-  (FACTS.md 2.3), which match legged_gym's A1 ones.
+  (docs/robots.md 2.3), which match legged_gym's A1 ones.
 
-  Inertials: the unitree_ros values with the fixed links merged as FACTS.md 2.1 does (rotor links into
+  Inertials: the unitree_ros values with the fixed links merged as docs/robots.md 2.1 does (rotor links into
   the parent of each motor, the 0.06 kg foot into the calf, zero-mass camera/ultrasound frames
   dropped). Total 13.10 kg. Not walk-these-ways' lighter URDF (11.31 kg).
 
@@ -15,7 +15,7 @@
   Collision set (primitives only; approximations marked *):
     base   box    half (0.19, 0.095, 0.057)            -> termination on contact
            * the official trunk box (0.1881, 0.04675, 0.057) is much narrower than the real trunk;
-             this envelope is FACTS.md 2.4's proposal (menagerie's trunk shapes reach y = +-0.098)
+             this envelope is docs/robots.md 2.4's proposal (menagerie's trunk shapes reach y = +-0.098)
     thigh  capsule r 0.017, (0,0,0) .. (0,0,-0.213)     -> penalized contact
            * the URDF box half (0.017, 0.01225, 0.1065) written as a capsule, like a1.xml
     calf   capsule r 0.010, (0,0,-0.02) .. (0,0,-0.193) -> penalized contact

@@ -13,7 +13,7 @@ output:
 robot:
   name: a1
   mjcf: leggedrl/envs/robots/a1.xml
-  mjcf_sha256: 5addbf06e1de03cd5dd78128963d6006010c40119a3f5ac5b44c713d495878f1
+  mjcf_sha256: 3595ee7f1aff645a3d89151d42f71e7862d4dd2cbf4b973cf6aa89c674a2a42e
   base_body: base
   termination_geoms:
   - base

@@ -17,7 +17,7 @@ output:
 robot:
   name: anymal_b
   mjcf: leggedrl/envs/robots/anymal_b.xml
-  mjcf_sha256: 319f3ad9c7a18097bab079a6e53dfe77a89793e5f4e201b7e5de856bca4951fb
+  mjcf_sha256: b45acec3eb64113e505ad355823be6a5580395367210fdf5027e837b5c39f026
   base_body: base
   termination_geoms:
   - base

@@ -13,7 +13,7 @@ output:
 robot:
   name: anymal_c
   mjcf: leggedrl/envs/robots/anymal_c.xml
-  mjcf_sha256: 42c4419f7679641ccf8ca13d8a0b1601922c77c55188ee375bbcf7ea4ef1c37a
+  mjcf_sha256: cdb20cdef3dae0e7533819a157b387e15a1d1c4d9c584fa1a813a2eaf50656a2
   base_body: base
   termination_geoms:
   - base

@@ -17,7 +17,7 @@ output:
 robot:
   name: cassie
   mjcf: leggedrl/envs/robots/cassie.xml
-  mjcf_sha256: 47f3627462ce8db41c3d6f67cbfba4a0286294e215e2a736ddbe50273504bcda
+  mjcf_sha256: b0aa240e86b1ab03942aff9aa7ddd3d08202911f38493ab4e50665e06cd326ab
   base_body: pelvis
   termination_geoms:
   - pelvis
