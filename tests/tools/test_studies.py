@@ -35,7 +35,8 @@ def test_parallelism_sweep_gives_the_papers_batch_sizes():
         for n in envs:
             run = sweep_cfg("+sweep=parallelism", f"study.batch_size={batch}", f"num_envs={n}")
             assert run.num_envs * run.num_steps_per_env == batch
-    with pytest.raises(ValueError, match="num_steps_per_env='not in"):
+    # a robot count outside the study's table: the typed schema refuses the sentinel, naming the field
+    with pytest.raises(ValueError, match=r"not in study.steps_per_env(.|\n)*num_steps_per_env"):
         validate(sweep_cfg("+sweep=parallelism", "num_envs=100"))
 
 
