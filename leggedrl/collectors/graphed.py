@@ -24,10 +24,13 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from leggedrl.collectors.lean import LeanCollector
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 
 
-class GraphedCollector:
+class GraphedCollector(LeanCollector):
+    """LeanCollector's contract and storage; the rollout recorded once and replayed on CUDA."""
+
     def __init__(
         self,
         create_env_fn: EnvBase,
@@ -37,13 +40,7 @@ class GraphedCollector:
         cuda_graph: bool = True,
         **unused,
     ):
-        self.env = create_env_fn
-        self.policy = policy
-        num_envs = self.env.batch_size.numel()
-        if frames_per_batch % num_envs:
-            raise ValueError(f"frames_per_batch={frames_per_batch} is not a multiple of num_envs={num_envs}")
-        self.num_steps = frames_per_batch // num_envs
-        self.total_frames = total_frames
+        super().__init__(create_env_fn, policy, frames_per_batch, total_frames)
         self.device = self.env.device
         self.cuda_graph = bool(cuda_graph) and self.device is not None and self.device.type == "cuda"
         if self.cuda_graph and not isinstance(self.env, SyncFreeResetEnv):
@@ -52,8 +49,6 @@ class GraphedCollector:
                 f"got {type(self.env).__name__}, expected SyncFreeResetEnv (set sync_free_reset=true, or "
                 f"algo.collector.cuda_graph=false)"
             )
-        self._carrier = self.env.reset()  # the input of the next step; refilled in place after each rollout
-        self._storage: TensorDictBase | None = None
         self._graph: torch.cuda.CUDAGraph | None = None
 
     # ------------------------------------------------------------------------------------ one rollout
@@ -89,17 +84,6 @@ class GraphedCollector:
         self._graph.replay()
         return self._storage
 
-    # --------------------------------------------------------------------- torchrl Collector contract
-    def __iter__(self):
-        frames = 0
-        while self.total_frames < 0 or frames < self.total_frames:
-            batch = self.rollout()
-            frames += batch.numel()
-            yield batch
-
-    def update_policy_weights_(self, *args, **kwargs) -> None:
-        """The policy is used in place (the update writes its parameters in place): nothing to copy."""
-
     def shutdown(self) -> None:
         self._graph = None
-        self._storage = None
+        super().shutdown()
