@@ -90,6 +90,9 @@ env:
     dof_vel: 0.05
     height_measurements: 5.0
   height_scan: ${terrain.height_scan}
+  critic_observation:              # a privileged critic input (asymmetric actor-critic), beside the policy's
+    enabled: false                 # envs/critic_observations.py; the actor and the export never see it
+    terms: [policy, friction, added_base_mass, foot_contact, foot_forces]   # policy: noise-free, undelayed
   domain_rand:
     randomize_friction: true
     friction_range: [0.5, 1.25]

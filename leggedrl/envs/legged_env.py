@@ -25,6 +25,7 @@ from leggedrl.envs import observations as obs_lib
 from leggedrl.envs.actuators import resolve_drive
 from leggedrl.envs.buffer_probe import overflow_advice
 from leggedrl.envs.commands import VelocityCommands
+from leggedrl.envs.critic_observations import CriticObservation
 from leggedrl.envs.episode_stats import EpisodeStats
 from leggedrl.envs.latency import make_delays
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
@@ -63,6 +64,7 @@ class LeggedEnv(EnvBase):
         height_scan: Mapping[str, Any] | None = None,
         random_initial_episode_length: bool = True,
         latency: Mapping[str, Any] | None = None,
+        critic_observation: Mapping[str, Any] | None = None,
     ):
         device = torch.device(device)
         if num_envs < 1:
@@ -148,12 +150,17 @@ class LeggedEnv(EnvBase):
         self._overflow_advised: set[str] = set()
         self._randomize_physical_parameters()
         self.randomizer = self._make_randomizer(robot)
+        # the privileged critic observation (envs/critic_observations.py), None where off
+        critic = critic_observation or {}
+        self.critic_obs = CriticObservation(self, list(critic.get("terms") or [])) if critic.get("enabled") else None
         self._make_specs(obs_dim)
 
     # =========================================================================== TorchRL API
     def _make_specs(self, obs_dim: int) -> None:
         n, dev = self.num_envs, self.device
         self.observation_spec = Composite(observation=Unbounded(shape=(n, obs_dim), device=dev), shape=(n,), device=dev)
+        if self.critic_obs is not None:
+            self.observation_spec["critic_observation"] = Unbounded(shape=(n, self.critic_obs.size), device=dev)
         self.action_spec = Bounded(
             low=-self.clip_actions, high=self.clip_actions, shape=(n, self.num_joints), device=dev
         )
@@ -169,7 +176,7 @@ class LeggedEnv(EnvBase):
         self._apply_actions()
         self.sim.step()
         self._post_physics()
-        return TensorDict(
+        out = TensorDict(
             {
                 "observation": self.obs_buf.clone(),
                 "reward": self._reward_out.clone(),
@@ -180,6 +187,9 @@ class LeggedEnv(EnvBase):
             batch_size=self.batch_size,
             device=self.device,
         )
+        if self.critic_obs is not None:
+            out.set("critic_observation", self.critic_obs.buffer.clone())
+        return out
 
     def _apply_actions(self) -> None:
         actions = self._action_in.clamp(-self.clip_actions, self.clip_actions)
@@ -211,6 +221,8 @@ class LeggedEnv(EnvBase):
         self.state.episode_return += reward
 
         obs_lib.write_observation(self, self.obs_buf)
+        if self.critic_obs is not None:  # before the delay: the critic sees the clean, current observation
+            self.critic_obs.write(self)
         if self.observation_delay is not None:
             self.observation_delay.step_(self.obs_buf)
         self.state.last_joint_vel.copy_(self.state.joint_vel)
@@ -246,15 +258,20 @@ class LeggedEnv(EnvBase):
         if self.has_height_scan:
             self._measure_heights()
         obs_lib.write_observation(self, self.obs_buf)
+        if self.critic_obs is not None:
+            self.critic_obs.write(self)
         if self.observation_delay is not None:
             self.observation_delay.reset_(mask, self.obs_buf)
         obs = self.obs_buf.clone()
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
-        return TensorDict(
+        out = TensorDict(
             {"observation": obs, "done": flags, "terminated": flags.clone(), "truncated": flags.clone()},
             batch_size=self.batch_size,
             device=self.device,
         )
+        if self.critic_obs is not None:
+            out.set("critic_observation", self.critic_obs.buffer.clone())
+        return out
 
     # =========================================================================== state
     def _refresh_state(self) -> None:

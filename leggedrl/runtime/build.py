@@ -163,7 +163,10 @@ def make_training_graph(
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
     actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim).to(device)
-    critic = _complete(algo.critic, obs_dim=obs_dim).to(device)
+    # the privileged critic reads its own entry (env.critic_observation, envs/critic_observations.py)
+    critic_key = "critic_observation" if "critic_observation" in env.observation_spec.keys() else "observation"
+    critic_dim = env.observation_spec[critic_key].shape[-1]
+    critic = _complete(algo.critic, obs_dim=critic_dim, obs_key=critic_key).to(device)
     value_estimator = _complete(algo.value_estimator, critic=critic)
     loss = _complete(algo.loss, actor_network=actor, critic_network=critic).to(device)
     optimizer = _complete(algo.optimizer, params=list(loss.parameters()))

@@ -105,6 +105,7 @@ class EnvConfig:
     rewards: dict[str, Any] = field(default_factory=dict)
     obs_scales: dict[str, Any] = field(default_factory=dict)
     height_scan: Any = None
+    critic_observation: dict[str, Any] = field(default_factory=dict)  # envs/critic_observations.py
     domain_rand: DomainRandConfig = field(default_factory=DomainRandConfig)
     init_state: dict[str, Any] = field(default_factory=dict)
     latency: LatencyConfig = field(default_factory=LatencyConfig)

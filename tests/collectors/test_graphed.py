@@ -131,8 +131,18 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
         ("robot=anymal_c", *LATENCY_HISTORY),
         RANDOMIZED,
         ("+robot/actuator=a1_dc_motor", *RANDOMIZED),
+        ("env.critic_observation.enabled=true", "env.latency.observation_delay_steps=[0,2]"),
     ],
-    ids=["flat", "rough", "actuator_net", "latency_history", "actuator_net_latency_history", "randomized", "dc_motor"],
+    ids=[
+        "flat",
+        "rough",
+        "actuator_net",
+        "latency_history",
+        "actuator_net_latency_history",
+        "randomized",
+        "dc_motor",
+        "privileged_critic",
+    ],
 )
 def test_rollout_is_capturable(overrides):
     """What a CUDA graph needs: no host read in a rollout (with the real policy, resets, pushes and
