@@ -226,6 +226,19 @@ def _pd_law(robot: DictConfig, integrator: str) -> dict[str, str]:
             "rate": rate,
             "training": f"torque motors driven by the LSTM actuator net leggedrl/envs/actuators/{drive.file}",
         }
+    if drive.name == "dc_motor":  # the values of each field are in training_config (robot.actuator)
+        return {
+            "law": (
+                "tau = clip(kp * (q_target - q) - kd * qdot, tau_min, tau_max) with "
+                "tau_max = clip(saturation_torque * (1 - qdot / velocity_limit), 0, torque_limit), "
+                "tau_min = clip(saturation_torque * (-1 - qdot / velocity_limit), -torque_limit, 0)"
+            ),
+            "rate": rate,
+            "training": "torque motors driven by leggedrl.envs.actuators.DCMotor (Isaac Lab's DC motor model)",
+            "saturation_torque": _plain(drive.saturation_torque),
+            "velocity_limit": _plain(drive.velocity_limit),
+            "torque_limit": _plain(drive.torque_limit),
+        }
     return {
         "law": "tau = clip(kp * (q_target - q) - kd * qdot, -torque_limit, torque_limit)",
         "rate": rate,
@@ -234,6 +247,11 @@ def _pd_law(robot: DictConfig, integrator: str) -> dict[str, str]:
             f"{integrator} integrator: the damping term is integrated implicitly"
         ),
     }
+
+
+def _plain(value: Any) -> Any:
+    """A DictConfig/ListConfig value as plain YAML data (a number or a joint-name mapping)."""
+    return OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
 
 
 def _friction_range(env: DictConfig) -> list[float] | None:

@@ -169,3 +169,11 @@ def test_a_first_format_export_is_refused_with_what_to_do(tmp_path):
     (tmp_path / "policy.yaml").write_text("format: leggedrl-policy/1\ninput: {name: observation, size: 48}\n")
     with pytest.raises(ValueError, match=r"has no training_config: re-export it"):
         load_exported(tmp_path)
+
+
+def test_a_dc_motor_policy_states_the_motor_law_and_its_constants(tmp_path):
+    checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat", "+robot/actuator=a1_dc_motor")
+    export(load_policy(checkpoint), tmp_path / "export")
+    pd = OmegaConf.to_container(OmegaConf.load(tmp_path / "export" / "policy.yaml"))["pd"]
+    assert "saturation_torque * (1 - qdot / velocity_limit)" in pd["law"] and "DCMotor" in pd["training"]
+    assert pd["saturation_torque"] == 33.5 and pd["velocity_limit"] == 21.0  # conf/robot/actuator/a1_dc_motor.yaml
