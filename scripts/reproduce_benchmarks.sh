@@ -5,9 +5,9 @@
 # unlimited); outputs go under $OUT (default ./bench_out): session.log with every table, one directory per
 # training run, and an archive of it all (phase `pack`). Phases:
 #   tests        the GPU tests (pytest -m gpu: graph vs eager rollouts and updates, latency, ...)
-#   bench_flat   benchmarks/throughput.py, A1 flat, BENCH_ENVS (4096 8192 16384), default config, plus
-#                the pre-graph path ('legacy': eager collector, TorchRL's reset, eager update, hand-set
-#                buffers) at 4096
+#   bench_flat   benchmarks/throughput.py, A1 flat: at 4096 envs the default config beside the pre-graph
+#                path ('legacy': eager collector, TorchRL's reset, eager update, hand-set buffers), then the
+#                default alone at BENCH_ENVS (8192 16384)
 #   bench_rough  the same on rough terrain at 4096 envs
 #   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs: GPU busy fraction, launches per step
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
@@ -62,10 +62,10 @@ run_phase() {
   case $1 in
     tests) box "$(phase_s tests)" python -m pytest -q -m gpu -p no:cacheprovider tests 2>&1 | tail -n 40 | tee -a "$log" ;;
     bench_flat)
-      box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-4096 8192 16384} \
-        --json "$OUT/bench_flat.json" terrain=flat $EXTRA 2>&1 | tee -a "$log"
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs 4096 terrain=flat $EXTRA \
-        --variant "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64" 2>&1 | tee -a "$log" ;;
+        --variant "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64" 2>&1 | tee -a "$log"
+      box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-8192 16384} \
+        --json "$OUT/bench_flat.json" terrain=flat $EXTRA 2>&1 | tee -a "$log" ;;
     bench_rough)
       box "$(phase_s bench_rough)" python benchmarks/throughput.py --num-envs 4096 terrain=rough $EXTRA \
         --variant "legacy=$LEGACY env.buffers.nconmax=32 env.buffers.njmax=192" 2>&1 | tee -a "$log" ;;

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import os
 from pathlib import Path
 
@@ -27,6 +28,29 @@ def compose_cfg(*overrides: str):
     pinned = [o for o in TEST_BUFFERS if not any(x.startswith(o.split("=")[0]) for x in overrides)]
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         return compose("train", overrides=[*pinned, *overrides])
+
+
+def count_host_reads(fn) -> int:
+    """Tensor -> Python conversions (on CUDA, each blocks until the GPU is done) while fn runs."""
+    calls = collections.Counter()
+    names = ("__bool__", "item", "tolist", "nonzero", "__int__", "__float__", "numpy")
+    originals = {name: getattr(torch.Tensor, name) for name in names}
+
+    def counting(name):
+        def wrapper(self, *args, **kwargs):
+            calls[name] += 1
+            return originals[name](self, *args, **kwargs)
+
+        return wrapper
+
+    try:
+        for name in names:
+            setattr(torch.Tensor, name, counting(name))
+        fn()
+    finally:
+        for name, original in originals.items():
+            setattr(torch.Tensor, name, original)
+    return sum(calls.values())
 
 
 @pytest.fixture(scope="session")

@@ -12,8 +12,8 @@ What a capture needs of the env, and why each holds here:
   `done.any()` every step); `tests/collectors/test_graphed.py` counts host reads on the CPU;
 - state in fixed buffers, written in place, so that the replayed kernels read and write the same
   memory on every replay (the same test checks that no state tensor is rebound by a step or reset);
-- random draws from generators registered with the graph (the env's generator) or torch's default
-  CUDA generator (the policy's sampling), so that each replay draws fresh numbers.
+- random draws from a generator registered with the graph (the env's) or from torch's default CUDA
+  generator (the policy's sampling), so that each replay draws fresh numbers.
 On the CPU, or with `cuda_graph=False` (debugging), every rollout runs the same code eagerly.
 """
 
@@ -64,15 +64,10 @@ class GraphedCollector(LeanCollector):
         self._carrier.update_(carrier.select(*self._carrier.keys(True, True)))
 
     def _capture(self) -> None:
-        sim = self.env.base_env.sim
-        self._graph = sim.capture(self._rollout_steps, generators=self._generators())
-
-    def _generators(self) -> tuple[torch.Generator, ...]:
-        """The env's CUDA generators that the step draws from (its transforms share the env's)."""
-        base = self.env.base_env
-        found = [getattr(base, "generator", None), getattr(getattr(base, "commands", None), "generator", None)]
-        unique = {id(g): g for g in found if isinstance(g, torch.Generator) and g.device.type == "cuda"}
-        return tuple(unique.values())
+        # every draw inside the step (commands, pushes, resets, curriculum, noise, delays, randomization) comes
+        # from the env's generator; torch registers its default one (the policy's sampling) itself
+        generator = self.env.base_env.generator
+        self._graph = self.env.base_env.sim.capture(self._rollout_steps, generators=(generator,))
 
     @torch.no_grad()
     def rollout(self) -> TensorDictBase:

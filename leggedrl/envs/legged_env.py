@@ -78,6 +78,7 @@ class LeggedEnv(EnvBase):
 
         # ---- model + simulation
         self.ground = make_ground(terrain, num_envs, device, self.generator)
+        self.drive = resolve_drive(robot)  # PD servos, the LSTM net, a DC motor (envs/actuators/drives.py)
         mj_model, info = build_scene(robot, physics, self.ground.add_to_spec)
         self.decimation = int(decimation)
         self.dt = self.decimation * float(physics["dt"])
@@ -87,7 +88,7 @@ class LeggedEnv(EnvBase):
             device,
             self.decimation,
             BufferSizes(**buffers),
-            batched_fields=batched_model_fields(domain_rand, resolve_drive(robot).torque_controlled),
+            batched_fields=batched_model_fields(domain_rand, self.drive.torque_controlled),
             cuda_graphs=bool(physics.get("cuda_graphs", True)),
         )
         self.info = info
@@ -132,7 +133,7 @@ class LeggedEnv(EnvBase):
         # ---- actuation, with the optional per-world latency (leggedrl/envs/latency.py; None where off)
         delays = make_delays(latency, num_envs, self.num_joints, obs_dim, device, self.generator)
         self.action_delay, self.observation_delay = delays
-        self.actuator_net = self._make_actuator_net(robot)
+        self.actuator_net = self._make_actuator_net()
         if self.action_delay is not None:  # the targets change within the decimation loop: set per substep
             hook = self.action_delay.substep_hook(self.joint_targets, self.sim.ctrl, drive=self.sim.before_substep)
             self.sim.set_substep_hook(hook)
@@ -149,7 +150,7 @@ class LeggedEnv(EnvBase):
         self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS, num_envs)
         self._overflow_advised: set[str] = set()
         self._randomize_physical_parameters()
-        self.randomizer = self._make_randomizer(robot)
+        self.randomizer = self._make_randomizer()
         # the privileged critic observation (envs/critic_observations.py), None where off
         critic = critic_observation or {}
         self.critic_obs = CriticObservation(self, list(critic.get("terms") or [])) if critic.get("enabled") else None
@@ -176,16 +177,30 @@ class LeggedEnv(EnvBase):
         self._apply_actions()
         self.sim.step()
         self._post_physics()
+        return self._outputs(
+            reward=self._reward_out.clone(),
+            done=self._done_out.clone(),
+            terminated=self._terminated_out.clone(),
+            truncated=self._truncated_out.clone(),
+        )
+
+    def _observe(self, reset: torch.Tensor | None = None) -> None:
+        """The policy's observation into `obs_buf` (then through its delay line: stepped, or refilled for the
+        `reset` worlds) and, before the delay, the critic's privileged one."""
+        obs_lib.write_observation(self, self.obs_buf)
+        if self.critic_obs is not None:  # before the delay: the critic sees the clean, current observation
+            self.critic_obs.write(self)
+        if self.observation_delay is None:
+            return
+        if reset is None:
+            self.observation_delay.step_(self.obs_buf)
+        else:
+            self.observation_delay.reset_(reset, self.obs_buf)
+
+    def _outputs(self, **entries: torch.Tensor) -> TensorDict:
+        """A step's or reset's TensorDict: the observations (copies of the buffers) and `entries`."""
         out = TensorDict(
-            {
-                "observation": self.obs_buf.clone(),
-                "reward": self._reward_out.clone(),
-                "done": self._done_out.clone(),
-                "terminated": self._terminated_out.clone(),
-                "truncated": self._truncated_out.clone(),
-            },
-            batch_size=self.batch_size,
-            device=self.device,
+            {"observation": self.obs_buf.clone(), **entries}, batch_size=self.batch_size, device=self.device
         )
         if self.critic_obs is not None:
             out.set("critic_observation", self.critic_obs.buffer.clone())
@@ -220,11 +235,7 @@ class LeggedEnv(EnvBase):
         self.state.feet_air_time *= ~self.state.filtered_contact
         self.state.episode_return += reward
 
-        obs_lib.write_observation(self, self.obs_buf)
-        if self.critic_obs is not None:  # before the delay: the critic sees the clean, current observation
-            self.critic_obs.write(self)
-        if self.observation_delay is not None:
-            self.observation_delay.step_(self.obs_buf)
+        self._observe()
         self.state.last_joint_vel.copy_(self.state.joint_vel)
         self._push_robots()
         self._reward_out.copy_(reward.unsqueeze(-1))
@@ -257,21 +268,9 @@ class LeggedEnv(EnvBase):
         self.commands.update_heading(yaw_from_quat(self.state.base_quat))
         if self.has_height_scan:
             self._measure_heights()
-        obs_lib.write_observation(self, self.obs_buf)
-        if self.critic_obs is not None:
-            self.critic_obs.write(self)
-        if self.observation_delay is not None:
-            self.observation_delay.reset_(mask, self.obs_buf)
-        obs = self.obs_buf.clone()
+        self._observe(reset=mask)
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
-        out = TensorDict(
-            {"observation": obs, "done": flags, "terminated": flags.clone(), "truncated": flags.clone()},
-            batch_size=self.batch_size,
-            device=self.device,
-        )
-        if self.critic_obs is not None:
-            out.set("critic_observation", self.critic_obs.buffer.clone())
-        return out
+        return self._outputs(done=flags, terminated=flags.clone(), truncated=flags.clone())
 
     # =========================================================================== state
     def _refresh_state(self) -> None:
@@ -361,10 +360,10 @@ class LeggedEnv(EnvBase):
         if self.randomizer is not None:
             self.randomizer.reset(mask)  # CoM, link masses, gains, motor strength, joint friction, armature
 
-    def _make_actuator_net(self, robot: Mapping[str, Any]):
+    def _make_actuator_net(self):
         """The torch model of a torque-controlled `robot.actuator` (legged_gym's actuator network:
         torque = net(target - q, qdot)) at every physics substep; None for PD servos."""
-        net = resolve_drive(robot).make(self.num_envs, self.num_joints, self.device, scene=self.info)
+        net = self.drive.make(self.num_envs, self.num_joints, self.device, scene=self.info)
         if net is None:
             return None
         net.requires_grad_(False)
@@ -392,11 +391,10 @@ class LeggedEnv(EnvBase):
             lo, hi = added
             self.sim.body_mass[:, self.info.base_body_id] += lo + (hi - lo) * torch.rand(n, device=dev, generator=g)
 
-    def _make_randomizer(self, robot: Mapping[str, Any]) -> PhysicsRandomizer | None:
+    def _make_randomizer(self) -> PhysicsRandomizer | None:
         """The reset-time randomisations of `env.domain_rand` (docs/randomization.md); None when all are off."""
         if not enabled_keys(self.domain_rand):
             return None
-        drive = resolve_drive(robot)
         f32 = dict(dtype=torch.float32, device=self.device)
         return PhysicsRandomizer(
             self.domain_rand,
@@ -405,10 +403,10 @@ class LeggedEnv(EnvBase):
             dof_index=self._qvel_idx,
             kp=torch.tensor(self.info.kp, **f32),
             kd=torch.tensor(self.info.kd, **f32),
-            torque_controlled=drive.torque_controlled,
+            torque_controlled=self.drive.torque_controlled,
             motor=self.actuator_net,
             generator=self.generator,
-            drive_name=drive.name,
+            drive_name=self.drive.name,
         )
 
     def _push_robots(self) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from conftest import compose_cfg
+from conftest import compose_cfg, count_host_reads
 from tensordict import TensorDictBase
 
 from leggedrl.collectors import GraphedCollector, LeanCollector
@@ -65,28 +65,6 @@ def test_same_rollouts_as_the_lean_collector():
         for key in lean.keys(True, True):
             torch.testing.assert_close(graphed[key], lean[key], msg=str(key))
     assert batches["graphed"][0]["next", "done"].sum() > 0  # resets happened inside the window
-
-
-def _host_reads(fn) -> int:
-    names = ("__bool__", "item", "tolist", "nonzero", "__int__", "__float__", "numpy")
-    originals = {n: getattr(torch.Tensor, n) for n in names}
-    count = [0]
-
-    def counting(original):
-        def wrapper(self, *args, **kwargs):
-            count[0] += 1
-            return original(self, *args, **kwargs)
-
-        return wrapper
-
-    try:
-        for n, original in originals.items():
-            setattr(torch.Tensor, n, counting(original))
-        fn()
-    finally:
-        for n, original in originals.items():
-            setattr(torch.Tensor, n, original)
-    return count[0]
 
 
 def _state_tensors(env) -> dict[str, torch.Tensor]:
@@ -153,7 +131,7 @@ def test_rollout_is_capturable(overrides):
     collector.rollout()  # the first rollout allocates the storage
     before = {name: t.data_ptr() for name, t in _state_tensors(env).items()}
     batch: list[TensorDictBase] = []
-    assert _host_reads(lambda: batch.append(collector.rollout())) == 0
+    assert count_host_reads(lambda: batch.append(collector.rollout())) == 0
     after = _state_tensors(env)
     rebound = sorted(name for name, ptr in before.items() if name not in after or after[name].data_ptr() != ptr)
     assert rebound == []

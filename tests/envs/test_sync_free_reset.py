@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import collections
-
 import pytest
 import torch
-from conftest import compose_cfg
+from conftest import compose_cfg, count_host_reads
 from torch.utils._python_dispatch import TorchDispatchMode
 
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
@@ -31,29 +29,6 @@ class ZeroPolicy(torch.nn.Module):
     def forward(self, td):
         td["action"] = torch.zeros(*td.batch_size, 12)
         return td
-
-
-def count_host_reads(fn) -> int:
-    """Tensor -> Python conversions (on CUDA, each blocks until the GPU is done) while fn runs."""
-    calls = collections.Counter()
-    names = ("__bool__", "item", "tolist", "nonzero", "__int__", "__float__", "numpy")
-    originals = {name: getattr(torch.Tensor, name) for name in names}
-
-    def counting(name):
-        def wrapper(self, *args, **kwargs):
-            calls[name] += 1
-            return originals[name](self, *args, **kwargs)
-
-        return wrapper
-
-    try:
-        for name in names:
-            setattr(torch.Tensor, name, counting(name))
-        fn()
-    finally:
-        for name, original in originals.items():
-            setattr(torch.Tensor, name, original)
-    return sum(calls.values())
 
 
 class CountTensorsFromPythonData(TorchDispatchMode):
