@@ -278,3 +278,16 @@ def test_auto_buffers_come_from_a_probe_with_headroom(terrain, caplog):
     for _ in range(20):
         _, td = step(env, td)
     assert env.pop_episode_stats()["overflow_worlds"] == 0
+
+
+def test_the_substep_hook_is_refused_once_the_step_graph_is_recorded(env):
+    """A hook set after the capture would never run on CUDA, so the simulation refuses it."""
+    sim = env.sim
+    hook, graph = sim.before_substep, sim._step_graph
+    try:
+        sim._step_graph = object()  # what a recorded (or warmed-up) CUDA step graph leaves there
+        with pytest.raises(RuntimeError, match="before the first step"):
+            sim.set_substep_hook(lambda: None)
+        assert sim.before_substep is hook
+    finally:
+        sim._step_graph = graph
