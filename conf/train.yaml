@@ -47,6 +47,8 @@ env:
     cone: pyramidal                # pyramidal | elliptic (checked by the schema)
     iterations: 4
     ls_iterations: 8
+    broadphase: auto               # auto (MJWarp's choice) | nxn | sap_tile | sap_segmented
+    compile_workers: null          # threads compiling MJWarp's kernels before the first step (null: all cores)
     cuda_graphs: ${cuda_graphs}    # capture the substeps (and masked reset) in CUDA graphs on GPU
   buffers:                         # MJWarp per-world capacity; overflow is detected, reset and counted
     nconmax: auto                  # contacts per world (pooled over worlds); auto: from a short probe

@@ -28,6 +28,8 @@ import sys
 import time
 from pathlib import Path
 
+PROCESS_START = time.perf_counter()  # the cold-start figure counts from here to the first iteration's end
+
 # Training videos render offscreen; MuJoCo picks its GL backend when first imported (tools/video.py).
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -37,6 +39,7 @@ from hydra.core.hydra_config import HydraConfig  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 from tqdm.contrib.logging import logging_redirect_tqdm  # noqa: E402
 
+from leggedrl.envs import precompile  # noqa: E402
 from leggedrl.runtime import checkpoint as ckpt  # noqa: E402
 from leggedrl.runtime import distributed  # noqa: E402
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate  # noqa: E402
@@ -120,6 +123,13 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     cfg, env, graph, collector, batches, logger, run_dir, device, frames_per_iteration, iteration
                 )
                 last = iteration == int(cfg.max_iterations) - 1
+                if iteration == start_iteration:
+                    log.info(
+                        "first iteration done %.1f s after the start (MJWarp kernels: %d modules loaded in %.1f s)",
+                        time.perf_counter() - PROCESS_START,
+                        precompile.TOTALS["modules"],
+                        precompile.TOTALS["seconds"],
+                    )
                 if videos is not None and (iteration + 1) % int(cfg.video_interval) == 0:
                     videos.record(iteration + 1, graph.actor, logger.metrics_logger)
                 stopping = not last and stop.requested(device)

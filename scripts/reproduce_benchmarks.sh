@@ -8,8 +8,13 @@
 #   bench_flat   benchmarks/throughput.py, A1 flat: at 4096 envs the default config beside the pre-graph
 #                path ('legacy': eager collector, TorchRL's reset, eager update, hand-set buffers), then the
 #                default alone at BENCH_ENVS (8192 16384)
-#   bench_rough  the same on rough terrain at 4096 envs
-#   profile      benchmarks/profile_iteration.py, A1 flat, 4096 envs: GPU busy fraction, launches per step
+#                (FLAT_VARIANTS="NAME=OVERRIDES;NAME=OVERRIDES": more rows at 4096 beside legacy)
+#   bench_rough  the same on rough terrain at 4096 envs (ROUGH_VARIANTS, same form, in place of legacy)
+#   profile      benchmarks/profile_iteration.py, 4096 envs (PROFILE_TERRAIN, default flat): GPU busy fraction
+#   cold_start   A1 flat, then A1 rough, 5 iterations each on an empty Warp kernel cache: the time from the
+#                start to the end of the first iteration (COLD_SERIAL=1: flat once more, compiling serially)
+#   tf32         A1 flat, FLAT_ITERS iterations, seeds 0 and 1, algo.matmul_precision highest and high: the
+#                four runs side by side on the card (their learning is compared, not their speed)
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #   pack         everything under $OUT into bench_out.tar.gz
@@ -62,20 +67,59 @@ run_phase() {
   case $1 in
     tests) box "$(phase_s tests)" python -m pytest -q -m gpu -p no:cacheprovider tests 2>&1 | tail -n 40 | tee -a "$log" ;;
     bench_flat)
+      local variants=() v more
+      IFS=';' read -ra more <<< "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64${FLAT_VARIANTS:+;$FLAT_VARIANTS}"
+      for v in "${more[@]}"; do variants+=(--variant "$v"); done
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs 4096 terrain=flat $EXTRA \
-        --variant "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64" 2>&1 | tee -a "$log"
+        "${variants[@]}" 2>&1 | tee -a "$log"
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-8192 16384} \
         --json "$OUT/bench_flat.json" terrain=flat $EXTRA 2>&1 | tee -a "$log" ;;
     bench_rough)
-      box "$(phase_s bench_rough)" python benchmarks/throughput.py --num-envs 4096 terrain=rough $EXTRA \
-        --variant "legacy=$LEGACY env.buffers.nconmax=32 env.buffers.njmax=192" 2>&1 | tee -a "$log" ;;
+      local variants=() v more
+      IFS=';' read -ra more <<< "${ROUGH_VARIANTS:-legacy=$LEGACY env.buffers.nconmax=32 env.buffers.njmax=192}"
+      for v in "${more[@]}"; do variants+=(--variant "$v"); done
+      box "$(phase_s bench_rough)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough $EXTRA \
+        "${variants[@]}" --json "$OUT/bench_rough.json" 2>&1 | tee -a "$log" ;;
     profile)
-      box "$(phase_s profile)" python benchmarks/profile_iteration.py --num-envs 4096 $EXTRA 2>&1 | tee -a "$log" ;;
+      box "$(phase_s profile)" python benchmarks/profile_iteration.py --num-envs 4096 \
+        terrain="${PROFILE_TERRAIN:-flat}" $EXTRA 2>&1 | tee -a "$log" ;;
+    cold_start)
+      local terrain workers cache start
+      for terrain in flat rough ${COLD_SERIAL:+flat_serial}; do
+        workers=""; [ "$terrain" = flat_serial ] && workers=env.physics.compile_workers=0
+        cache=$(mktemp -d) start=$SECONDS
+        WARP_CACHE_PATH=$cache box "$(phase_s cold_start)" python -m leggedrl.train robot=a1 \
+          terrain="${terrain%_serial}" max_iterations=5 logger=none $workers "hydra.run.dir=$OUT/runs/cold_$terrain" \
+          $EXTRA 2>&1 | grep -E "first iteration done|Error" | tee -a "$log"
+        echo "cold start $terrain: whole command $((SECONDS - start)) s" | tee -a "$log"
+        # the kernels join the cache the later phases use, so that they do not compile them again
+        [ -n "${WARP_CACHE_PATH:-}" ] && mkdir -p "$WARP_CACHE_PATH" && cp -rn "$cache"/. "$WARP_CACHE_PATH"/
+      done ;;
+    tf32)
+      local precision seed pids=()
+      for precision in highest high; do
+        for seed in 0 1; do
+          box "$(phase_s tf32)" python -m leggedrl.train robot=a1 terrain=flat max_iterations="${FLAT_ITERS:-300}" \
+            logger=none seed=$seed algo.matmul_precision=$precision save_interval=100000 \
+            "hydra.run.dir=$OUT/runs/tf32/${precision}_seed$seed" $EXTRA > "$OUT/tf32_${precision}_$seed.log" 2>&1 &
+          pids+=($!)
+        done
+      done
+      wait "${pids[@]}"
+      for precision in highest high; do
+        for seed in 0 1; do
+          echo "== tf32: matmul_precision=$precision seed=$seed" | tee -a "$log"
+          python scripts/summarize_run.py "$OUT/runs/tf32/${precision}_seed$seed/metrics.jsonl" --every 50 2>&1 \
+            | tee -a "$log"
+        done
+      done ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
-      tar -C "$OUT" --exclude=bench_out.tar.gz -czf "$OUT.tar.gz.tmp" . && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
-    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile train_flat train_rough pack" \
+      tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
+        && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
+    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 train_flat" \
+         "train_rough pack" \
          | tee -a "$log"; return 2 ;;
   esac
 }

@@ -28,6 +28,8 @@ COLUMNS = [
     ("Sim/unstable_worlds", "unstable", "{:.0f}"),
 ]
 
+WALKING = 0.8  # tracking_lin_vel per second at which a run counts as walking (the speed issue's measure)
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -55,6 +57,12 @@ def main() -> None:
         f"median {statistics.median(times):.3f} s/iteration (first: {times[0]:.1f} s); "
         f"unstable worlds in total {sum(records[i].get('Sim/unstable_worlds', 0) for i in its):.0f}"
     )
+    walk = next((i for i in its if records[i].get("Episode_Reward/tracking_lin_vel", 0.0) >= WALKING), None)
+    if walk is not None:
+        print(
+            f"time to walk (tracking_lin_vel >= {WALKING} /s): iteration {walk + 1}, "
+            f"{sum(records[i]['Perf/iteration_time'] for i in its if i <= walk):.1f} s of iterations"
+        )
     by_type = {}
     for i in its:
         for key, value in records[i].items():

@@ -90,6 +90,8 @@ class LeggedEnv(EnvBase):
             BufferSizes(**buffers),
             batched_fields=batched_model_fields(domain_rand, self.drive.torque_controlled),
             cuda_graphs=bool(physics.get("cuda_graphs", True)),
+            broadphase=str(physics.get("broadphase", "auto")),
+            compile_workers=physics.get("compile_workers"),
         )
         self.info = info
         self.max_episode_length = math.ceil(episode_length_s / self.dt)

@@ -21,6 +21,8 @@ wp.config.log_level = wp.LOG_WARNING  # no banner / per-module load messages
 
 import mujoco_warp as mjw  # noqa: E402
 
+from leggedrl.envs.precompile import precompile  # noqa: E402
+
 # Overflow bits that mean "this world's result is wrong", by the name the logs use (iteration limits
 # only mean "not fully converged" and are expected with few solver iterations). HFIELD: one geom met
 # more heightfield prisms than MJWarp keeps (50), e.g. ANYmal C's base box lying on the terrain, so in
@@ -31,6 +33,12 @@ FATAL_OVERFLOW_BITS = {
 }
 _FATAL_OVERFLOW = sum(FATAL_OVERFLOW_BITS.values())
 
+
+BROADPHASES = {
+    "nxn": mjw.BroadphaseType.NXN,
+    "sap_tile": mjw.BroadphaseType.SAP_TILE,
+    "sap_segmented": mjw.BroadphaseType.SAP_SEGMENTED,
+}
 
 _WARMED_UP = object()  # marks a graph slot whose kernels are compiled but not yet captured
 
@@ -62,6 +70,8 @@ class Simulation:
         buffers: BufferSizes,
         batched_fields: tuple[str, ...] = ("geom_friction", "body_mass"),
         cuda_graphs: bool = True,
+        compile_workers: int | None = None,
+        broadphase: str = "auto",
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -78,6 +88,10 @@ class Simulation:
             self.model = mjw.put_model(mj_model, batch_sizes={f: num_envs for f in batched_fields})
             # Overflows are counted and handled by the env; MJWarp's per-kernel printing would flood.
             self.model.opt.warn_overflow = 0
+            if broadphase != "auto":
+                if broadphase not in BROADPHASES:
+                    raise ValueError(f"broadphase {broadphase!r} is not one of {['auto', *BROADPHASES]}")
+                self.model.opt.broadphase = BROADPHASES[broadphase]
             self.data = mjw.make_data(mj_model, nworld=num_envs, nconmax=buffers.nconmax, njmax=buffers.njmax)
         self._wp_stream = None
         if device.type == "cuda":
@@ -88,6 +102,10 @@ class Simulation:
             torch.cuda.set_stream(wp.stream_to_torch(self._wp_stream))
         self._bind_views()
         self._reset_mask_wp = wp.from_torch(self.reset_mask)
+        # Every kernel of the step and the reset, compiled side by side now rather than one by one on first use.
+        self.compile_stats = precompile(
+            [lambda: mjw.step(self.model, self.data), self._masked_reset], self.wp_device, compile_workers
+        )
         self._step_graph = None
         self._reset_graph = None
         # Optional torch work before every substep (an actuator network writing `ctrl`); with it the

@@ -16,7 +16,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any
+from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf, open_dict
@@ -39,6 +39,13 @@ class Cone(_Choice):
     elliptic = "elliptic"
 
 
+class Broadphase(_Choice):
+    auto = "auto"
+    nxn = "nxn"
+    sap_tile = "sap_tile"
+    sap_segmented = "sap_segmented"
+
+
 class ResumeConfig(_Choice):
     """Which config a resumed run continues with: this command line's (checked against the checkpoint's)
     or the checkpoint's own (with this command line's key=value overrides on top)."""
@@ -54,6 +61,9 @@ class PhysicsConfig:
     cone: Cone = Cone.pyramidal
     iterations: int = 4  # Newton solver iterations
     ls_iterations: int = 8  # line-search iterations
+    broadphase: Broadphase = Broadphase.auto  # MJWarp's collision broadphase; auto: MJWarp's choice by pair count
+    # threads compiling MJWarp's kernels before the first step (null: all cores); Optional: OmegaConf's spelling
+    compile_workers: Optional[int] = None  # noqa: UP045
     cuda_graphs: bool = True  # ${cuda_graphs}: the substeps and the masked reset as CUDA graphs
 
 

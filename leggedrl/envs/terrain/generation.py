@@ -104,6 +104,44 @@ class TerrainGrid:
         """(x, y) extent of the whole heightfield including the border, in metres."""
         return (self.heights.shape[0] * self.horizontal_scale, self.heights.shape[1] * self.horizontal_scale)
 
+    def inner_sample_range(self) -> tuple[tuple[int, int], tuple[int, int]]:
+        """((first, last) along x, (first, last) along y): the samples of the tiles and one border sample
+        on every side (inclusive)."""
+        nx, ny = self.heights.shape
+        bp = self.border_px
+        x = (max(bp - 1, 0), min(bp + self.num_rows * self.tile_px + 1, nx - 1))
+        y = (max(bp - 1, 0), min(bp + self.num_cols * self.tile_px + 1, ny - 1))
+        return x, y
+
+    def flat_border_boxes(self, base_depth_m: float = 1.0) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+        """(centre xyz, half sizes) of up to four boxes whose tops are the flat border outside
+        ``inner_sample_range`` (the frame around the tiles' heightfields)."""
+        (x0, x1), (y0, y1) = self.inner_sample_range()
+        nx, ny = self.heights.shape
+        frame = np.ones_like(self.heights, dtype=bool)
+        frame[x0 : x1 + 1, y0 : y1 + 1] = False
+        if not frame.any():
+            return []
+        top = float(self.heights[frame].max())
+        if float(self.heights[frame].min()) != top:
+            raise ValueError("the terrain's border is not flat: it cannot be represented by boxes")
+        hs, b = self.horizontal_scale, self.border_size
+        world = lambda a: a * hs - b  # noqa: E731  # sample index -> world coordinate
+        x_lo, x_hi, y_lo, y_hi = world(0), world(nx - 1), world(0), world(ny - 1)
+        # (x range, y range) of each strip; the x strips span the whole y extent, the y strips fill between
+        strips = [
+            ((x_lo, world(x0)), (y_lo, y_hi)),
+            ((world(x1), x_hi), (y_lo, y_hi)),
+            ((world(x0), world(x1)), (y_lo, world(y0))),
+            ((world(x0), world(x1)), (world(y1), y_hi)),
+        ]
+        boxes = []
+        for (xa, xb), (ya, yb) in strips:
+            if xb - xa > 0 and yb - ya > 0:
+                centre = ((xa + xb) / 2, (ya + yb) / 2, top - base_depth_m / 2)
+                boxes.append((centre, ((xb - xa) / 2, (yb - ya) / 2, base_depth_m / 2)))
+        return boxes
+
     def to_mujoco_hfield(self, base_depth_m: float = 1.0) -> MujocoHfield:
         """MuJoCo heightfield data for these heights; see ``heights_to_mujoco_hfield``."""
         return heights_to_mujoco_hfield(
@@ -114,16 +152,32 @@ class TerrainGrid:
             base_depth_m,
         )
 
-    def to_mujoco_hfields(self, chunk_m: float = HFIELD_CHUNK_M, base_depth_m: float = 1.0) -> list[MujocoHfield]:
+    def to_mujoco_hfields(
+        self, chunk_m: float = HFIELD_CHUNK_M, base_depth_m: float = 1.0, flat_border_as_boxes: bool = False
+    ) -> list[MujocoHfield]:
         """The heights as a grid of MuJoCo heightfields of at most ``chunk_m`` a side.
+
+        With ``flat_border_as_boxes`` the fields cover only the tiles (plus one border sample on every side,
+        so the step from a tile's edge down to the border stays the same ramp) and ``flat_border_boxes``
+        covers the rest.
 
         MJWarp collides a geom with each heightfield prism by float32 GJK/EPA in the field's own
         frame; across a 130 m x 210 m field that loses enough precision that a foot sphere pressed
         below the surface gets contacts metres deep (and the world blows up). Small fields keep
         those coordinates small. Neighbouring chunks share their edge samples: no seam.
         """
-        rows = _chunk_ranges(self.heights.shape[0], metres_to_px(chunk_m, self.horizontal_scale))
-        cols = _chunk_ranges(self.heights.shape[1], metres_to_px(chunk_m, self.horizontal_scale))
+        chunk_px = metres_to_px(chunk_m, self.horizontal_scale)
+        if flat_border_as_boxes:
+            # tile-aligned chunks, the outermost ones widened by the border sample on their side
+            bp = self.border_px
+            rows = _chunk_ranges(self.num_rows * self.tile_px + 1, chunk_px, bp)
+            cols = _chunk_ranges(self.num_cols * self.tile_px + 1, chunk_px, bp)
+            (x0, x1), (y0, y1) = self.inner_sample_range()
+            rows[0], rows[-1] = (x0, rows[0][1]), (rows[-1][0], x1)
+            cols[0], cols[-1] = (y0, cols[0][1]), (cols[-1][0], y1)
+        else:
+            rows = _chunk_ranges(self.heights.shape[0], chunk_px)
+            cols = _chunk_ranges(self.heights.shape[1], chunk_px)
         return [
             heights_to_mujoco_hfield(
                 self.heights[a0 : a1 + 1, b0 : b1 + 1],
@@ -137,10 +191,11 @@ class TerrainGrid:
         ]
 
 
-def _chunk_ranges(num_samples: int, chunk_px: int) -> list[tuple[int, int]]:
+def _chunk_ranges(num_samples: int, chunk_px: int, offset: int = 0) -> list[tuple[int, int]]:
     """(first, last) sample of consecutive chunks of ``chunk_px`` cells; each last is the next first."""
     chunk_px = max(chunk_px, 1)
-    return [(first, min(first + chunk_px, num_samples - 1)) for first in range(0, max(num_samples - 1, 1), chunk_px)]
+    last = num_samples - 1
+    return [(offset + a, offset + min(a + chunk_px, last)) for a in range(0, max(last, 1), chunk_px)]
 
 
 def heights_to_mujoco_hfield(

@@ -20,6 +20,10 @@ from leggedrl.envs.scene import GROUND_CONAFFINITY, GROUND_CONTYPE
 from leggedrl.envs.terrain import curriculum
 from leggedrl.envs.terrain.generation import HFIELD_CHUNK_M, HeightSampler, TerrainGrid, generate_terrain
 
+# How the flat border around the tiles is collided: as heightfield chunks like the tiles, or as four boxes
+# (primitive collisions, and far fewer geoms for every robot geom to be paired with in the broadphase).
+BORDER_GEOMS = ("hfield", "box")
+
 
 class HeightfieldGround:
     has_heights = True
@@ -49,7 +53,21 @@ class HeightfieldGround:
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
         """One hfield geom per terrain chunk (small fields keep MJWarp's collision precise)."""
         chunk_m = float(self.cfg.get("hfield_chunk_m", HFIELD_CHUNK_M))
-        for i, hf in enumerate(self.grid.to_mujoco_hfields(chunk_m)):
+        border = str(self.cfg.get("border_geom", "hfield"))
+        if border not in BORDER_GEOMS:
+            raise ValueError(f"terrain.border_geom={border!r} is not one of {list(BORDER_GEOMS)}")
+        boxes = border == "box"
+        for i, (centre, half) in enumerate(self.grid.flat_border_boxes() if boxes else []):
+            spec.worldbody.add_geom(
+                name=f"border_{i}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=list(half),
+                pos=list(centre),
+                friction=[1.0, 0.005, 0.0001],
+                contype=GROUND_CONTYPE,
+                conaffinity=GROUND_CONAFFINITY,
+            )
+        for i, hf in enumerate(self.grid.to_mujoco_hfields(chunk_m, flat_border_as_boxes=boxes)):
             spec.add_hfield(
                 name=f"terrain_{i}",
                 nrow=hf.nrow,

@@ -446,3 +446,42 @@ def test_render_smoke(tmp_path):
     hist_png = render_level_distribution(hist, grid.type_names, tmp_path / "levels.png")
     for png in (terrain_png, hist_png):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("border_geom", ["hfield", "box"])
+def test_the_collision_surface_is_the_grid_with_either_border(border_geom):
+    """Rays cast down in plain MuJoCo meet the ground at the grid's height at every sample, on the tiles,
+    at their edges and on the border, whether the border is heightfield chunks or four boxes."""
+    import mujoco
+
+    from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
+
+    cfg = {"types": ROUGH_MIX, "border_size": 1.0, "num_rows": 2, "num_cols": 3, "tile_length": 2.0}
+    cfg |= {"hfield_chunk_m": 2.0, "border_geom": border_geom}
+    ground = HeightfieldGround(cfg, 1, torch.device("cpu"), torch.Generator())
+    spec = mujoco.MjSpec()
+    ground.add_to_spec(spec)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    grid = ground.grid
+    boxes = sum(model.geom_type == mujoco.mjtGeom.mjGEOM_BOX)
+    assert boxes == (4 if border_geom == "box" else 0)
+    geomid = np.zeros(1, dtype=np.int32)
+    rng = np.random.default_rng(0)
+    samples = rng.integers(0, grid.heights.shape, size=(400, 2))
+    for a, b in samples:
+        x, y = a * grid.horizontal_scale - grid.border_size, b * grid.horizontal_scale - grid.border_size
+        # just inside a cell, off the box/field seams and off the cell's diagonal (mj_ray can slip through it)
+        inward = np.where(np.array([a, b]) < np.array(grid.heights.shape) - 1, 1.0, -1.0) * [1e-4, 3e-4]
+        start = np.array([x + inward[0], y + inward[1], 5.0])
+        dist = mujoco.mj_ray(model, data, start, np.array([0.0, 0.0, -1.0]), None, 1, -1, geomid)
+        assert dist > 0, f"no ground under sample ({a}, {b})"
+        assert 5.0 - dist == pytest.approx(float(grid.heights[a, b]), abs=2e-3), (a, b)
+
+
+def test_a_border_that_is_not_flat_cannot_be_boxes():
+    grid = generate_terrain({"types": ROUGH_MIX, "border_size": 1.0, "num_rows": 2, "num_cols": 3}, seed=0)
+    grid.heights[0, 0] = 0.3
+    with pytest.raises(ValueError, match="not flat"):
+        grid.flat_border_boxes()

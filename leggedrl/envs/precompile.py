@@ -1,0 +1,85 @@
+"""Compile MuJoCo Warp's kernels in parallel before the first step.
+
+Warp compiles a kernel the first time it is launched, so the first `mjw.step` compiles a few hundred
+kernels one after another (a minute and more on a cold cache; heightfield collisions add as much again).
+MJWarp puts most kernels in modules of their own, so they can be compiled side by side: `precompile`
+runs the given functions once with every launch recorded instead of executed, then loads the recorded
+modules with `wp.force_load(max_workers=...)`. The dry run executes nothing on the device, so it leaves
+the simulation's state as it found it; a kernel it missed (a branch not taken on the host) is simply
+compiled on first use, as without it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import time
+from collections.abc import Callable, Iterator
+
+import warp as wp
+from warp._src.context import _resolve_launch_block_dim
+
+log = logging.getLogger(__name__)
+
+# what every `precompile` call of this process loaded, for the start-up report of a run
+TOTALS = {"modules": 0, "seconds": 0.0}
+
+
+@contextlib.contextmanager
+def _recorded_launches(device: wp.context.Device) -> Iterator[dict[int, set]]:
+    """Replace Warp's launch functions by recorders: {block_dim: {module, ...}} of what would have run."""
+    modules: dict[int, set] = {}
+    saved = {name: getattr(wp, name) for name in ("launch", "launch_tiled", "capture_while", "capture_if")}
+
+    def launch(kernel, *args, block_dim=None, **kwargs):
+        modules.setdefault(_resolve_launch_block_dim(device, block_dim), set()).add(kernel.module)
+
+    def launch_tiled(kernel, *args, block_dim=None, **kwargs):
+        launch(kernel, block_dim=block_dim)
+
+    def capture_while(condition, while_body, stream=None, **kwargs):
+        while_body(**kwargs)  # once: the body's launches are all the loop can add
+
+    def capture_if(condition, on_true=None, on_false=None, stream=None, **kwargs):
+        for branch in (on_true, on_false):
+            if callable(branch):
+                branch(**kwargs)
+
+    for name, fn in (("launch", launch), ("launch_tiled", launch_tiled), ("capture_while", capture_while)):
+        setattr(wp, name, fn)
+    wp.capture_if = capture_if
+    try:
+        yield modules
+    finally:
+        for name, fn in saved.items():
+            setattr(wp, name, fn)
+
+
+def precompile(functions: list[Callable[[], None]], device: str, max_workers: int | None = None) -> dict:
+    """Compile (or load from Warp's kernel cache) every module `functions` launch, in parallel.
+
+    Returns {"modules": how many, "seconds": wall time of the loading}. `max_workers`: None for the
+    number of CPU cores this process may use, 0 for one after another.
+    """
+    workers = len(os.sched_getaffinity(0)) if max_workers is None else int(max_workers)
+    if workers < 0:
+        raise ValueError(f"compile workers must be >= 0 (0: serial, None: every core), got {max_workers}")
+    with wp.ScopedDevice(device):
+        dev = wp.get_device()
+        try:
+            with _recorded_launches(dev) as recorded:
+                for fn in functions:
+                    fn()
+        except Exception as err:  # only speed is at stake: the kernels then compile on first use, as without this
+            log.warning("the kernels could not be listed ahead of the first step (%r): they compile on first use", err)
+            return {"modules": 0, "seconds": 0.0}
+        start = time.perf_counter()
+        for block_dim, modules in recorded.items():
+            ordered = sorted(modules, key=lambda m: m.name)
+            wp.force_load(device=dev, modules=ordered, block_dim=block_dim, max_workers=workers)
+        seconds = time.perf_counter() - start
+    stats = {"modules": sum(len(m) for m in recorded.values()), "seconds": seconds}
+    TOTALS["modules"] += stats["modules"]
+    TOTALS["seconds"] += seconds
+    return stats
