@@ -32,7 +32,7 @@ EXTRA=${EXTRA:-}
 deadline=$((SECONDS + ${SESSION_S:-1000000}))
 # the configuration before the CUDA-graph rollout became the default (the baseline of docs/benchmarks.md),
 # with the buffer sizes each terrain file set by hand then
-LEGACY="algo/collector=lean sync_free_reset=false algo/update=eager"
+LEGACY="algo/collector=lean sync_free_reset=false algo/update=eager algo.matmul_precision=highest"
 
 # box SECONDS CMD...: run CMD for at most SECONDS, never past the session's deadline
 box() {

@@ -8,8 +8,9 @@ defaults:
   - _self_
 
 # float32 matmuls of the actor, critic and their gradients: highest (exact fp32, torch's default) |
-# high (TF32 tensor cores on Ampere+ GPUs: ~3x faster GEMMs, 10-bit mantissa inputs) | medium
-matmul_precision: highest
+# high (TF32 tensor cores on Ampere+ GPUs: ~3x faster GEMMs, 10-bit mantissa inputs) | medium.
+# high by default: A1 flat learned the same with it (docs/benchmarks.md, the TF32 decision)
+matmul_precision: high
 
 actor:
   _target_: leggedrl.models.make_actor

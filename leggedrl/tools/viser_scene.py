@@ -35,6 +35,10 @@ class ViserScene:
         self.chunk_xy = model.geom_pos[self.chunks, :2].copy()
         self.chunk_half = model.hfield_size[model.geom_dataid[self.chunks], :2].copy()
         self.chunk_handles: dict[int, object] = {}
+        # static boxes of the ground (a flat border as boxes: terrain.border_geom=box), sent once
+        for geom in np.flatnonzero((model.geom_bodyid == 0) & (model.geom_type == mujoco.mjtGeom.mjGEOM_BOX)):
+            pose = {"position": model.geom_pos[geom], "wxyz": model.geom_quat[geom]}
+            add_geom_primitive(server.scene, f"/terrain/box{geom}", model, int(geom), TERRAIN_RGB, pose)
         if np.any(model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE):
             server.scene.add_grid(
                 "/ground", width=200.0, height=200.0, cell_size=0.5, section_size=2.0, plane_opacity=0.0
