@@ -11,6 +11,10 @@ defaults:
 # high (TF32 tensor cores on Ampere+ GPUs: ~3x faster GEMMs, 10-bit mantissa inputs) | medium
 matmul_precision: highest
 
+# what the actor reads: observation (the policy's: noisy, delayed, stacked; what a robot has) |
+# critic_observation (privileged, needs env.critic_observation.enabled=true: a teacher, docs/distillation.md)
+actor_observation: observation
+
 actor:
   _target_: leggedrl.models.make_actor
   _partial_: true               # obs_dim / action_dim come from the env

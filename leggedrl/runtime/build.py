@@ -162,7 +162,10 @@ def make_training_graph(
     torch.set_float32_matmul_precision(precision)  # process-wide: the networks are the only fp32 GEMMs
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
-    actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim).to(device)
+    actor_key = actor_observation_key(algo, env)
+    if actor_key != "observation":  # a teacher for distillation reads the privileged entry (docs/distillation.md)
+        obs_dim = env.observation_spec[actor_key].shape[-1]
+    actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim, obs_key=actor_key).to(device)
     # the privileged critic reads its own entry (env.critic_observation, envs/critic_observations.py)
     critic_key = "critic_observation" if "critic_observation" in env.observation_spec.keys() else "observation"
     critic_dim = env.observation_spec[critic_key].shape[-1]
@@ -185,6 +188,22 @@ def make_training_graph(
         kl_sync=kl_sync,
     )
     return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
+
+
+ACTOR_OBSERVATIONS = ("observation", "critic_observation")
+
+
+def actor_observation_key(algo: DictConfig, env: EnvBase) -> str:
+    """The entry the actor reads (`algo.actor_observation`): the policy's `observation` (what a robot has), or
+    `critic_observation`, the privileged one of a teacher to distil (leggedrl/distill.py)."""
+    key = str(algo.get("actor_observation", "observation"))
+    if key not in ACTOR_OBSERVATIONS:
+        raise ValueError(f"algo.actor_observation={key!r} is invalid: it must be one of {ACTOR_OBSERVATIONS}")
+    if key not in env.observation_spec.keys():
+        raise ValueError(
+            f"algo.actor_observation={key} needs the env to write it: set env.critic_observation.enabled=true"
+        )
+    return key
 
 
 def make_collector(cfg: DictConfig, env: EnvBase, policy: torch.nn.Module, device: torch.device):

@@ -37,7 +37,7 @@ from leggedrl.envs.terrain.render import load_preset
 from leggedrl.runtime.build import make_env
 from leggedrl.runtime.utils import resolve_device
 from leggedrl.tools import report as eval_report
-from leggedrl.tools.policy import CheckpointPolicy, Policy, load_any, nominal_env_config, place_on_tiles, refuse_history
+from leggedrl.tools.policy import CheckpointPolicy, Policy, PolicyInput, load_any, nominal_env_config, place_on_tiles
 
 # ---------------------------------------------------------------------------------------------- traversability
 
@@ -78,13 +78,16 @@ def run_traversability(env: LeggedEnv, policy: Policy, steps: int | None = None)
     steps = _episode_steps(env, steps)
     grid = env.ground.grid
     td = env.reset()
+    inputs = PolicyInput(policy)  # its entry, stacked over the last steps for a policy that takes a history
+    net_input = inputs.reset(td)
     start = env.state.base_pos[:, :2].clone()
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
     crossed = torch.zeros_like(alive)
     for _ in range(steps):
         with torch.no_grad():
-            td["action"] = policy.mean(td["observation"])
+            td["action"] = policy.mean(net_input)
         td = env.step(td)["next"]
+        net_input = inputs.step(td)
         alive &= ~td["terminated"].view(-1)
         crossed |= alive & (torch.linalg.vector_norm(env.state.base_pos[:, :2] - start, dim=1) > grid.tile_length / 2)
     return traversability_table(env, crossed.cpu().numpy(), (~alive).cpu().numpy())
@@ -150,12 +153,17 @@ def run_tracking(
     td = TensorDict(
         {"observation": write_observation(env, env.obs_buf).clone()}, batch_size=env.batch_size, device=env.device
     )  # the reset's observation, with these commands in it
+    if env.critic_obs is not None:  # and the privileged one (a distillation teacher reads it)
+        td["critic_observation"] = env.critic_obs.write(env).clone()
+    inputs = PolicyInput(policy)
+    net_input = inputs.reset(td)
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
     sums = torch.zeros(env.num_envs, 4, device=env.device)  # vx, |vx error|, |vy error|, |yaw rate error|
     for t in range(steps):
         with torch.no_grad():
-            td["action"] = policy.mean(td["observation"])
+            td["action"] = policy.mean(net_input)
         td = env.step(td)["next"]
+        net_input = inputs.step(td)
         alive &= ~td["terminated"].view(-1)
         if t >= settle_steps:
             vx, vy, wz = env.state.base_lin_vel[:, 0], env.state.base_lin_vel[:, 1], env.state.base_ang_vel[:, 2]
@@ -217,8 +225,7 @@ def _episode_steps(env: LeggedEnv, steps: int | None) -> int:
 def evaluate(cfg: DictConfig) -> dict[str, list[dict[str, Any]]]:
     """Both tests as configured (conf/evaluate.yaml); writes the tables and plots, returns the tables."""
     device = resolve_device(cfg.device)
-    policy = load_any(cfg.checkpoint, cfg.get("policy"), device)
-    refuse_history(policy, "evaluate")
+    policy = load_any(cfg.checkpoint, cfg.get("policy"), device, privileged=True)  # a teacher runs here too
     terrain = OmegaConf.to_container(cfg.terrain if cfg.get("terrain") else policy.config.terrain, resolve=True)
     # beside a checkpoint; for an exported policy (maybe inside the installed package) in the working directory
     home = policy.path.parent / "eval" if isinstance(policy, CheckpointPolicy) else Path("eval") / policy.name

@@ -40,7 +40,7 @@ def play(cfg: DictConfig) -> dict[str, float]:
     if int(cfg.steps) < 1:
         raise ValueError(f"steps={cfg.steps} is invalid: it must be >= 1")
     device = resolve_device(cfg.device)
-    policy = load_any(cfg.checkpoint, cfg.get("policy"), device)
+    policy = load_any(cfg.checkpoint, cfg.get("policy"), device, privileged=True)  # a teacher runs here too
     terrain = OmegaConf.to_container(cfg.terrain, resolve=True) if cfg.get("terrain") else None
     env_cfg = nominal_env_config(policy.config, int(cfg.num_envs), terrain, fixed_commands(cfg.command))
     env = make_env(env_cfg, device, noise=False)
@@ -68,7 +68,7 @@ def play(cfg: DictConfig) -> dict[str, float]:
         video.add(frame := camera.frame())
         for _ in range(int(cfg.steps)):
             with torch.no_grad():
-                td["action"] = policy.mean(td["observation"])
+                td["action"] = policy.mean(td[policy.input_key])
             stepped, td = env.step_and_maybe_reset(td)
             velocity += torch.cat([base.state.base_lin_vel[:, :2], base.state.base_ang_vel[:, 2:]], dim=1).mean(0)
             falls += stepped["next", "terminated"].sum()

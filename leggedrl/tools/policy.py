@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictSequential
 from torch import nn
 
@@ -29,6 +30,7 @@ from leggedrl.envs.observations import observation_layout
 from leggedrl.envs.terrain.generation import height_scan_points
 from leggedrl.policies import path_of, shipped
 from leggedrl.runtime import checkpoint as ckpt
+from leggedrl.transforms import ObservationHistory
 
 COMMAND_KEYS = ("lin_vel_x", "lin_vel_y", "ang_vel_yaw")
 
@@ -83,6 +85,8 @@ class CheckpointPolicy:
     mean: ActionMean
     obs_dim: int
     action_dim: int
+    # the entry the network reads: "observation", or a distillation teacher's privileged "critic_observation"
+    input_key: str = "observation"
 
     @property
     def name(self) -> str:
@@ -100,6 +104,7 @@ class ExportedPolicy:
     obs_dim: int
     action_dim: int
     contract: dict[str, Any]  # the whole policy.yaml
+    input_key = "observation"  # an export is never a privileged teacher
 
     @property
     def name(self) -> str:
@@ -154,6 +159,28 @@ def refuse_history(policy: Policy, tool: str) -> None:
         )
 
 
+class PolicyInput:
+    """The network input of `policy` from the outputs of a bare LeggedEnv (no transforms): its entry, stacked
+    over the last steps like the training env's obs_history (leggedrl/transforms/history.py) where the policy
+    takes a history. `reset(td)` after the env's reset, `step(td)` after each step; each returns the input."""
+
+    def __init__(self, policy: Policy):
+        self.key = policy.input_key
+        # the training env's history stacks "observation" only
+        length = history_length_of(policy.config) if self.key == "observation" else 1
+        self.history = ObservationHistory(length, in_keys=[self.key]) if length > 1 else None
+
+    def reset(self, td: TensorDictBase) -> torch.Tensor:
+        if self.history is not None:
+            self.history._reset(None, td)  # every slot holds the first observation
+        return td[self.key]
+
+    def step(self, td: TensorDictBase) -> torch.Tensor:
+        if self.history is not None:
+            self.history._call(td)
+        return td[self.key]
+
+
 def observation_layout_of(config: DictConfig) -> dict[str, slice]:
     """The observation layout of the run's env (proprioception + the height scan if enabled)."""
     return observation_layout(len(config.env.robot.default_joint_angles), len(scan_points_of(config)))
@@ -167,8 +194,14 @@ def scan_points_of(config: DictConfig) -> list[list[float]]:
     return height_scan_points(tuple(scan.x_range), tuple(scan.y_range), float(scan.step)).tolist()
 
 
-def load_policy(checkpoint: str | Path, device: torch.device | str = "cpu") -> CheckpointPolicy:
-    """Rebuild the actor from a training checkpoint (a file or a run directory: the newest one)."""
+def load_policy(
+    checkpoint: str | Path, device: torch.device | str = "cpu", privileged: bool = False
+) -> CheckpointPolicy:
+    """Rebuild the actor from a training checkpoint (a file or a run directory: the newest one).
+
+    A teacher whose actor reads the privileged observation (`algo.actor_observation=critic_observation`,
+    docs/distillation.md) loads only with `privileged=True` (play, evaluate: they run it in simulation);
+    the tools that serve a robot refuse it, since no robot measures that entry."""
     path = ckpt.resolve_checkpoint(checkpoint)
     state = ckpt.load(path, map_location=device)
     missing = sorted({"actor", "config"} - set(state))
@@ -176,10 +209,28 @@ def load_policy(checkpoint: str | Path, device: torch.device | str = "cpu") -> C
         raise ValueError(f"{path} is not a leggedrl training checkpoint: it lacks {missing}")
     config = upgrade_config(OmegaConf.create(state["config"]), str(path))
     obs_dim, action_dim = policy_dims(config)
-    actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim)
+    input_key = str(config.algo.get("actor_observation", "observation"))
+    if input_key != "observation":
+        if not privileged:
+            raise ValueError(
+                f"{path} is a distillation teacher: its actor reads the privileged {input_key!r}, which no robot "
+                "measures; distil it into a student (python -m leggedrl.train +distill=student "
+                f"distill.teacher_checkpoint={path}, docs/distillation.md) and use the student's checkpoint"
+            )
+        obs_dim = first_layer_inputs(state["actor"])  # the privileged entry's size depends on the env's terms
+    actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim, obs_key=input_key)
     actor.load_state_dict(state["actor"])
     actor.to(device).eval()
-    return CheckpointPolicy(path, int(state.get("iteration", 0)), config, actor, ActionMean(actor), obs_dim, action_dim)
+    iteration = int(state.get("iteration", 0))
+    return CheckpointPolicy(path, iteration, config, actor, ActionMean(actor), obs_dim, action_dim, input_key)
+
+
+def first_layer_inputs(actor_state: Mapping[str, torch.Tensor]) -> int:
+    """The input size of an actor's network: the columns of its first weight matrix."""
+    for value in actor_state.values():
+        if value.dim() == 2:
+            return int(value.shape[1])
+    raise ValueError("the actor's state holds no weight matrix")
 
 
 def load_exported(source: str | Path) -> ExportedPolicy:
@@ -210,15 +261,20 @@ def load_exported(source: str | Path) -> ExportedPolicy:
     return ExportedPolicy(folder, iteration, config, mean, obs_dim, action_dim, contract)
 
 
-def load_any(checkpoint: str | Path | None, policy: str | Path | None, device: torch.device | str = "cpu") -> Policy:
+def load_any(
+    checkpoint: str | Path | None,
+    policy: str | Path | None,
+    device: torch.device | str = "cpu",
+    privileged: bool = False,
+) -> Policy:
     """The policy a command names: `checkpoint=` (a training checkpoint or run directory) or `policy=` (a
-    shipped name or an export folder), exactly one of them."""
+    shipped name or an export folder), exactly one of them. `privileged`: see `load_policy`."""
     if (checkpoint is None) == (policy is None):
         raise ValueError(
             f"give exactly one of checkpoint=PATH (a training checkpoint) or policy=NAME|DIR (shipped: {shipped()}, "
             f"or an export folder); got checkpoint={checkpoint!r}, policy={policy!r}"
         )
-    return load_policy(checkpoint, device) if checkpoint is not None else load_exported(policy)
+    return load_policy(checkpoint, device, privileged) if checkpoint is not None else load_exported(policy)
 
 
 def upgrade_config(config: DictConfig, source: str) -> DictConfig:
