@@ -64,6 +64,10 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     A stop requested by SIGTERM / a first Ctrl-C ends the iteration, writes its checkpoint and raises
     Preempted (SystemExit with code 75, runtime/stop_signal.py).
     """
+    if cfg.get("distill") is not None:  # +distill=student: teacher-student distillation instead of PPO
+        from leggedrl.distillation import distill
+
+        return distill(cfg, run_dir)
     # the checkpoint is found, read and checked against the config before anything is built
     resume_state = None
     if cfg.resume:

@@ -112,6 +112,19 @@ class EnvConfig:
 
 
 @dataclass
+class DistillConfig:
+    """`distill` (conf/distill/student.yaml): teacher-student distillation by DAgger (leggedrl/distillation.py)."""
+
+    teacher_checkpoint: str = MISSING  # the teacher's model_<it>.pt or run directory (trained with +preset=teacher)
+    beta_initial: float = 1.0  # probability that the env runs the teacher's action at iteration 0 ...
+    beta_decay: float = 0.95  # ... times this per iteration
+    num_epochs: int = 5  # passes over each rollout
+    num_minibatches: int = 4
+    learning_rate: float = 1.0e-3  # Adam
+    max_grad_norm: float = 1.0
+
+
+@dataclass
 class TrainConfig:
     """The top level of conf/train.yaml."""
 
@@ -142,6 +155,7 @@ class TrainConfig:
     algo: dict[str, Any] = field(default_factory=dict)
     logger: dict[str, Any] = field(default_factory=dict)
     study: Any = None  # a sweep study's table (conf/sweep/*.yaml), read by leggedrl.studies
+    distill: DistillConfig | None = None  # set by +distill=student: the run distils a teacher instead of PPO
 
 
 def register() -> None:

@@ -163,6 +163,8 @@ def format_summary(iteration: int, total: int, m: Mapping[str, float], elapsed_s
         ("Loss/value_function", "Value function loss"),
         ("Loss/surrogate", "Surrogate loss"),
         ("Loss/entropy", "Entropy loss"),
+        ("Loss/imitation", "Imitation loss"),  # a distillation run (leggedrl/distillation.py)
+        ("Distill/beta", "Teacher action probability"),
         ("Policy/kl", "Mean KL"),
         ("Policy/learning_rate", "Learning rate"),
         ("Policy/mean_noise_std", "Mean action noise std"),

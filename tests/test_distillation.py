@@ -1,0 +1,236 @@
+"""Teacher-student distillation (leggedrl/distillation.py, docs/distillation.md): a teacher whose actor reads the
+privileged entry, the DAgger rollout policy (which action runs, graph-safe draws), the imitation update that
+learns, the checks on the teacher's checkpoint, and a whole teacher -> student run whose checkpoint the tools
+load like a PPO one."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from conftest import CONF, compose_cfg, count_host_reads
+from fresh_checkpoint import write_fresh_checkpoint
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+
+from leggedrl.collectors import GraphedCollector
+from leggedrl.distillation import DAggerPolicy, beta_at, check_teacher_fits, make_teacher, read_teacher
+from leggedrl.models import make_actor
+from leggedrl.objectives.distillation import TEACHER_ACTION_KEY, ImitationUpdate, imitation_loss
+from leggedrl.runtime import checkpoint as ckpt
+from leggedrl.runtime.build import make_env, make_training_graph
+from leggedrl.tools.policy import load_policy
+from leggedrl.train import train
+
+TINY = ("device=cpu", "num_envs=4", "num_steps_per_env=4", "algo.update.num_minibatches=2", "algo.update.num_epochs=2")
+TEACHER = ("+preset=teacher",)
+
+
+def student_cfg(teacher: str, *overrides: str):
+    return compose_cfg(*TINY, "logger=none", "+distill=student", f"distill.teacher_checkpoint={teacher}", *overrides)
+
+
+@pytest.fixture(scope="module")
+def teacher_checkpoint(tmp_path_factory):
+    """A fresh teacher's model_0.pt (train.py's own save): no training needed to check what reads it."""
+    return write_fresh_checkpoint(tmp_path_factory.mktemp("teacher"), *TEACHER)
+
+
+# ---------------------------------------------------------------------------------------------- the teacher
+
+
+def test_a_teacher_actor_reads_the_privileged_entry():
+    cfg = compose_cfg("device=cpu", "num_envs=2", "logger=none", *TEACHER)
+    env = make_env(cfg, torch.device("cpu"))
+    graph = make_training_graph(cfg, env, torch.device("cpu"))
+    assert graph.actor.in_keys == ["critic_observation"] and graph.critic.in_keys == ["critic_observation"]
+    privileged = env.observation_spec["critic_observation"].shape[-1]
+    assert graph.actor.module[0].module[0][0].in_features == privileged != env.observation_spec["observation"].shape[-1]
+
+
+def test_a_privileged_actor_without_the_entry_is_refused():
+    cfg = compose_cfg("device=cpu", "num_envs=2", "logger=none", "algo.actor_observation=critic_observation")
+    env = make_env(cfg, torch.device("cpu"))
+    with pytest.raises(ValueError, match="env.critic_observation.enabled=true"):
+        make_training_graph(cfg, env, torch.device("cpu"))
+    cfg.algo.actor_observation = "state"
+    with pytest.raises(ValueError, match=r"algo.actor_observation='state' is invalid.*critic_observation"):
+        make_training_graph(cfg, env, torch.device("cpu"))
+
+
+def test_the_tools_for_a_robot_refuse_a_teacher_and_the_simulation_tools_load_it(teacher_checkpoint):
+    with pytest.raises(ValueError, match=r"distillation teacher.*\+distill=student"):
+        load_policy(teacher_checkpoint)
+    teacher = load_policy(teacher_checkpoint, privileged=True)
+    assert teacher.input_key == "critic_observation" and teacher.obs_dim > 48
+
+
+# ---------------------------------------------------------------------------------------------- checks on the teacher
+
+
+def test_a_teacher_of_another_robot_or_observation_layout_is_refused_naming_both(teacher_checkpoint):
+    teacher_cfg = OmegaConf.create(ckpt.load(teacher_checkpoint)["config"])
+    with pytest.raises(ValueError) as refused:
+        check_teacher_fits(teacher_cfg, student_cfg(str(teacher_checkpoint), "robot=anymal_c"), teacher_checkpoint)
+    assert "robot (robot.name): teacher 'a1', this run 'anymal_c'" in str(refused.value)
+    assert "joints, in action order" in str(refused.value)
+    with pytest.raises(ValueError, match=r"height scan \(env.height_scan\)"):
+        check_teacher_fits(teacher_cfg, student_cfg(str(teacher_checkpoint), "terrain=rough"), teacher_checkpoint)
+    check_teacher_fits(teacher_cfg, student_cfg(str(teacher_checkpoint)), teacher_checkpoint)  # its own settings fit
+
+
+def test_a_teacher_that_reads_the_policy_observation_is_refused(tmp_path):
+    plain = write_fresh_checkpoint(tmp_path)
+    with pytest.raises(ValueError, match=r"reads 'observation'.*\+preset=teacher"):
+        read_teacher(student_cfg(str(plain)))
+
+
+def test_a_teacher_whose_privileged_terms_differ_is_refused(teacher_checkpoint):
+    cfg = student_cfg(str(teacher_checkpoint), "env.critic_observation.terms=[policy,friction]")
+    with pytest.raises(ValueError, match=r"privileged observation terms"):
+        read_teacher(cfg)
+
+
+def test_the_distill_config_is_typed():
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        with pytest.raises(Exception, match="num_epochs"):
+            compose("train", overrides=["+distill=student", "distill.num_epochs=many"])
+        with pytest.raises(Exception, match="unknown_key"):
+            compose("train", overrides=["+distill=student", "distill.unknown_key=1"])
+
+
+# ---------------------------------------------------------------------------------------------- the rollout policy
+
+
+def _dagger(teacher_checkpoint, beta: float, *overrides: str):
+    cfg = student_cfg(str(teacher_checkpoint), "num_steps_per_env=6", *overrides)
+    env = make_env(cfg, torch.device("cpu"))
+    path, state, teacher_cfg = read_teacher(cfg)
+    teacher = make_teacher(teacher_cfg, state, env, path, torch.device("cpu"))
+    student = make_actor(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1], (32,))
+    return cfg, env, DAggerPolicy(teacher, student, env.base_env.generator, beta)
+
+
+def test_beta_picks_the_teacher_or_the_student_mean_per_world_and_step(teacher_checkpoint):
+    cfg, env, policy = _dagger(teacher_checkpoint, 1.0)
+    assert not any(p.requires_grad for p in policy.teacher.parameters())  # frozen
+    assert env.observation_spec["observation"].shape[-1] == 5 * 48  # the student's default history: 5 frames
+    td = env.reset()
+    with torch.no_grad():
+        out = policy(td.clone())
+        assert torch.equal(out["action"], out[TEACHER_ACTION_KEY])
+        policy.set_beta(0.0)
+        out = policy(td.clone())
+        assert torch.equal(out["action"], out["loc"])  # the student's mean, not its sample
+        policy.set_beta(0.5)
+        picks = []
+        for _ in range(20):
+            out = policy(td.clone())
+            picks.append((out["action"] == out[TEACHER_ACTION_KEY]).all(-1).float())
+    share = torch.stack(picks).mean()
+    assert 0.2 < share < 0.8  # about half the (world, step) pairs run the teacher's action
+    assert beta_at(cfg.distill, 0) == 1.0 and beta_at(cfg.distill, 2) == pytest.approx(0.95**2)
+
+
+def test_a_dagger_rollout_is_capturable(teacher_checkpoint):
+    """The graphed collector's contract with the DAgger policy in it: no host read in a rollout, the teacher's
+    mean stored in every step, the env's generator the only source of the mixing draws."""
+    cfg, env, policy = _dagger(teacher_checkpoint, 0.5, "env.episode_length_s=0.1")
+    collector = GraphedCollector(env, policy, frames_per_batch=cfg.num_steps_per_env * cfg.num_envs)
+    collector.rollout()  # allocates the storage
+    batch = []
+    assert count_host_reads(lambda: batch.append(collector.rollout())) == 0
+    assert batch[0][TEACHER_ACTION_KEY].shape == batch[0]["action"].shape == (4, 6, 12)
+    assert batch[0]["next", "done"].sum() > 0  # resets inside the rollout
+
+
+# ---------------------------------------------------------------------------------------------- the update
+
+
+def test_the_imitation_update_fits_the_teacher_on_a_fixed_batch():
+    torch.manual_seed(0)
+    obs = torch.randn(256, 10)
+    target = torch.tanh(obs @ torch.randn(10, 3))  # a teacher's means: some smooth function of the observation
+    batch = TensorDict({"observation": obs, TEACHER_ACTION_KEY: target}, batch_size=[256])
+    student = make_actor(10, 3, (64, 64))
+    mean = student.module[0]
+    with torch.no_grad():
+        before = float(imitation_loss(mean, batch))
+    update = ImitationUpdate(mean, torch.optim.Adam(student.parameters(), lr=3e-3), num_epochs=5, num_minibatches=4)
+    for _ in range(3):
+        logged = update(batch)["loss_imitation"]
+    with torch.no_grad():
+        after = float(imitation_loss(mean, batch))
+    print(f"imitation loss {before:.4f} -> {after:.4f}")
+    assert after < 0.3 * before and logged < before
+    with pytest.raises(ValueError, match=r"distill.num_epochs=0"):
+        ImitationUpdate(mean, torch.optim.Adam(student.parameters()), num_epochs=0)
+
+
+# ---------------------------------------------------------------------------------------------- a whole run
+
+
+@pytest.mark.slow
+def test_a_trained_teacher_distils_into_a_student_the_tools_load(tmp_path):
+    """1 PPO iteration of a teacher, 3 DAgger iterations of a student from its run directory; the student's
+    checkpoint loads like a PPO one: play, evaluate's tracking test with the history, the export."""
+    from leggedrl.tools.evaluate import evaluate
+    from leggedrl.tools.export import export
+    from leggedrl.tools.play import play
+
+    teacher_run = tmp_path / "teacher"
+    train(compose_cfg(*TINY, "logger=none", "max_iterations=1", *TEACHER), teacher_run)
+    run = tmp_path / "student"
+    metrics = train(student_cfg(str(teacher_run), "max_iterations=3", "distill.num_minibatches=2"), run)
+    assert torch.isfinite(torch.tensor(metrics["Loss/imitation"])) and metrics["Distill/beta"] == pytest.approx(0.9025)
+    lines = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    assert [line["iteration"] for line in lines] == [0, 1, 2] and all("Loss/imitation" in line for line in lines)
+
+    state = ckpt.load(run / "model_3.pt")
+    assert state["iteration"] == 3 and state["teacher"]["checkpoint"] == str(teacher_run / "model_1.pt")
+    student = load_policy(run)
+    assert (student.input_key, student.obs_dim, student.action_dim) == ("observation", 5 * 48, 12)
+    for key, value in state["actor"].items():
+        assert torch.equal(student.actor.state_dict()[key], value)
+
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        eval_cfg = compose(
+            "evaluate",
+            overrides=[
+                f"checkpoint={run}",
+                "device=cpu",
+                f"out={tmp_path / 'eval'}",
+                "traversability.enabled=false",
+                "tracking.num_commands=2",
+                "tracking.repeats=1",
+                "tracking.steps=3",
+                "tracking.settle_steps=1",
+            ],
+        )
+    play_overrides = [f"checkpoint={run}", "device=cpu", "steps=2", "width=64", "height=48", f"video={tmp_path}/a.mp4"]
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        play_cfg = compose("play", overrides=play_overrides)
+    pytest.importorskip("imageio_ffmpeg", reason="play writes an MP4 (imageio-ffmpeg)")
+    assert play(play_cfg)["frames"] == 3
+    play_cfg.checkpoint = str(teacher_run)  # a teacher plays on its privileged entry
+    assert play(play_cfg)["frames"] == 3
+    tables = evaluate(eval_cfg)  # the student takes 5 frames: evaluate stacks them
+    assert sum(row["robots"] for row in tables["tracking"]) == 2
+    eval_cfg.checkpoint = str(teacher_run)  # and the teacher runs there on its privileged entry
+    assert sum(row["robots"] for row in evaluate(eval_cfg)["tracking"]) == 2
+
+    pytest.importorskip("onnx", reason="the ONNX export needs the onnx package")
+    paths = export(student, tmp_path / "export", torchscript=False)
+    side = OmegaConf.load(paths["sidecar"])
+    assert side.input.size == 240 and side.observation.history_length == 5
+    with pytest.raises(ValueError, match="distillation teacher"):
+        load_policy(teacher_run)  # what export does with a teacher
+
+
+def test_a_distillation_run_refuses_resume_and_a_privileged_student(teacher_checkpoint, tmp_path):
+    with pytest.raises(ValueError, match="resume= does not apply to a distillation run"):
+        train(student_cfg(str(teacher_checkpoint), f"resume={teacher_checkpoint}"), tmp_path / "a")
+    with pytest.raises(ValueError, match="the student reads the policy's observation"):
+        train(student_cfg(str(teacher_checkpoint), "algo.actor_observation=critic_observation"), tmp_path / "b")
