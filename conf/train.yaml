@@ -132,6 +132,7 @@ env_transforms:
     _partial_: true
     enabled: ${noise.enabled}
     scales: ${noise.scales}
+    height_scan_dropout: ${noise.height_scan_dropout}
   obs_history:                     # after the noise: each stacked frame carries its own noise
     _target_: leggedrl.runtime.build.observation_history
     _partial_: true
@@ -154,6 +155,9 @@ noise:
     joint_vel: 0.075
     actions: 0.0
     height_scan: 0.5
+  height_scan_dropout:             # after the noise, each scan point replaced by `value` (a missing reading)
+    probability: 0.0               # per point and step (0: off); leggedrl/transforms/dropout.py
+    value: 0.0                     # in observation units (scaled height)
 
 hydra:
   run:

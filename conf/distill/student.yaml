@@ -11,6 +11,9 @@ distill:
   num_minibatches: 4
   learning_rate: 1.0e-3     # Adam, fixed
   max_grad_norm: 1.0
+noise:
+  height_scan_dropout:
+    probability: 0.05       # a scan point missing in 5 % of the steps (a starting point, not tuned)
 obs_history: 5              # the student's input: the last 5 observations (the teacher sees the true state)
 run_name: ${robot.name}_${terrain.name}_student
 env:

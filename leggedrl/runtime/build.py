@@ -25,7 +25,7 @@ from leggedrl.envs.sim import BufferSizes
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import PPOUpdate
 from leggedrl.runtime.config import apply_robot_overrides
-from leggedrl.transforms import ObservationHistory, UniformObservationNoise
+from leggedrl.transforms import ObservationDropout, ObservationHistory, UniformObservationNoise
 
 log = logging.getLogger(__name__)
 
@@ -89,12 +89,21 @@ def _probed_buffers(cfg: DictConfig, device: torch.device, overrides: dict) -> d
     return chosen
 
 
-def observation_noise(env: LeggedEnv, scales: dict[str, float], enabled: bool = True) -> Transform | None:
-    """legged_gym's uniform observation noise, one scale per observation component of the env's layout."""
+def observation_noise(
+    env: LeggedEnv, scales: dict[str, float], enabled: bool = True, height_scan_dropout: dict | None = None
+) -> Transform | None:
+    """legged_gym's uniform observation noise, one scale per observation component of the env's layout; then,
+    with `height_scan_dropout.probability` > 0 and a height scan, scan points replaced by its `value`
+    (missing readings, leggedrl/transforms/dropout.py)."""
     if not enabled:
         return None
     scales = {k: v for k, v in scales.items() if k in env.obs_layout}
-    return UniformObservationNoise(per_element(env.obs_layout, scales), generator=env.generator)
+    noise = UniformObservationNoise(per_element(env.obs_layout, scales), generator=env.generator)
+    dropout = height_scan_dropout or {}
+    if float(dropout.get("probability", 0.0)) <= 0.0 or "height_scan" not in env.obs_layout:
+        return noise
+    where, value = env.obs_layout["height_scan"], float(dropout.get("value", 0.0))
+    return Compose(noise, ObservationDropout(float(dropout["probability"]), where, value, generator=env.generator))
 
 
 def observation_history(env: EnvBase, length: int) -> Transform | None:

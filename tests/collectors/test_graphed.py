@@ -110,6 +110,7 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
         RANDOMIZED,
         ("+robot/actuator=a1_dc_motor", *RANDOMIZED),
         ("env.critic_observation.enabled=true", "env.latency.observation_delay_steps=[0,2]"),
+        (*TINY_ROUGH, "noise.height_scan_dropout.probability=0.3"),
     ],
     ids=[
         "flat",
@@ -120,6 +121,7 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
         "randomized",
         "dc_motor",
         "privileged_critic",
+        "height_scan_dropout",
     ],
 )
 def test_rollout_is_capturable(overrides):
