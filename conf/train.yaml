@@ -19,6 +19,8 @@ resume: null            # continue from: a model_<it>.pt, a run directory (its n
                         # (the newest run directory of this run_name under log_root); docs/training.md
 resume_config: composed # composed: this command line's config, checked against the checkpoint's |
                         # checkpoint: the checkpoint's own config, with this command line's key=value on top
+init_actor: null        # a checkpoint whose actor this fresh run starts from (critic, optimizer fresh): PPO
+                        # fine-tuning of a distilled student (docs/distillation.md)
 log_root: logs          # run directories: <log_root>/<run_name>/<date>, sweeps <log_root>/multirun/<date>
 run_name: ${robot.name}_${terrain.name}
 log_interval: 1

@@ -118,6 +118,22 @@ def make_teacher(teacher_cfg: DictConfig, state: Mapping[str, Any], env, path: P
     return TensorDictModule(ActionMean(actor), in_keys=[key], out_keys=[TEACHER_ACTION_KEY])
 
 
+def start_from_teacher_std(student: nn.Module, student_cfg: DictConfig, teacher_state, teacher_cfg) -> None:
+    """Set the student's action std to the teacher's. The imitation loss leaves the std alone (the rollout runs
+    means), so this is the std a PPO fine-tune of the student starts exploring with, instead of `init_std`."""
+    saved = [v for k, v in teacher_state["actor"].items() if k.endswith("state_independent_scale")]
+    params = [p for name, p in student.named_parameters() if name.endswith("state_independent_scale")]
+    if len(saved) != 1 or len(params) != 1 or saved[0].shape != params[0].shape:
+        raise ValueError("the teacher's and the student's actors must each have one action-std parameter per joint")
+
+    def is_log(cfg: DictConfig) -> bool:
+        return str(cfg.algo.actor.get("std_parameterization", "raw")) == "log"
+
+    std = saved[0].exp() if is_log(teacher_cfg) else saved[0]
+    with torch.no_grad():
+        params[0].copy_(std.log() if is_log(student_cfg) else std)
+
+
 # ---------------------------------------------------------------------------------------------- the rollout policy
 
 
@@ -189,6 +205,7 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     teacher = make_teacher(teacher_cfg, teacher_state, env, teacher_path, device)
     obs_dim, action_dim = env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]
     student = instantiate(cfg.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim).to(device)
+    start_from_teacher_std(student, cfg, teacher_state, teacher_cfg)
     dist = cfg.distill
     optimizer = torch.optim.Adam(student.parameters(), lr=float(dist.learning_rate))
     generator = torch.Generator(device=device)
@@ -243,6 +260,45 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     if stopped_at is not None:
         raise Preempted(stopped_at)
     return metrics
+
+
+# What a PPO run that starts from a student's actor (`init_actor=`) must share with the student's run.
+INIT_ACTOR_MUST_MATCH = {
+    "robot.name": "robot",
+    "robot.default_joint_angles": "joints, in action order",
+    "env.height_scan": "height scan",
+    "env_transforms.obs_history.length": "observation history (obs_history)",
+    "algo.actor.hidden_dims": "actor network shape",
+    "algo.actor.activation": "actor activation",
+    "algo.actor.std_parameterization": "actor std parameterization",
+}
+
+
+def start_actor_from(checkpoint: str | Path, actor: nn.Module, cfg: DictConfig) -> Path:
+    """Load the actor of `checkpoint` (a distilled student's, or any PPO run's) into this PPO run's fresh actor:
+    `init_actor=` (docs/distillation.md: PPO fine-tuning of a student). The critic, optimizer and iteration
+    start fresh; `resume=` is the way to continue a run instead."""
+    path = ckpt.resolve_checkpoint(checkpoint)
+    state = ckpt.load(path, map_location="cpu")
+    saved = OmegaConf.create(state.get("config") or {})
+    mine = OmegaConf.create(OmegaConf.to_container(apply_robot_overrides(cfg), resolve=True))
+    mismatches = []
+    for key, what in INIT_ACTOR_MUST_MATCH.items():
+        theirs, ours = _plain(OmegaConf.select(saved, key)), _plain(OmegaConf.select(mine, key))
+        if key == "robot.default_joint_angles":
+            theirs, ours = list(theirs or {}), list(ours or {})
+        if theirs != ours:
+            mismatches.append(f"  {what} ({key}): checkpoint {theirs!r}, this run {ours!r}")
+    if mismatches:
+        raise ValueError(
+            f"init_actor={checkpoint}: the actor of {path} does not fit this run:\n" + "\n".join(mismatches)
+        )
+    try:
+        actor.load_state_dict(state["actor"])
+    except RuntimeError as err:  # e.g. another observation layout than the config comparison covers
+        raise ValueError(f"init_actor={checkpoint}: the actor of {path} does not fit this run's actor: {err}") from err
+    log.info("the actor starts from %s (iteration %d); critic and optimizer start fresh", path, state["iteration"])
+    return path
 
 
 def _refuse_unsupported(cfg: DictConfig) -> None:

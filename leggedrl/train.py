@@ -91,6 +91,10 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         else {}
     )
     graph = make_training_graph(cfg, env, device, seed=seed, **sync)
+    if cfg.get("init_actor") and resume_state is None:  # e.g. PPO fine-tuning of a distilled student
+        from leggedrl.distillation import start_actor_from
+
+        start_actor_from(cfg.init_actor, graph.actor, cfg)
     start_iteration = 0
     if resume_state is not None:
         # on the CPU: load_state_dict puts each tensor on its owner's device, and generator states

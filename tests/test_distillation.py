@@ -16,7 +16,15 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 
 from leggedrl.collectors import GraphedCollector
-from leggedrl.distillation import DAggerPolicy, beta_at, check_teacher_fits, make_teacher, read_teacher
+from leggedrl.distillation import (
+    DAggerPolicy,
+    beta_at,
+    check_teacher_fits,
+    make_teacher,
+    read_teacher,
+    start_actor_from,
+    start_from_teacher_std,
+)
 from leggedrl.models import make_actor
 from leggedrl.objectives.distillation import TEACHER_ACTION_KEY, ImitationUpdate, imitation_loss
 from leggedrl.runtime import checkpoint as ckpt
@@ -169,6 +177,25 @@ def test_the_imitation_update_fits_the_teacher_on_a_fixed_batch():
         ImitationUpdate(mean, torch.optim.Adam(student.parameters()), num_epochs=0)
 
 
+@pytest.mark.parametrize(("teacher", "student"), [("raw", "raw"), ("raw", "log"), ("log", "raw")])
+def test_the_student_starts_with_the_teachers_action_std(teacher, student):
+    """The std a PPO fine-tune of the student explores with: the teacher's, in the student's parameterization."""
+    teacher_actor = make_actor(4, 3, (8,), init_std=0.3, std_parameterization=teacher)
+    student_actor = make_actor(6, 3, (8,), init_std=1.0, std_parameterization=student)
+    cfg = lambda p: OmegaConf.create({"algo": {"actor": {"std_parameterization": p}}})  # noqa: E731
+    start_from_teacher_std(student_actor, cfg(student), {"actor": teacher_actor.state_dict()}, cfg(teacher))
+    (param,) = [p for n, p in student_actor.named_parameters() if n.endswith("state_independent_scale")]
+    std = param.exp() if student == "log" else param
+    torch.testing.assert_close(std.detach(), torch.full((3,), 0.3))
+
+
+def test_init_actor_refuses_a_checkpoint_of_another_history_naming_it(tmp_path):
+    student_like = write_fresh_checkpoint(tmp_path, "obs_history=5")
+    cfg = compose_cfg("device=cpu", "num_envs=2", "logger=none", f"init_actor={student_like}")
+    with pytest.raises(ValueError, match=r"observation history \(obs_history\).*checkpoint 5, this run 1"):
+        start_actor_from(cfg.init_actor, make_actor(48, 12), cfg)
+
+
 # ---------------------------------------------------------------------------------------------- a whole run
 
 
@@ -192,6 +219,8 @@ def test_a_trained_teacher_distils_into_a_student_the_tools_load(tmp_path):
     assert state["iteration"] == 3 and state["teacher"]["checkpoint"] == str(teacher_run / "model_1.pt")
     student = load_policy(run)
     assert (student.input_key, student.obs_dim, student.action_dim) == ("observation", 5 * 48, 12)
+    teacher_std = [v for k, v in ckpt.load(teacher_run)["actor"].items() if k.endswith("state_independent_scale")]
+    assert torch.equal(student.actor.state_dict()["module.0.module.1.state_independent_scale"], teacher_std[0])
     for key, value in state["actor"].items():
         assert torch.equal(student.actor.state_dict()[key], value)
 
@@ -227,6 +256,19 @@ def test_a_trained_teacher_distils_into_a_student_the_tools_load(tmp_path):
     assert side.input.size == 240 and side.observation.history_length == 5
     with pytest.raises(ValueError, match="distillation teacher"):
         load_policy(teacher_run)  # what export does with a teacher
+
+    # PPO fine-tuning: a fresh PPO run whose actor starts as the student's (the same observation settings)
+    finetune = compose_cfg(
+        *TINY, "logger=none", "max_iterations=1", f"init_actor={run}", "obs_history=5",
+        "noise.height_scan_dropout.probability=0.05", "env.critic_observation.enabled=true",
+    )  # fmt: skip
+    env = make_env(finetune, torch.device("cpu"))
+    graph = make_training_graph(finetune, env, torch.device("cpu"))
+    start_actor_from(finetune.init_actor, graph.actor, finetune)
+    for key, value in state["actor"].items():
+        assert torch.equal(graph.actor.state_dict()[key], value)
+    metrics = train(finetune, tmp_path / "finetune")
+    assert "Loss/surrogate" in metrics and ckpt.load(tmp_path / "finetune")["iteration"] == 1
 
 
 def test_a_distillation_run_refuses_resume_and_a_privileged_student(teacher_checkpoint, tmp_path):

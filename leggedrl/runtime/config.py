@@ -137,6 +137,7 @@ class TrainConfig:
     save_interval: int = 50
     resume: str | None = None  # a checkpoint, a run directory or `latest`
     resume_config: ResumeConfig = ResumeConfig.composed
+    init_actor: str | None = None  # a checkpoint whose actor a fresh run starts from (docs/distillation.md)
     log_root: str = "logs"  # run directories: <log_root>/<run_name>/<date>
     run_name: str = MISSING
     log_interval: int = 1
