@@ -276,3 +276,36 @@ def test_a_distillation_run_refuses_resume_and_a_privileged_student(teacher_chec
         train(student_cfg(str(teacher_checkpoint), f"resume={teacher_checkpoint}"), tmp_path / "a")
     with pytest.raises(ValueError, match="the student reads the policy's observation"):
         train(student_cfg(str(teacher_checkpoint), "algo.actor_observation=critic_observation"), tmp_path / "b")
+
+
+# ---------------------------------------------------------------------------------------------- on a GPU
+
+
+@pytest.mark.gpu
+def test_a_graphed_dagger_rollout_on_cuda_stores_the_teachers_means_and_runs_the_chosen_action(teacher_checkpoint):
+    """The default collector replays the whole rollout as one CUDA graph: every replay must run the DAgger
+    policy afresh (teacher means of that step's privileged entry, the student's mean where beta says so)."""
+    cuda = torch.device("cuda")
+    cfg = student_cfg(str(teacher_checkpoint), "device=cuda", "num_envs=64", "num_steps_per_env=8")
+    env = make_env(cfg, cuda)
+    path, state, teacher_cfg = read_teacher(cfg)
+    teacher = make_teacher(teacher_cfg, state, env, path, cuda)
+    student = make_actor(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]).to(cuda)
+    policy = DAggerPolicy(teacher, student, env.base_env.generator, 0.0)
+    collector = GraphedCollector(env, policy, frames_per_batch=8 * 64)
+    for beta in (0.0, 0.0, 0.0, 1.0):  # eager, capture + replay, replay, replay with the teacher in charge
+        policy.set_beta(beta)
+        batch = collector.rollout().clone()
+    assert collector._graph is not None
+    with torch.no_grad():
+        expected = teacher(batch.clone())[TEACHER_ACTION_KEY]
+    torch.testing.assert_close(batch[TEACHER_ACTION_KEY], expected)
+    torch.testing.assert_close(batch["action"], batch[TEACHER_ACTION_KEY])  # beta = 1, set after the capture
+
+
+@pytest.mark.gpu
+def test_a_distillation_run_on_cuda(teacher_checkpoint, tmp_path):
+    cfg = student_cfg(str(teacher_checkpoint), "device=cuda", "num_envs=64", "num_steps_per_env=8", "max_iterations=4")
+    metrics = train(cfg, tmp_path)
+    assert torch.isfinite(torch.tensor(metrics["Loss/imitation"])) and (tmp_path / "model_4.pt").exists()
+    assert load_policy(tmp_path).obs_dim == 5 * 48

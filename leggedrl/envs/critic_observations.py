@@ -5,7 +5,8 @@ The critic is only used in training, so it may see what no sensor measures: the 
 policy observation (the noise transform and the observation delay touch only `"observation"`), the
 world's friction coefficient and added base mass, and the feet's contact states and forces. The env
 writes it as its own TensorDict entry, `"critic_observation"`, with its own spec; the critic reads that key
-when `env.critic_observation.enabled` (runtime/build.py), the actor never does, and the export leaves it out.
+when `env.critic_observation.enabled` (runtime/build.py); the actor does not (except a distillation teacher's,
+`algo.actor_observation=critic_observation`, docs/distillation.md), and the export leaves it out.
 Each term is one function of the env writing (N, size) values; `env.critic_observation.terms` lists them in
 order (conf/train.yaml).
 """
