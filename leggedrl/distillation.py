@@ -28,7 +28,7 @@ from typing import Any
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
-from tensordict.nn import TensorDictModule
+from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 
 from leggedrl.objectives.distillation import TEACHER_ACTION_KEY, ImitationUpdate
@@ -164,7 +164,11 @@ def beta_at(distill: DictConfig, iteration: int) -> float:
 
 def _loc_module(actor: nn.Module) -> nn.Module:
     """The student's TensorDictModule writing `loc` (and `scale`) from its observation: what the loss trains."""
-    return actor.module[0]
+    for module in actor.modules():
+        if isinstance(module, TensorDictModule) and not isinstance(module, TensorDictSequential):
+            if "loc" in module.out_keys:
+                return module
+    raise TypeError(f"the student actor ({type(actor).__name__}) has no TensorDictModule writing 'loc'")
 
 
 @dataclass

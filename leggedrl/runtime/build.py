@@ -172,9 +172,11 @@ def make_training_graph(
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
     actor_key = actor_observation_key(algo, env)
-    if actor_key != "observation":  # a teacher for distillation reads the privileged entry (docs/distillation.md)
+    # a teacher for distillation reads the privileged entry (docs/distillation.md)
+    privileged = {} if actor_key == "observation" else {"obs_key": actor_key}
+    if privileged:
         obs_dim = env.observation_spec[actor_key].shape[-1]
-    actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim, obs_key=actor_key).to(device)
+    actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim, **privileged).to(device)
     # the privileged critic reads its own entry (env.critic_observation, envs/critic_observations.py)
     critic_key = "critic_observation" if "critic_observation" in env.observation_spec.keys() else "observation"
     critic_dim = env.observation_spec[critic_key].shape[-1]

@@ -218,7 +218,8 @@ def load_policy(
                 f"distill.teacher_checkpoint={path}, docs/distillation.md) and use the student's checkpoint"
             )
         obs_dim = first_layer_inputs(state["actor"])  # the privileged entry's size depends on the env's terms
-    actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim, obs_key=input_key)
+    privileged = {} if input_key == "observation" else {"obs_key": input_key}
+    actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim, **privileged)
     actor.load_state_dict(state["actor"])
     actor.to(device).eval()
     iteration = int(state.get("iteration", 0))
