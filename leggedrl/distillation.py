@@ -306,6 +306,10 @@ def start_actor_from(checkpoint: str | Path, actor: nn.Module, cfg: DictConfig) 
 
 
 def _refuse_unsupported(cfg: DictConfig) -> None:
+    for key in ("beta_initial", "beta_decay"):
+        value = float(cfg.distill[key])
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"distill.{key}={value} is invalid: it must be in [0, 1]")
     if cfg.get("resume"):
         raise ValueError(
             "resume= does not apply to a distillation run: start it again (it is short), or fine-tune the "

@@ -271,11 +271,13 @@ def test_a_trained_teacher_distils_into_a_student_the_tools_load(tmp_path):
     assert "Loss/surrogate" in metrics and ckpt.load(tmp_path / "finetune")["iteration"] == 1
 
 
-def test_a_distillation_run_refuses_resume_and_a_privileged_student(teacher_checkpoint, tmp_path):
+def test_a_distillation_run_refuses_resume_a_privileged_student_and_a_bad_beta(teacher_checkpoint, tmp_path):
     with pytest.raises(ValueError, match="resume= does not apply to a distillation run"):
         train(student_cfg(str(teacher_checkpoint), f"resume={teacher_checkpoint}"), tmp_path / "a")
     with pytest.raises(ValueError, match="the student reads the policy's observation"):
         train(student_cfg(str(teacher_checkpoint), "algo.actor_observation=critic_observation"), tmp_path / "b")
+    with pytest.raises(ValueError, match=r"distill.beta_decay=1.5 is invalid: it must be in \[0, 1\]"):
+        train(student_cfg(str(teacher_checkpoint), "distill.beta_decay=1.5"), tmp_path / "c")
 
 
 # ---------------------------------------------------------------------------------------------- on a GPU
@@ -309,3 +311,25 @@ def test_a_distillation_run_on_cuda(teacher_checkpoint, tmp_path):
     metrics = train(cfg, tmp_path)
     assert torch.isfinite(torch.tensor(metrics["Loss/imitation"])) and (tmp_path / "model_4.pt").exists()
     assert load_policy(tmp_path).obs_dim == 5 * 48
+
+
+TINY_STAIRS = (
+    "terrain=stairs_up",
+    "terrain.num_rows=2",
+    "terrain.num_cols=1",
+    "terrain.border_size=2.0",
+    "terrain.level_range=[0,1]",
+    "terrain.max_init_level=1",
+)
+
+
+@pytest.mark.parametrize("kind", ["teacher", "student"])
+def test_evaluate_traversability_runs_a_teacher_and_a_history_student(tmp_path, kind):
+    """The comparison the workflow ends with: evaluate's stairs test takes both (fresh networks here)."""
+    from leggedrl.tools.evaluate import run_traversability, traversability_env
+
+    overrides = TEACHER if kind == "teacher" else ("obs_history=5", "env.critic_observation.enabled=true")
+    policy = load_policy(write_fresh_checkpoint(tmp_path, *TINY_STAIRS, *overrides), privileged=True)
+    env = traversability_env(policy, dict(policy.config.terrain), 1, 0.75, [-0.1, 0.1], torch.device("cpu"), 0)
+    table = run_traversability(env, policy, steps=2)
+    assert [(row["terrain"], row["level"], row["robots"]) for row in table] == [("stairs_up", lv, 1) for lv in (0, 1)]
