@@ -159,6 +159,7 @@ class DAggerPolicy(nn.Module):
 
 
 def beta_at(distill: DictConfig, iteration: int) -> float:
+    """The probability that the env runs the teacher's action in `iteration`'s rollout."""
     return float(distill.beta_initial) * float(distill.beta_decay) ** iteration
 
 

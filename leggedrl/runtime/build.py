@@ -206,7 +206,7 @@ ACTOR_OBSERVATIONS = ("observation", "critic_observation")
 
 def actor_observation_key(algo: DictConfig, env: EnvBase) -> str:
     """The entry the actor reads (`algo.actor_observation`): the policy's `observation` (what a robot has), or
-    `critic_observation`, the privileged one of a teacher to distil (leggedrl/distill.py)."""
+    `critic_observation`, the privileged one of a teacher to distil (leggedrl/distillation.py)."""
     key = str(algo.get("actor_observation", "observation"))
     if key not in ACTOR_OBSERVATIONS:
         raise ValueError(f"algo.actor_observation={key!r} is invalid: it must be one of {ACTOR_OBSERVATIONS}")
