@@ -198,6 +198,17 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     from leggedrl.train import save  # the same checkpoint as PPO's (train.py imports this module lazily)
 
     _refuse_unsupported(cfg)
+    resume_state = None
+    if cfg.resume:  # found, read and checked against the config before anything is built, as in train.py
+        found = ckpt.find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
+        resume_path, resume_state = ckpt.load_for_resume(found)
+        if "teacher" not in resume_state:
+            raise ValueError(
+                f"resume={cfg.resume}: {resume_path} is not a distillation checkpoint (no teacher); to start PPO "
+                "from a student's actor use init_actor= without +distill"
+            )
+        cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, *ckpt.resume_overrides())
+        log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
     validate(cfg)
     teacher_path, teacher_state, teacher_cfg = read_teacher(cfg)
     cfg = apply_robot_overrides(cfg)
@@ -226,10 +237,11 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     graph = DistillationGraph(
         student, optimizer, update, {"checkpoint": str(teacher_path), "iteration": int(teacher_state["iteration"])}
     )
-    policy = DAggerPolicy(teacher, student, env.base_env.generator, beta_at(dist, 0))
+    start_iteration = 0 if resume_state is None else restore(resume_state, graph, env)
+    policy = DAggerPolicy(teacher, student, env.base_env.generator, beta_at(dist, start_iteration))
     collector = make_collector(cfg, env, policy, device)
     config = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
-    logger = RunLogger(cfg.logger, run_dir, config, int(cfg.max_iterations), 0)
+    logger = RunLogger(cfg.logger, run_dir, config, int(cfg.max_iterations), start_iteration)
     log.info("distilling teacher %s (iteration %d) into a student", teacher_path, graph.teacher["iteration"])
 
     frames = int(cfg.num_steps_per_env) * int(cfg.num_envs)
@@ -238,7 +250,7 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     batches = iter(collector)
     with StopSignal() as stop:
         try:
-            for iteration in range(int(cfg.max_iterations)):
+            for iteration in range(start_iteration, int(cfg.max_iterations)):
                 beta = beta_at(dist, iteration)
                 policy.set_beta(beta)
                 t0 = _now(device)
@@ -257,7 +269,7 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     save(path, graph, env, cfg, iteration + 1)
                 if stopping:
                     stopped_at = path
-                    log.warning("stopped on request: %s written", path)
+                    log.warning("stopped on request: %s written; resume with resume=%s", path, run_dir)
                     break
         finally:
             logger.close()
@@ -265,6 +277,17 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     if stopped_at is not None:
         raise Preempted(stopped_at)
     return metrics
+
+
+def restore(state: Mapping[str, Any], graph: DistillationGraph, env) -> int:
+    """Load a distillation checkpoint into the student, its optimizer and generator, the env and the global random
+    streams (before the env's first reset); returns the iteration to continue from."""
+    graph.actor.load_state_dict(state["actor"])
+    graph.optimizer.load_state_dict(state["optimizer"])
+    graph.update.generator.set_state(state["update_generator"])
+    env.base_env.load_state_dict(state)
+    ckpt.set_rng_state(state["rng"])
+    return int(state["iteration"])
 
 
 # What a PPO run that starts from a student's actor (`init_actor=`) must share with the student's run.
@@ -311,11 +334,6 @@ def _refuse_unsupported(cfg: DictConfig) -> None:
         value = float(cfg.distill[key])
         if not 0.0 <= value <= 1.0:
             raise ValueError(f"distill.{key}={value} is invalid: it must be in [0, 1]")
-    if cfg.get("resume"):
-        raise ValueError(
-            "resume= does not apply to a distillation run: start it again (it is short), or fine-tune the "
-            "student's checkpoint (docs/distillation.md)"
-        )
     if int(os.environ.get("WORLD_SIZE", 1)) > 1:
         raise ValueError("distillation runs in one process: launch it without torchrun")
     key = str(cfg.algo.get("actor_observation", "observation"))

@@ -201,19 +201,27 @@ def test_init_actor_refuses_a_checkpoint_of_another_history_naming_it(tmp_path):
 
 @pytest.mark.slow
 def test_a_trained_teacher_distils_into_a_student_the_tools_load(tmp_path):
-    """1 PPO iteration of a teacher, 3 DAgger iterations of a student from its run directory; the student's
-    checkpoint loads like a PPO one: play, evaluate's tracking test with the history, the export."""
+    """1 PPO iteration of a teacher, 2 DAgger iterations of a student from its run directory, resumed for a
+    third; the student's checkpoint loads like a PPO one: play, evaluate's tracking test with the history, the
+    export; a PPO fine-tune starts from it."""
     from leggedrl.tools.evaluate import evaluate
     from leggedrl.tools.export import export
     from leggedrl.tools.play import play
 
     teacher_run = tmp_path / "teacher"
     train(compose_cfg(*TINY, "logger=none", "max_iterations=1", *TEACHER), teacher_run)
+    first = tmp_path / "student_first"
+    train(student_cfg(str(teacher_run), "max_iterations=2", "save_interval=1", "distill.num_minibatches=2"), first)
+    lines = [json.loads(line) for line in (first / "metrics.jsonl").read_text().splitlines()]
+    assert [line["iteration"] for line in lines] == [0, 1]
+    losses = [line["Loss/imitation"] for line in lines]
+    print(f"imitation loss per iteration: {losses}")
+    assert losses[-1] < losses[0]  # the student comes closer to the teacher
     run = tmp_path / "student"
-    metrics = train(student_cfg(str(teacher_run), "max_iterations=3", "distill.num_minibatches=2"), run)
+    resumed = student_cfg(str(teacher_run), "max_iterations=3", "distill.num_minibatches=2", f"resume={first}")
+    metrics = train(resumed, run)
     assert torch.isfinite(torch.tensor(metrics["Loss/imitation"])) and metrics["Distill/beta"] == pytest.approx(0.9025)
-    lines = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
-    assert [line["iteration"] for line in lines] == [0, 1, 2] and all("Loss/imitation" in line for line in lines)
+    assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_3.pt"]  # iterations 3.. only
 
     state = ckpt.load(run / "model_3.pt")
     assert state["iteration"] == 3 and state["teacher"]["checkpoint"] == str(teacher_run / "model_1.pt")
@@ -271,8 +279,8 @@ def test_a_trained_teacher_distils_into_a_student_the_tools_load(tmp_path):
     assert "Loss/surrogate" in metrics and ckpt.load(tmp_path / "finetune")["iteration"] == 1
 
 
-def test_a_distillation_run_refuses_resume_a_privileged_student_and_a_bad_beta(teacher_checkpoint, tmp_path):
-    with pytest.raises(ValueError, match="resume= does not apply to a distillation run"):
+def test_a_distillation_run_refuses_a_ppo_resume_a_privileged_student_and_a_bad_beta(teacher_checkpoint, tmp_path):
+    with pytest.raises(ValueError, match=r"is not a distillation checkpoint.*init_actor="):
         train(student_cfg(str(teacher_checkpoint), f"resume={teacher_checkpoint}"), tmp_path / "a")
     with pytest.raises(ValueError, match="the student reads the policy's observation"):
         train(student_cfg(str(teacher_checkpoint), "algo.actor_observation=critic_observation"), tmp_path / "b")
