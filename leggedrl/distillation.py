@@ -207,7 +207,9 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 f"resume={cfg.resume}: {resume_path} is not a distillation checkpoint (no teacher); to start PPO "
                 "from a student's actor use init_actor= without +distill"
             )
-        cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, *ckpt.resume_overrides())
+        overrides, groups = ckpt.resume_overrides()  # +distill=student chose this story: not an override to apply
+        overrides = [o for o in overrides if o.lstrip("+").partition("=")[0] != "distill"]
+        cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, overrides, groups - {"distill"})
         log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
     validate(cfg)
     teacher_path, teacher_state, teacher_cfg = read_teacher(cfg)
