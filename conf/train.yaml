@@ -19,6 +19,8 @@ resume: null            # continue from: a model_<it>.pt, a run directory (its n
                         # (the newest run directory of this run_name under log_root); docs/training.md
 resume_config: composed # composed: this command line's config, checked against the checkpoint's |
                         # checkpoint: the checkpoint's own config, with this command line's key=value on top
+init_actor: null        # a checkpoint whose actor this fresh run starts from (critic, optimizer fresh): PPO
+                        # fine-tuning of a distilled student (docs/distillation.md)
 log_root: logs          # run directories: <log_root>/<run_name>/<date>, sweeps <log_root>/multirun/<date>
 run_name: ${robot.name}_${terrain.name}
 log_interval: 1
@@ -134,6 +136,7 @@ env_transforms:
     _partial_: true
     enabled: ${noise.enabled}
     scales: ${noise.scales}
+    height_scan_dropout: ${noise.height_scan_dropout}
   obs_history:                     # after the noise: each stacked frame carries its own noise
     _target_: leggedrl.runtime.build.observation_history
     _partial_: true
@@ -156,6 +159,9 @@ noise:
     joint_vel: 0.075
     actions: 0.0
     height_scan: 0.5
+  height_scan_dropout:             # after the noise, each scan point replaced by `value` (a missing reading)
+    probability: 0.0               # per point and step (0: off); leggedrl/transforms/dropout.py
+    value: 0.0                     # in observation units (scaled height)
 
 hydra:
   run:

@@ -67,6 +67,10 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     A stop requested by SIGTERM / a first Ctrl-C ends the iteration, writes its checkpoint and raises
     Preempted (SystemExit with code 75, runtime/stop_signal.py).
     """
+    if cfg.get("distill") is not None:  # +distill=student: teacher-student distillation instead of PPO
+        from leggedrl.distillation import distill
+
+        return distill(cfg, run_dir)
     # the checkpoint is found, read and checked against the config before anything is built
     resume_state = None
     if cfg.resume:
@@ -90,6 +94,10 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         else {}
     )
     graph = make_training_graph(cfg, env, device, seed=seed, **sync)
+    if cfg.get("init_actor") and resume_state is None:  # e.g. PPO fine-tuning of a distilled student
+        from leggedrl.distillation import start_actor_from
+
+        start_actor_from(cfg.init_actor, graph.actor, cfg)
     start_iteration = 0
     if resume_state is not None:
         # on the CPU: load_state_dict puts each tensor on its owner's device, and generator states

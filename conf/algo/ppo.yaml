@@ -12,6 +12,10 @@ defaults:
 # high by default: A1 flat learned the same with it (docs/benchmarks.md, the TF32 decision)
 matmul_precision: high
 
+# what the actor reads: observation (the policy's: noisy, delayed, stacked; what a robot has) |
+# critic_observation (privileged, needs env.critic_observation.enabled=true: a teacher, docs/distillation.md)
+actor_observation: observation
+
 actor:
   _target_: leggedrl.models.make_actor
   _partial_: true               # obs_dim / action_dim come from the env

@@ -25,7 +25,7 @@ from leggedrl.envs.sim import BufferSizes
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import PPOUpdate
 from leggedrl.runtime.config import apply_robot_overrides
-from leggedrl.transforms import ObservationHistory, UniformObservationNoise
+from leggedrl.transforms import ObservationDropout, ObservationHistory, UniformObservationNoise
 
 log = logging.getLogger(__name__)
 
@@ -89,12 +89,21 @@ def _probed_buffers(cfg: DictConfig, device: torch.device, overrides: dict) -> d
     return chosen
 
 
-def observation_noise(env: LeggedEnv, scales: dict[str, float], enabled: bool = True) -> Transform | None:
-    """legged_gym's uniform observation noise, one scale per observation component of the env's layout."""
+def observation_noise(
+    env: LeggedEnv, scales: dict[str, float], enabled: bool = True, height_scan_dropout: dict | None = None
+) -> Transform | None:
+    """legged_gym's uniform observation noise, one scale per observation component of the env's layout; then,
+    with `height_scan_dropout.probability` > 0 and a height scan, scan points replaced by its `value`
+    (missing readings, leggedrl/transforms/dropout.py)."""
     if not enabled:
         return None
     scales = {k: v for k, v in scales.items() if k in env.obs_layout}
-    return UniformObservationNoise(per_element(env.obs_layout, scales), generator=env.generator)
+    noise = UniformObservationNoise(per_element(env.obs_layout, scales), generator=env.generator)
+    dropout = height_scan_dropout or {}
+    if float(dropout.get("probability", 0.0)) <= 0.0 or "height_scan" not in env.obs_layout:
+        return noise
+    where, value = env.obs_layout["height_scan"], float(dropout.get("value", 0.0))
+    return Compose(noise, ObservationDropout(float(dropout["probability"]), where, value, generator=env.generator))
 
 
 def observation_history(env: EnvBase, length: int) -> Transform | None:
@@ -162,7 +171,12 @@ def make_training_graph(
     torch.set_float32_matmul_precision(precision)  # process-wide: the networks are the only fp32 GEMMs
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
-    actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim).to(device)
+    actor_key = actor_observation_key(algo, env)
+    # a teacher for distillation reads the privileged entry (docs/distillation.md)
+    privileged = {} if actor_key == "observation" else {"obs_key": actor_key}
+    if privileged:
+        obs_dim = env.observation_spec[actor_key].shape[-1]
+    actor = _complete(algo.actor, obs_dim=obs_dim, action_dim=action_dim, **privileged).to(device)
     # the privileged critic reads its own entry (env.critic_observation, envs/critic_observations.py)
     critic_key = "critic_observation" if "critic_observation" in env.observation_spec.keys() else "observation"
     critic_dim = env.observation_spec[critic_key].shape[-1]
@@ -185,6 +199,22 @@ def make_training_graph(
         kl_sync=kl_sync,
     )
     return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
+
+
+ACTOR_OBSERVATIONS = ("observation", "critic_observation")
+
+
+def actor_observation_key(algo: DictConfig, env: EnvBase) -> str:
+    """The entry the actor reads (`algo.actor_observation`): the policy's `observation` (what a robot has), or
+    `critic_observation`, the privileged one of a teacher to distil (leggedrl/distillation.py)."""
+    key = str(algo.get("actor_observation", "observation"))
+    if key not in ACTOR_OBSERVATIONS:
+        raise ValueError(f"algo.actor_observation={key!r} is invalid: it must be one of {ACTOR_OBSERVATIONS}")
+    if key not in env.observation_spec.keys():
+        raise ValueError(
+            f"algo.actor_observation={key} needs the env to write it: set env.critic_observation.enabled=true"
+        )
+    return key
 
 
 def make_collector(cfg: DictConfig, env: EnvBase, policy: torch.nn.Module, device: torch.device):
