@@ -136,6 +136,10 @@ env_transforms:
     _target_: leggedrl.runtime.build.observation_history
     _partial_: true
     length: ${obs_history}
+  recurrent_state:                 # a recurrent policy's hidden states and episode starts (leggedrl/recurrent.py)
+    _target_: leggedrl.recurrent.recurrent_state_transforms
+    _partial_: true
+    policy: ${oc.select:algo.policy,null}
 
 # The policy (and critic) input: the last obs_history observations, concatenated oldest first (1: only the
 # current one). A TorchRL transform (leggedrl/transforms/history.py); docs/history_latency.md

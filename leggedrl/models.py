@@ -8,7 +8,7 @@ Unlike rsl_rl, the std is clamped at a small positive floor, so it can never tur
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import torch
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
@@ -32,11 +32,21 @@ def make_actor(
     init_std: float = 1.0,
     std_parameterization: str = "raw",
     obs_key: str = "observation",
+    recurrent: Mapping | None = None,
 ) -> ProbabilisticActor:
     """Gaussian policy writing `loc`, `scale`, `action` and `action_log_prob`.
 
     std_parameterization: "raw" (rsl_rl: the parameter is the std) or "log" (parameter = log std).
+    recurrent: `algo.policy`; with an LSTM/GRU there, the MLP reads its memory (leggedrl/recurrent.py).
     """
+    if recurrent and str(recurrent.get("recurrent", "none")) != "none":
+        from leggedrl.recurrent import make_recurrent_actor, policy_recurrence
+
+        r = policy_recurrence(recurrent)
+        head = make_actor(
+            r["rnn_hidden"], action_dim, hidden_dims, activation, init_std, std_parameterization, "actor_memory"
+        )
+        return make_recurrent_actor(head, obs_dim, obs_key, r["recurrent"], r["rnn_hidden"], r["rnn_layers"])
     if init_std <= 0:
         raise ValueError(f"init_std must be > 0, got {init_std}")
     mappings = {"raw": ("none", float(init_std)), "log": ("exp", float(torch.log(torch.tensor(init_std))))}
@@ -66,8 +76,15 @@ def make_critic(
     hidden_dims: Sequence[int] = (512, 256, 128),
     activation: str = "elu",
     obs_key: str = "observation",
+    recurrent: Mapping | None = None,
 ) -> ValueOperator:
-    """V(s) written to `state_value`."""
+    """V(s) written to `state_value`. recurrent: `algo.policy`, as for make_actor."""
+    if recurrent and str(recurrent.get("recurrent", "none")) != "none":
+        from leggedrl.recurrent import make_recurrent_critic, policy_recurrence
+
+        r = policy_recurrence(recurrent)
+        head = make_critic(r["rnn_hidden"], hidden_dims, activation, "critic_memory")
+        return make_recurrent_critic(head, obs_dim, obs_key, r["recurrent"], r["rnn_hidden"], r["rnn_layers"])
     net = MLP(
         in_features=obs_dim, out_features=1, num_cells=list(hidden_dims), activation_class=_activation(activation)
     )

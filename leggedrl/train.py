@@ -37,6 +37,7 @@ from hydra.core.hydra_config import HydraConfig  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 from tqdm.contrib.logging import logging_redirect_tqdm  # noqa: E402
 
+from leggedrl.recurrent import ppo_batch, rollout_policy  # noqa: E402
 from leggedrl.runtime import checkpoint as ckpt  # noqa: E402
 from leggedrl.runtime import distributed  # noqa: E402
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate  # noqa: E402
@@ -98,7 +99,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         if not main_rank:  # the checkpoint holds rank 0's random streams: draw fresh ones here
             reseed(graph, env, seed + distributed.world_size() * start_iteration)
     distributed.broadcast_parameters(graph.loss)  # every rank starts from rank 0's parameters
-    collector = make_collector(cfg, env, graph.actor, device)
+    collector = make_collector(cfg, env, rollout_policy(graph.actor, graph.critic), device)
     logger = RunLogger(
         cfg.logger,
         run_dir,
@@ -152,7 +153,7 @@ def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, 
     batch = next(batches)
     t1 = _now(device)
     graph.value_estimator(batch)
-    losses = graph.update(batch.reshape(-1))
+    losses = graph.update(ppo_batch(batch, graph.actor))  # flat, or whole trajectories for a recurrent policy
     collector.update_policy_weights_()
     t2 = _now(device)
 

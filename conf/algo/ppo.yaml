@@ -11,9 +11,16 @@ defaults:
 # high (TF32 tensor cores on Ampere+ GPUs: ~3x faster GEMMs, 10-bit mantissa inputs) | medium
 matmul_precision: highest
 
+# The memory in front of the actor's and the critic's MLP (rsl_rl's ActorCriticRecurrent; docs/recurrent.md)
+policy:
+  recurrent: none               # none | lstm | gru (checked by the schema, leggedrl/runtime/config.py)
+  rnn_hidden: 256               # units per layer
+  rnn_layers: 1
+
 actor:
   _target_: leggedrl.models.make_actor
   _partial_: true               # obs_dim / action_dim come from the env
+  recurrent: ${algo.policy}
   hidden_dims: [512, 256, 128]
   activation: elu
   init_std: 1.0
@@ -22,6 +29,7 @@ actor:
 critic:
   _target_: leggedrl.models.make_critic
   _partial_: true
+  recurrent: ${algo.policy}
   hidden_dims: [512, 256, 128]
   activation: elu
 

@@ -24,6 +24,7 @@ from leggedrl.envs.observations import per_element
 from leggedrl.envs.sim import BufferSizes
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import PPOUpdate
+from leggedrl.recurrent import validate_recurrence
 from leggedrl.runtime.config import apply_robot_overrides
 from leggedrl.transforms import ObservationHistory, UniformObservationNoise
 
@@ -37,7 +38,7 @@ def make_env(
     (in a `SyncFreeResetEnv` with `cfg.sync_free_reset`).
 
     Each entry is a `_target_`: a Transform, or a factory (`_partial_: true`) called with the base env
-    that returns a Transform or None. `noise=False` leaves out `observation_noise` (evaluation).
+    that returns a Transform, a list of them, or None. `noise=False` leaves out `observation_noise` (evaluation).
     `seed` replaces `cfg.env.seed` (a data-parallel rank passes `cfg.seed + rank`). The robot's
     `reward_overrides` / `height_scan_overrides` are merged into the env's settings first.
     """
@@ -56,8 +57,8 @@ def make_env(
             continue
         made = instantiate(node, _convert_="all")
         made = made if isinstance(made, Transform) else made(base)
-        if made is not None:
-            transforms.append(made)
+        if made is not None:  # a factory may return several (a list: TorchRL mis-parents a nested Compose)
+            transforms.extend(made if isinstance(made, list) else [made])
     wrapper = SyncFreeResetEnv if cfg.get("sync_free_reset", False) else TransformedEnv
     return wrapper(base, Compose(*transforms)).to(device)
 
@@ -227,3 +228,4 @@ def validate(cfg: DictConfig) -> None:
     for field, (value, ok, rule) in checks.items():
         if not isinstance(value, (int, float)) or not ok(value):
             raise ValueError(f"{field}={value!r} is invalid: it must be {rule}")
+    validate_recurrence(cfg)  # algo.policy: recurrent, rnn_hidden, rnn_layers

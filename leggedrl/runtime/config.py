@@ -47,6 +47,23 @@ class ResumeConfig(_Choice):
     checkpoint = "checkpoint"
 
 
+class Recurrence(_Choice):
+    """`algo.policy.recurrent`: the memory in front of the actor's and the critic's MLP (leggedrl/recurrent.py)."""
+
+    none = "none"
+    lstm = "lstm"
+    gru = "gru"
+
+
+@dataclass
+class PolicyConfig:
+    """`algo.policy`: checked by leggedrl.recurrent.policy_recurrence (the algo group is typed as a dictionary)."""
+
+    recurrent: Recurrence = Recurrence.none
+    rnn_hidden: int = 256  # units per layer
+    rnn_layers: int = 1
+
+
 @dataclass
 class PhysicsConfig:
     dt: float = 0.005  # [s] physics step

@@ -33,6 +33,7 @@ from leggedrl.envs.actuators import resolve_drive
 from leggedrl.envs.commands import HEADING_GAIN
 from leggedrl.envs.observations import HEIGHT_SCAN_CLIP, HEIGHT_SCAN_OFFSET, command_scale
 from leggedrl.envs.scene import GROUND_FRICTION, ROBOT_GEOM_PRIORITY, ROBOTS_DIR, build_scene, plane_ground
+from leggedrl.recurrent import RecurrentActionMean, recurrent_contract
 from leggedrl.tools.policy import (
     CheckpointPolicy,
     history_length_of,
@@ -66,26 +67,33 @@ def export(policy: CheckpointPolicy, out: Path, torchscript: bool = True) -> dic
         raise RuntimeError("the ONNX export needs the onnx package: pip install onnx (onnxruntime to run it)")
     out.mkdir(parents=True, exist_ok=True)
     mean = policy.mean.cpu().eval()
-    example = torch.zeros(1, policy.obs_dim)
+    # a recurrent policy (leggedrl/recurrent.py): (observation, *state) -> (action, *next state)
+    recurrent = recurrent_contract(mean) if isinstance(mean, RecurrentActionMean) else None
+    example = (torch.zeros(1, policy.obs_dim), *(mean.zero_state(1) if recurrent else ()))
+    inputs = [INPUT_NAME, *(recurrent["inputs"] if recurrent else ())]
+    outputs = [OUTPUT_NAME, *(recurrent["outputs"] if recurrent else ())]
     paths = {"torchscript": out / "policy.pt"} if torchscript else {}
     paths |= {"onnx": out / "policy.onnx", "sidecar": out / "policy.yaml"}
     with torch.no_grad():
         if torchscript:
-            torch.jit.save(torch.jit.trace(mean, example), paths["torchscript"])
+            torch.jit.save(torch.jit.trace(mean, example if recurrent else example[0]), paths["torchscript"])
         # The TorchScript-based exporter needs no extra package (the torch.export one needs onnxscript).
         torch.onnx.export(
             mean,
-            (example,),
+            example,
             str(paths["onnx"]),
-            input_names=[INPUT_NAME],
-            output_names=[OUTPUT_NAME],
-            dynamic_axes={INPUT_NAME: {0: "batch"}, OUTPUT_NAME: {0: "batch"}},
+            input_names=inputs,
+            output_names=outputs,
+            dynamic_axes={name: {0: "batch"} for name in (*inputs, *outputs)},
             opset_version=ONNX_OPSET,
             dynamo=False,
         )
     files = {k: p.name for k, p in paths.items() if k != "sidecar"}
     source = {"checkpoint": str(policy.path), "iteration": policy.iteration}
-    write_sidecar(sidecar(policy.config, source, files), paths["sidecar"])
+    contract = sidecar(policy.config, source, files)
+    if recurrent:
+        contract["recurrent_state"] = recurrent
+    write_sidecar(contract, paths["sidecar"])
     return paths
 
 

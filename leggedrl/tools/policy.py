@@ -28,6 +28,7 @@ from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import observation_layout
 from leggedrl.envs.terrain.generation import height_scan_points
 from leggedrl.policies import path_of, shipped
+from leggedrl.recurrent import RecurrentActionMean, is_recurrent
 from leggedrl.runtime import checkpoint as ckpt
 
 COMMAND_KEYS = ("lin_vel_x", "lin_vel_y", "ang_vel_yaw")
@@ -50,6 +51,8 @@ class ActionMean(nn.Module):
 
     def __init__(self, actor: nn.Module):
         super().__init__()
+        if is_recurrent(actor):  # its MLP alone would be a silently wrong policy
+            raise TypeError("a recurrent actor takes its hidden state too: use leggedrl.recurrent.RecurrentActionMean")
         self.net = _mean_network(actor)
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
@@ -179,7 +182,8 @@ def load_policy(checkpoint: str | Path, device: torch.device | str = "cpu") -> C
     actor = instantiate(config.algo.actor, _convert_="all")(obs_dim=obs_dim, action_dim=action_dim)
     actor.load_state_dict(state["actor"])
     actor.to(device).eval()
-    return CheckpointPolicy(path, int(state.get("iteration", 0)), config, actor, ActionMean(actor), obs_dim, action_dim)
+    mean = RecurrentActionMean(actor) if is_recurrent(actor) else ActionMean(actor)  # leggedrl/recurrent.py
+    return CheckpointPolicy(path, int(state.get("iteration", 0)), config, actor, mean, obs_dim, action_dim)
 
 
 def load_exported(source: str | Path) -> ExportedPolicy:
@@ -197,6 +201,11 @@ def load_exported(source: str | Path) -> ExportedPolicy:
         raise ValueError(
             f"{folder / 'policy.yaml'} (format {contract.get('format')!r}) has no training_config: re-export it "
             "with the current exporter (python -m leggedrl.export checkpoint=...)"
+        )
+    if "recurrent_state" in contract:
+        raise ValueError(
+            f"{folder} holds a recurrent policy (policy.yaml: recurrent_state): play, evaluate and sim2sim feed a "
+            "policy one observation per step and do not keep its hidden state yet (docs/recurrent.md)"
         )
     config = upgrade_config(OmegaConf.create(contract["training_config"]), str(folder / "policy.yaml"))
     obs_dim, action_dim = policy_dims(config)

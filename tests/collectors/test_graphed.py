@@ -10,6 +10,7 @@ from tensordict import TensorDictBase
 
 from leggedrl.collectors import GraphedCollector, LeanCollector
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
+from leggedrl.recurrent import rollout_policy
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph
 
 # 5-step episodes: every world ends (and is reset) several times within one 12-step rollout
@@ -45,7 +46,7 @@ def build(*overrides: str, seed: int = 0):
     torch.manual_seed(seed)
     env = make_env(cfg, torch.device("cpu"))
     graph = make_training_graph(cfg, env, torch.device("cpu"), seed=seed)
-    return cfg, env, graph.actor
+    return cfg, env, rollout_policy(graph.actor, graph.critic)  # the actor (and a recurrent critic's memory)
 
 
 def test_default_collector_is_the_graphed_one():
@@ -110,6 +111,8 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
         RANDOMIZED,
         ("+robot/actuator=a1_dc_motor", *RANDOMIZED),
         ("env.critic_observation.enabled=true", "env.latency.observation_delay_steps=[0,2]"),
+        ("algo.policy.recurrent=lstm", "algo.policy.rnn_hidden=16"),
+        ("algo.policy.recurrent=gru", "algo.policy.rnn_layers=2", "env.critic_observation.enabled=true"),
     ],
     ids=[
         "flat",
@@ -120,6 +123,8 @@ def _state_tensors(env) -> dict[str, torch.Tensor]:
         "randomized",
         "dc_motor",
         "privileged_critic",
+        "recurrent_lstm",
+        "recurrent_gru_privileged_critic",
     ],
 )
 def test_rollout_is_capturable(overrides):
