@@ -152,6 +152,9 @@ def test_train_two_iterations(cell, extra, tmp_path):
     metrics = train(compose_cfg(*overrides, f"algo.policy.recurrent={cell}", *extra), tmp_path)
     assert (tmp_path / "model_2.pt").exists()
     assert all(np.isfinite(metrics[k]) for k in ("Loss/surrogate", "Loss/value_function", "Policy/kl"))
+    resume = compose_cfg(*overrides, "max_iterations=3", f"resume={tmp_path}")  # an MLP policy this time
+    with pytest.raises(ValueError, match=r"\(algo.policy\): checkpoint \{'recurrent': '" + cell):
+        train(resume, tmp_path / "resumed")
 
 
 @pytest.mark.parametrize("cell", CELLS)

@@ -45,6 +45,7 @@ MUST_MATCH = {
     "algo.actor.activation": "actor activation",
     "algo.critic.hidden_dims": "critic network shape",
     "algo.critic.activation": "critic activation",
+    "algo.policy": "policy memory (none, LSTM or GRU; its size)",
 }
 _UNREADABLE = (RuntimeError, EOFError, OSError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError)
 
