@@ -252,10 +252,16 @@ class RecurrentActionMean(nn.Module):
         if len(state) != len(self.state_names):
             raise TypeError(
                 f"this recurrent policy takes (observation, {', '.join(self.state_names)}); got {len(state)} state "
-                "tensor(s) (tools that feed one observation per step, e.g. play/evaluate, do not run it yet)"
+                "tensor(s) (evaluate and sim2sim feed one observation per step and do not run it yet; play does)"
             )
         features, new = self.memory.step(observation, state)
         return (self.head(features), *new)
+
+    def act(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """The action mean for an env's TensorDict: the state read from it (zeroed at `episode_start`), the next
+        one written to its ("next", ...) entries, which the env carries to the next step (tools/play.py)."""
+        features = self.memory(tensordict).get(self.memory.out_keys[0])
+        return self.head(features)
 
 
 def recurrent_contract(mean: RecurrentActionMean) -> dict[str, Any]:

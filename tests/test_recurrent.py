@@ -202,6 +202,27 @@ def test_export_follows_the_module_through_a_reset(cell, tmp_path):
         np.testing.assert_allclose(onnx_out[0], expected.numpy(), atol=1e-5, rtol=0)
 
 
+def test_play_carries_the_state_of_a_recurrent_checkpoint(tmp_path):
+    """tools.policy.act (what play runs): the actor's mean from the state in the env's TensorDict, whose next
+    state the env carries to the following step and zeroes where an episode starts."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from leggedrl.tools.policy import act, load_policy, nominal_env_config
+
+    checkpoint = write_fresh_checkpoint(tmp_path, "algo.policy.recurrent=lstm", "algo.policy.rnn_hidden=16")
+    policy = load_policy(checkpoint)
+    env = make_env(nominal_env_config(policy.config, 2), torch.device("cpu"), noise=False)
+    td = env.reset()
+    for _ in range(4):
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            expected = policy.actor(td.clone())["action"]
+            td["action"] = act(policy, td)
+        torch.testing.assert_close(td["action"], expected)
+        stepped, td = env.step_and_maybe_reset(td)
+        assert torch.equal(td["actor_recurrent_h"], stepped["next", "actor_recurrent_h"])  # no episode ended
+    assert td["actor_recurrent_h"].abs().sum() > 0
+
+
 @pytest.mark.gpu
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
 @pytest.mark.parametrize("cell", CELLS)

@@ -26,6 +26,7 @@ from leggedrl import CONF_DIR  # noqa: E402
 from leggedrl.runtime.build import make_env  # noqa: E402
 from leggedrl.runtime.utils import resolve_device  # noqa: E402
 from leggedrl.tools.policy import (  # noqa: E402
+    act,
     fixed_commands,
     freeze_terrain_levels,
     load_any,
@@ -68,7 +69,7 @@ def play(cfg: DictConfig) -> dict[str, float]:
         video.add(frame := camera.frame())
         for _ in range(int(cfg.steps)):
             with torch.no_grad():
-                td["action"] = policy.mean(td["observation"])
+                td["action"] = act(policy, td)  # a recurrent policy's state rides along in td
             stepped, td = env.step_and_maybe_reset(td)
             velocity += torch.cat([base.state.base_lin_vel[:, :2], base.state.base_ang_vel[:, 2:]], dim=1).mean(0)
             falls += stepped["next", "terminated"].sum()

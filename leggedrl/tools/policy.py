@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictSequential
 from torch import nn
 
@@ -132,6 +133,14 @@ class OnnxActionMean:
 Policy = CheckpointPolicy | ExportedPolicy
 
 
+def act(policy: Policy, tensordict: TensorDictBase) -> torch.Tensor:
+    """The policy's deterministic action for the env's TensorDict. A recurrent policy (docs/recurrent.md) also
+    reads its hidden state there and writes the next one to tensordict["next", ...] for the env to carry."""
+    if isinstance(policy.mean, RecurrentActionMean):
+        return policy.mean.act(tensordict)
+    return policy.mean(tensordict["observation"])
+
+
 def policy_dims(config: DictConfig) -> tuple[int, int]:
     """(network input size, action size) of the run's policy, from its config alone: the observation's size
     times the number of observations it takes (its history)."""
@@ -204,8 +213,8 @@ def load_exported(source: str | Path) -> ExportedPolicy:
         )
     if "recurrent_state" in contract:
         raise ValueError(
-            f"{folder} holds a recurrent policy (policy.yaml: recurrent_state): play, evaluate and sim2sim feed a "
-            "policy one observation per step and do not keep its hidden state yet (docs/recurrent.md)"
+            f"{folder} holds a recurrent policy (policy.yaml: recurrent_state): the tools run an exported policy "
+            "one observation per step, without its hidden state; play its checkpoint instead (docs/recurrent.md)"
         )
     config = upgrade_config(OmegaConf.create(contract["training_config"]), str(folder / "policy.yaml"))
     obs_dim, action_dim = policy_dims(config)
