@@ -64,11 +64,20 @@ def policy_recurrence(node: Mapping[str, Any] | None) -> dict[str, Any]:
 def validate_recurrence(cfg: DictConfig) -> None:
     """`algo.policy` is valid, and a recurrent policy asks for nothing that cannot run it yet (training videos
     feed the policy one observation per step, without its hidden state)."""
-    r = policy_recurrence((cfg.get("algo") or {}).get("policy"))
-    if r["recurrent"] != "none" and int(cfg.get("video_interval", 0) or 0) > 0:
+    algo = cfg.get("algo") or {}
+    r = policy_recurrence(algo.get("policy"))
+    if r["recurrent"] == "none":
+        return
+    if int(cfg.get("video_interval", 0) or 0) > 0:
         raise ValueError(
             f"video_interval={cfg.video_interval} with algo.policy.recurrent={r['recurrent']}: training videos do not "
             "run a recurrent policy yet; set video_interval=0"
+        )
+    minibatches = int((algo.get("update") or {}).get("num_minibatches", 1))
+    if int(cfg.num_envs) < minibatches:
+        raise ValueError(
+            f"num_envs={cfg.num_envs} cannot fill algo.update.num_minibatches={minibatches}: a recurrent policy's "
+            "minibatches are whole trajectories of envs, so num_envs must be >= num_minibatches"
         )
 
 

@@ -38,6 +38,7 @@ def small(cell: str, *overrides: str):
         ("algo.policy.rnn_hidden=0", r"algo.policy.rnn_hidden=0 is invalid: it must be >= 1"),
         ("algo.policy.rnn_layers=0", r"algo.policy.rnn_layers=0 is invalid: it must be >= 1"),
         ("algo.policy.recurrent=gru video_interval=5", r"training videos do not run a recurrent policy yet"),
+        ("algo.policy.recurrent=lstm num_envs=2", r"num_envs=2 cannot fill algo.update.num_minibatches=4"),
     ],
 )
 def test_bad_policy_options_are_refused_naming_the_field(override, message):
