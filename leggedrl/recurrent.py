@@ -31,6 +31,7 @@ from typing import Any
 
 import torch
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torch import nn
@@ -52,7 +53,12 @@ def policy_recurrence(node: Mapping[str, Any] | None) -> dict[str, Any]:
     choice = str((node or {}).get("recurrent", "none"))
     if choice not in {r.value for r in Recurrence}:
         raise ValueError(f"algo.policy.recurrent={choice!r} is not one of {[r.value for r in Recurrence]}")
-    merged = OmegaConf.merge(OmegaConf.structured(PolicyConfig), node or {})  # an unknown choice names the valid ones
+    try:  # types, and no unknown keys
+        merged = OmegaConf.merge(OmegaConf.structured(PolicyConfig), node or {})
+    except OmegaConfBaseException as err:
+        reason = str(err).splitlines()[0]
+        keys = "recurrent, rnn_hidden, rnn_layers"
+        raise ValueError(f"algo.policy.{err.full_key} is invalid: {reason} (keys: {keys})") from err
     out = OmegaConf.to_container(merged, enum_to_str=True)
     out["recurrent"] = str(out["recurrent"])
     for key in ("rnn_hidden", "rnn_layers"):
@@ -118,7 +124,7 @@ class RecurrentMemory(TensorDictModuleBase):
         x = tensordict.get(self.in_keys[0])
         start = tensordict.get(EPISODE_START_KEY)  # [*batch, 1] bool
         states = [tensordict.get(k, None) for k in self.state_keys]
-        if any(s is None for s in states):  # a first step outside the collectors (e.g. env.rollout): zeros
+        if any(s is None for s in states):  # an env without recurrent_state_transforms: start from zeros
             states = self.zero_state(tensordict.shape, x.device, x.dtype)
             for key, state in zip(self.state_keys, states):
                 tensordict.set(key, state)
