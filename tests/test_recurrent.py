@@ -146,6 +146,23 @@ def test_ratio_is_one_before_the_first_gradient_step(cell, collector):
     assert all(p.grad is not None for p in graph.critic.parameters())
 
 
+def test_graphed_update_takes_trajectory_minibatches_like_the_eager_one():
+    """algo/update=cuda_graph (eager on the CPU, with its device learning rate) and algo/update=eager give the
+    same update on the same [envs, T] rollout."""
+    results = {}
+    for update in ("cuda_graph", "eager"):
+        cfg, env, graph = small("lstm", f"algo/update={update}")
+        collector = LeanCollector(env, rollout_policy(graph.actor, graph.critic), frames_per_batch=12 * 4)
+        batch = collector.rollout().clone()
+        graph.value_estimator(batch)
+        results[update] = (graph.update(ppo_batch(batch, graph.actor)), graph.loss.state_dict())
+    (graphed, graphed_params), (eager, eager_params) = results["cuda_graph"], results["eager"]
+    for key in eager:
+        assert graphed[key] == pytest.approx(eager[key], rel=1e-4, abs=1e-6), key
+    for name, value in eager_params.items():
+        torch.testing.assert_close(graphed_params[name], value, msg=name)
+
+
 @pytest.mark.parametrize(
     ("cell", "extra"), [("lstm", ()), ("gru", ("env.critic_observation.enabled=true", "algo/update=eager"))]
 )
