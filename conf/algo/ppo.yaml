@@ -16,9 +16,16 @@ matmul_precision: high
 # critic_observation (privileged, needs env.critic_observation.enabled=true: a teacher, docs/distillation.md)
 actor_observation: observation
 
+# The memory in front of the actor's and the critic's MLP (rsl_rl's ActorCriticRecurrent; docs/recurrent.md)
+policy:
+  recurrent: none               # none | lstm | gru (checked by the schema, leggedrl/runtime/config.py)
+  rnn_hidden: 256               # units per layer
+  rnn_layers: 1
+
 actor:
   _target_: leggedrl.models.make_actor
   _partial_: true               # obs_dim / action_dim come from the env
+  recurrent: ${algo.policy}
   hidden_dims: [512, 256, 128]
   activation: elu
   init_std: 1.0
@@ -27,6 +34,7 @@ actor:
 critic:
   _target_: leggedrl.models.make_critic
   _partial_: true
+  recurrent: ${algo.policy}
   hidden_dims: [512, 256, 128]
   activation: elu
 

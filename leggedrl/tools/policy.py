@@ -29,6 +29,7 @@ from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import observation_layout
 from leggedrl.envs.terrain.generation import height_scan_points
 from leggedrl.policies import path_of, shipped
+from leggedrl.recurrent import RecurrentActionMean, is_recurrent
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.transforms import ObservationHistory
 
@@ -52,6 +53,8 @@ class ActionMean(nn.Module):
 
     def __init__(self, actor: nn.Module):
         super().__init__()
+        if is_recurrent(actor):  # its MLP alone would be a silently wrong policy
+            raise TypeError("a recurrent actor takes its hidden state too: use leggedrl.recurrent.RecurrentActionMean")
         self.net = _mean_network(actor)
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
@@ -132,6 +135,14 @@ class OnnxActionMean:
 
 
 Policy = CheckpointPolicy | ExportedPolicy
+
+
+def act(policy: Policy, tensordict: TensorDictBase) -> torch.Tensor:
+    """The policy's deterministic action for the env's TensorDict. A recurrent policy (docs/recurrent.md) also
+    reads its hidden state there and writes the next one to tensordict["next", ...] for the env to carry."""
+    if isinstance(policy.mean, RecurrentActionMean):
+        return policy.mean.act(tensordict)
+    return policy.mean(tensordict[getattr(policy, "input_key", "observation")])
 
 
 def policy_dims(config: DictConfig) -> tuple[int, int]:
@@ -223,7 +234,8 @@ def load_policy(
     actor.load_state_dict(state["actor"])
     actor.to(device).eval()
     iteration = int(state.get("iteration", 0))
-    return CheckpointPolicy(path, iteration, config, actor, ActionMean(actor), obs_dim, action_dim, input_key)
+    mean = RecurrentActionMean(actor) if is_recurrent(actor) else ActionMean(actor)  # leggedrl/recurrent.py
+    return CheckpointPolicy(path, iteration, config, actor, mean, obs_dim, action_dim, input_key)
 
 
 def first_layer_inputs(actor_state: Mapping[str, torch.Tensor]) -> int:
@@ -249,6 +261,11 @@ def load_exported(source: str | Path) -> ExportedPolicy:
         raise ValueError(
             f"{folder / 'policy.yaml'} (format {contract.get('format')!r}) has no training_config: re-export it "
             "with the current exporter (python -m leggedrl.export checkpoint=...)"
+        )
+    if "recurrent_state" in contract:
+        raise ValueError(
+            f"{folder} holds a recurrent policy (policy.yaml: recurrent_state): the tools run an exported policy "
+            "one observation per step, without its hidden state; play its checkpoint instead (docs/recurrent.md)"
         )
     config = upgrade_config(OmegaConf.create(contract["training_config"]), str(folder / "policy.yaml"))
     obs_dim, action_dim = policy_dims(config)
