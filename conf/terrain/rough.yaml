@@ -18,7 +18,7 @@ vertical_scale: 0.005      # [m] per height unit (quantization)
 border_size: 25.0          # [m] flat border on every side
 hfield_chunk_m: 8.0        # [m] side of the MuJoCo heightfields the terrain is split into (MJWarp's
                            # float32 prism collision gives metres-deep contacts on one 130 m field)
-border_geom: hfield        # the flat border as heightfield chunks (hfield) or as four boxes (box)
+border_geom: box           # the flat border as four boxes (box: fewer geoms to pair with) or heightfield chunks (hfield)
 curriculum: true           # rows are levels and the game-inspired level update runs
 max_init_level: 5          # initial level ~ U{0 ... max_init_level}
 level_range: [0, 9]        # rows robots may be placed on (inclusive)

@@ -53,7 +53,7 @@ class HeightfieldGround:
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
         """One hfield geom per terrain chunk (small fields keep MJWarp's collision precise)."""
         chunk_m = float(self.cfg.get("hfield_chunk_m", HFIELD_CHUNK_M))
-        border = str(self.cfg.get("border_geom", "hfield"))
+        border = str(self.cfg.get("border_geom", "box"))
         if border not in BORDER_GEOMS:
             raise ValueError(f"terrain.border_geom={border!r} is not one of {list(BORDER_GEOMS)}")
         boxes = border == "box"

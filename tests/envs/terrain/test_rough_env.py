@@ -77,7 +77,7 @@ def test_a_foot_pressed_into_the_full_size_terrain_gets_a_shallow_contact_everyw
 
     from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
 
-    cfg = compose_cfg("terrain=rough").terrain  # the full-size terrain of the GPU runs
+    cfg = compose_cfg("terrain=rough", "terrain.border_geom=hfield").terrain  # full size, border as heightfields
     ground = HeightfieldGround(cfg, 1, torch.device("cpu"), torch.Generator())
     spec = mujoco.MjSpec()
     ground.add_to_spec(spec)
