@@ -11,7 +11,7 @@
 #                (FLAT_VARIANTS="NAME=OVERRIDES;NAME=OVERRIDES": more rows at 4096 beside legacy)
 #   bench_rough  the same on rough terrain at 4096 envs (ROUGH_VARIANTS, same form, in place of legacy)
 #   profile      benchmarks/profile_iteration.py, 4096 envs (PROFILE_TERRAIN, default flat): GPU busy fraction
-#   cold_start   A1 flat, then A1 rough, 5 iterations each on an empty Warp kernel cache: the time from the
+#   cold_start   A1 flat, then A1 rough (COLD_TERRAINS), 5 iterations each on an empty Warp kernel cache: from the
 #                start to the end of the first iteration (COLD_SERIAL=1: flat once more, compiling serially)
 #   tf32         A1 flat, FLAT_ITERS iterations, seeds 0 and 1, algo.matmul_precision highest and high: the
 #                four runs side by side on the card (their learning is compared, not their speed)
@@ -85,7 +85,7 @@ run_phase() {
         terrain="${PROFILE_TERRAIN:-flat}" $EXTRA 2>&1 | tee -a "$log" ;;
     cold_start)
       local terrain workers cache start
-      for terrain in flat rough ${COLD_SERIAL:+flat_serial}; do
+      for terrain in ${COLD_TERRAINS:-flat rough} ${COLD_SERIAL:+flat_serial}; do
         workers=""; [ "$terrain" = flat_serial ] && workers=env.physics.compile_workers=0
         cache=$(mktemp -d) start=$SECONDS
         WARP_CACHE_PATH=$cache box "$(phase_s cold_start)" python -m leggedrl.train robot=a1 \
