@@ -192,7 +192,7 @@ def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, 
 # How the per-rank episode statistics combine (distributed.reduce_stats; a single process keeps its own):
 # these, the per-type overflow counts ("overflow_worlds/<type>") and the episode ends per reason
 # ("termination/<reason>") are summed, the rest averaged.
-SUMMED_STATS = ("unstable_worlds", "overflow_worlds", "finished_episodes")
+SUMMED_STATS = ("unstable_worlds", "overflow_worlds", "hfield_overflow_at_fall", "finished_episodes")
 
 
 def _per_episode(key: str) -> bool:
@@ -241,7 +241,7 @@ def _metric_name(stat: str) -> str:
         return f"Episode_Termination/{stat.removeprefix('termination/')}"
     if stat.startswith("terrain_level"):
         return "Curriculum/terrain_levels" + stat.removeprefix("terrain_level")
-    return f"Sim/{stat}" if stat.startswith("overflow_worlds/") else f"Episode/{stat}"
+    return f"Sim/{stat}" if stat.startswith(("overflow_worlds/", "hfield_overflow")) else f"Episode/{stat}"
 
 
 def _action_std(actor) -> torch.Tensor:

@@ -23,7 +23,8 @@ class EpisodeStats:
         self.terminations = torch.zeros(len(TERMINATIONS), device=device)
         self._unstable = torch.zeros(num_envs, dtype=torch.bool, device=device)  # this step's, for record()
         self.term_sums = torch.zeros(len(term_names), device=device)
-        self.scalars = torch.zeros(5, device=device)  # episodes, return, length, unstable, overflow
+        # episodes, return, length, unstable, overflow, heightfield overflows at a fall (not unstable)
+        self.scalars = torch.zeros(6, device=device)
         # worlds per overflow type (a world can raise several): which buffer to enlarge
         self.overflow_names = list(overflow_bits)
         self._overflow_bits = torch.tensor(list(overflow_bits.values()), dtype=torch.int32, device=device)
@@ -39,11 +40,19 @@ class EpisodeStats:
         base_contact = mask & env.state.terminated & ~self._unstable
         self.terminations += torch.stack([base_contact.sum(), (mask & ~env.state.terminated).sum(), unstable.sum()])
 
-    def count_unstable(self, unstable: torch.Tensor, overflowed: torch.Tensor, overflow_bits: torch.Tensor) -> None:
-        """unstable, overflowed: bool (N,); overflow_bits: the fatal overflow bits each world raised (int (N,))."""
+    def count_unstable(
+        self,
+        unstable: torch.Tensor,
+        overflowed: torch.Tensor,
+        overflow_bits: torch.Tensor,
+        hfield_at_fall: torch.Tensor,
+    ) -> None:
+        """unstable, overflowed, hfield_at_fall: bool (N,); overflow_bits: the fatal overflow bits each world
+        raised (int (N,))."""
         self._unstable.copy_(unstable)
         self.scalars[3] += unstable.sum()
         self.scalars[4] += overflowed.sum()
+        self.scalars[5] += hfield_at_fall.sum()
         self.overflow_counts += ((overflow_bits.unsqueeze(1) & self._overflow_bits) != 0).sum(0)
 
     def pop(self, episode_length_s: float) -> dict[str, float]:
@@ -51,8 +60,9 @@ class EpisodeStats:
         n_terms, n_types = len(self.term_names), len(self.overflow_names)
         terms, by_type = values[:n_terms], values[n_terms : n_terms + n_types]
         ends = values[n_terms + n_types : n_terms + n_types + len(TERMINATIONS)]
-        count, ret, length, unstable, overflow = values[-5:]
+        count, ret, length, unstable, overflow, at_fall = values[-6:]
         out = {"unstable_worlds": unstable, "overflow_worlds": overflow, "finished_episodes": count}
+        out["hfield_overflow_at_fall"] = at_fall
         out.update({f"termination/{name}": v for name, v in zip(TERMINATIONS, ends)})
         out.update({f"overflow_worlds/{name}": v for name, v in zip(self.overflow_names, by_type)})
         if count > 0:

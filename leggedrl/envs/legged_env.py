@@ -38,6 +38,8 @@ from leggedrl.envs.terrain.ground import make_ground
 
 log = logging.getLogger(__name__)
 
+HFIELD_BIT = FATAL_OVERFLOW_BITS["hfield"]
+
 
 class LeggedEnv(EnvBase):
     batch_locked = True
@@ -226,8 +228,8 @@ class LeggedEnv(EnvBase):
         if self.has_height_scan:
             self._measure_heights()
 
-        unstable = self._detect_unstable()
         base_contact = torch.any(torch.linalg.vector_norm(self.state.termination_forces, dim=-1) > 1.0, dim=1)
+        unstable = self._detect_unstable(base_contact)
         terminated = base_contact | unstable
         truncated = (self.state.episode_length >= self.max_episode_length) & ~terminated
         self.state.terminated.copy_(terminated)
@@ -320,15 +322,23 @@ class LeggedEnv(EnvBase):
         self.state.first_contact.copy_(((self.state.feet_air_time > 0) & self.state.filtered_contact).float())
         self.state.feet_air_time += self.dt
 
-    def _detect_unstable(self) -> torch.Tensor:
-        """Worlds whose state is no longer trustworthy: non-finite, exploding or buffer overflow."""
+    def _detect_unstable(self, base_contact: torch.Tensor) -> torch.Tensor:
+        """Worlds whose state is no longer trustworthy: non-finite, exploding or buffer overflow.
+
+        A heightfield overflow (one geom met more terrain prisms than MJWarp keeps: a base lying on the
+        terrain) in a world whose base touches the ground is not one: that world ends this step as a fall
+        (base contact) whatever the contacts MJWarp dropped, so it ends as what it is, a fall with its
+        termination reward, and is counted apart (`hfield_overflow_at_fall`).
+        """
         qpos, qvel = self.sim.qpos, self.sim.qvel
         finite = torch.isfinite(qpos).all(dim=1) & torch.isfinite(qvel).all(dim=1)
         exploding = qvel.abs().amax(dim=1) > 1e3
         overflow_bits = self.sim.take_fatal_overflow()
+        at_fall = base_contact & (overflow_bits == HFIELD_BIT)  # with another overflow too, the world is lost
+        overflow_bits = torch.where(at_fall, 0, overflow_bits)
         overflowed = overflow_bits != 0
         unstable = ~finite | exploding | overflowed
-        self._stats.count_unstable(unstable, overflowed, overflow_bits)
+        self._stats.count_unstable(unstable, overflowed, overflow_bits, at_fall)
         return unstable
 
     # =========================================================================== resets, randomisation

@@ -25,8 +25,8 @@ from leggedrl.envs.precompile import precompile  # noqa: E402
 
 # Overflow bits that mean "this world's result is wrong", by the name the logs use (iteration limits
 # only mean "not fully converged" and are expected with few solver iterations). HFIELD: one geom met
-# more heightfield prisms than MJWarp keeps (50), e.g. ANYmal C's base box lying on the terrain, so in
-# practice a world that is terminating by base contact anyway.
+# more heightfield prisms than MJWarp keeps (50), e.g. ANYmal C's base box lying on the terrain: the env
+# lets such a world end as the fall it is when its base touches the ground (LeggedEnv._detect_unstable).
 FATAL_OVERFLOW_BITS = {
     name.lower(): int(getattr(mjw.OverflowType, name))
     for name in ("NEFC", "NJMAX_NNZ", "BROADPHASE", "NARROWPHASE", "CCD", "HFIELD", "EPA_HORIZON")

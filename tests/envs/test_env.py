@@ -291,3 +291,26 @@ def test_the_substep_hook_is_refused_once_the_step_graph_is_recorded(env):
         assert sim.before_substep is hook
     finally:
         sim._step_graph = graph
+
+
+def test_a_heightfield_overflow_in_a_fall_is_a_fall_and_elsewhere_unstable():
+    """MJWarp's heightfield overflow (a geom over more terrain prisms than it keeps: a base lying on the
+    terrain) in a world whose base touches the ground ends that world as the fall it is, counted apart; the
+    same overflow in a world still standing, or any other overflow, makes the world unstable."""
+    from conftest import compose_cfg
+
+    from leggedrl.envs.legged_env import HFIELD_BIT
+    from leggedrl.envs.sim import FATAL_OVERFLOW_BITS
+    from leggedrl.runtime.build import make_env
+
+    env = make_env(compose_cfg("device=cpu", "num_envs=4"), torch.device("cpu")).base_env
+    full_reset(env)
+    env.pop_episode_stats()
+    nefc = FATAL_OVERFLOW_BITS["nefc"]
+    env.sim.overflow.copy_(torch.tensor([HFIELD_BIT, HFIELD_BIT, HFIELD_BIT | nefc, 0], dtype=torch.int32))
+    base_contact = torch.tensor([True, False, True, False])
+    unstable = env._detect_unstable(base_contact)
+    assert unstable.tolist() == [False, True, True, False]
+    stats = env.pop_episode_stats()
+    assert stats["hfield_overflow_at_fall"] == 1
+    assert stats["unstable_worlds"] == 2 and stats["overflow_worlds/hfield"] == 2 and stats["overflow_worlds/nefc"] == 1

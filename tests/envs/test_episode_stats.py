@@ -13,7 +13,8 @@ def test_finished_episodes_are_counted_per_reason():
     n = 5
     stats = EpisodeStats(["tracking"], torch.device("cpu"), {"nefc": 1}, num_envs=n)
     unstable = torch.tensor([False, True, False, False, False])
-    stats.count_unstable(unstable, torch.zeros(n, dtype=torch.bool), torch.zeros(n, dtype=torch.int32))
+    no = torch.zeros(n, dtype=torch.bool)
+    stats.count_unstable(unstable, no, torch.zeros(n, dtype=torch.int32), no)
     env = SimpleNamespace(
         reward_fn=SimpleNamespace(episode_sums=torch.ones(n, 1)),
         state=SimpleNamespace(
