@@ -155,7 +155,8 @@ def test_the_camera_hides_only_the_terrain_chunks_beyond_its_radius(radius):
         pytest.skip("no offscreen OpenGL (install libegl1 / libosmesa6)")
     # 2 x 1 tiles of 8 m with a 2 m border: 20 m x 12 m of terrain in 8 m chunks (3 x 2 of them)
     result = subprocess.run(
-        [sys.executable, "-c", CAMERA_GROUPS, radius, *TINY_STAIRS],
+        # the border as heightfield chunks too, so that there are chunks on every side to hide
+        [sys.executable, "-c", CAMERA_GROUPS, radius, *TINY_STAIRS, "+terrain.border_geom=hfield"],
         cwd=ROOT,
         check=True,
         capture_output=True,
