@@ -9,8 +9,8 @@ defaults:
 
 # float32 matmuls of the actor, critic and their gradients: highest (exact fp32, torch's default) |
 # high (TF32 tensor cores on Ampere+ GPUs: ~3x faster GEMMs, 10-bit mantissa inputs) | medium.
-# high by default: A1 flat learned the same with it (docs/benchmarks.md, the TF32 decision)
-matmul_precision: high
+# highest until a same-seed comparison shows TF32 learns the same (scripts/reproduce_benchmarks.sh tf32)
+matmul_precision: highest
 
 # what the actor reads: observation (the policy's: noisy, delayed, stacked; what a robot has) |
 # critic_observation (privileged, needs env.critic_observation.enabled=true: a teacher, docs/distillation.md)
