@@ -77,6 +77,11 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     if cfg.resume:
         found = ckpt.find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
         resume_path, resume_state = ckpt.load_for_resume(found)
+        if "teacher" in resume_state:  # a student's checkpoint has no critic to go on with
+            raise ValueError(
+                f"resume={cfg.resume}: {resume_path} is a distillation checkpoint; go on distilling with "
+                f"+distill=student resume={cfg.resume}, or start PPO from its actor with init_actor={resume_path}"
+            )
         cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, *ckpt.resume_overrides())
         log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
     validate(cfg)

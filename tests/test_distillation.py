@@ -196,6 +196,16 @@ def test_init_actor_refuses_a_checkpoint_of_another_history_naming_it(tmp_path):
         start_actor_from(cfg.init_actor, make_actor(48, 12), cfg)
 
 
+def test_a_ppo_resume_from_a_distillation_checkpoint_is_refused_naming_the_ways_on(tmp_path):
+    path = write_fresh_checkpoint(tmp_path)
+    state = torch.load(path, weights_only=False)
+    state["teacher"] = {"path": "teacher.pt", "iteration": 1}  # what marks a distillation checkpoint
+    torch.save(state, path)
+    cfg = compose_cfg("device=cpu", "num_envs=2", "logger=none", f"resume={path}")
+    with pytest.raises(ValueError, match=r"distillation checkpoint.*\+distill=student.*init_actor="):
+        train(cfg, tmp_path / "run")
+
+
 # ---------------------------------------------------------------------------------------------- a whole run
 
 
