@@ -60,10 +60,16 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         raise ValueError(f"robot MJCF {robot['mjcf']!r} not found; available: {available_robots()}")
     spec = mujoco.MjSpec.from_file(str(path))
     _set_physics_options(spec, physics)
+    solref, solimp = _contact_parameters(physics)
     for geom in spec.geoms:
         # The robot's friction wins over the ground's, so the per-world randomised value is the
-        # contact's coefficient (MuJoCo would otherwise take the max of the two geoms).
+        # contact's coefficient (MuJoCo would otherwise take the max of the two geoms). The same
+        # priority makes the robot geom's solref / solimp the contact's.
         geom.priority = ROBOT_GEOM_PRIORITY
+        if solref is not None:
+            geom.solref = solref
+        if solimp is not None:
+            geom.solimp = solimp
     ground(spec)
     sensor_names = {}
     for group in ("foot_geoms", "penalized_geoms", "termination_geoms"):
@@ -141,6 +147,25 @@ def _set_physics_options(spec: mujoco.MjSpec, physics: Mapping[str, Any]) -> Non
     opt.iterations = int(physics["iterations"])
     opt.ls_iterations = int(physics["ls_iterations"])
     # Energy / contact sensors of other kinds are not needed; warmstart kept on (default).
+
+
+def _contact_parameters(physics: Mapping[str, Any]) -> tuple[list[float] | None, list[float] | None]:
+    """`env.physics.contact_solref` / `contact_solimp`, checked (None: keep the MJCF's)."""
+    solref, solimp = physics.get("contact_solref"), physics.get("contact_solimp")
+    if solref is not None:
+        solref = [float(v) for v in solref]
+        if len(solref) != 2 or solref[0] <= 0 or solref[1] <= 0:
+            raise ValueError(
+                f"env.physics.contact_solref={solref} is invalid: it must be [time constant > 0 s, damping ratio > 0]"
+            )
+    if solimp is not None:
+        solimp = [float(v) for v in solimp]
+        if len(solimp) != 5 or not (0 < solimp[0] <= solimp[1] < 1) or solimp[2] <= 0:
+            raise ValueError(
+                f"env.physics.contact_solimp={solimp} is invalid: it must be [dmin, dmax, width, midpoint, power] "
+                "with 0 < dmin <= dmax < 1 and width > 0"
+            )
+    return solref, solimp
 
 
 def _choose(options: dict, value: str, field: str):

@@ -81,6 +81,11 @@ class PhysicsConfig:
     broadphase: Broadphase = Broadphase.auto  # MJWarp's collision broadphase; auto: MJWarp's choice by pair count
     # threads compiling MJWarp's kernels before the first step (null: all cores); Optional: OmegaConf's spelling
     compile_workers: Optional[int] = None  # noqa: UP045
+    # MuJoCo's soft-contact parameters for every robot geom's contacts (null: the robot's MJCF); the robot's
+    # geoms outrank the ground's (priority), so theirs are the contact's: solref [time constant s, damping
+    # ratio], solimp [dmin, dmax, width m, midpoint, power] (docs/config.md)
+    contact_solref: Optional[list[float]] = None  # noqa: UP045
+    contact_solimp: Optional[list[float]] = None  # noqa: UP045
     cuda_graphs: bool = True  # ${cuda_graphs}: the substeps and the masked reset as CUDA graphs
 
 

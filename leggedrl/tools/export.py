@@ -148,6 +148,8 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
             "iterations": int(physics.iterations),
             "ls_iterations": int(physics.ls_iterations),
             "gravity": model.opt.gravity.tolist(),
+            # the robot geoms' soft-contact parameters where training set them (absent: the MJCF's own)
+            **_robot_contact(physics),
         },
         "ground": {
             "friction": list(GROUND_FRICTION),
@@ -222,6 +224,12 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
         },
         "training_config": OmegaConf.to_container(config, resolve=True),
     }
+
+
+def _robot_contact(physics: DictConfig) -> dict[str, Any]:
+    """{"robot_contact": {"solref": ..., "solimp": ...}} for the parameters training set on every robot geom."""
+    values = {k: list(physics.get(f"contact_{k}")) for k in ("solref", "solimp") if physics.get(f"contact_{k}")}
+    return {"robot_contact": {k: [float(x) for x in v] for k, v in values.items()}} if values else {}
 
 
 def _pd_law(robot: DictConfig, integrator: str) -> dict[str, str]:

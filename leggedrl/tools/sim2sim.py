@@ -84,8 +84,13 @@ class MujocoRobot:
         spec.option.iterations = int(physics["iterations"])
         spec.option.ls_iterations = int(physics["ls_iterations"])
         spec.option.gravity = list(physics["gravity"])
+        contact = physics.get("robot_contact", {})
         for geom in spec.geoms:
             geom.priority = int(ground["robot_geom_priority"])
+            if "solref" in contact:
+                geom.solref = list(contact["solref"])
+            if "solimp" in contact:
+                geom.solimp = list(contact["solimp"])
         spec.worldbody.add_geom(
             name="sim2sim_ground",
             type=mujoco.mjtGeom.mjGEOM_PLANE,

@@ -314,3 +314,29 @@ def test_a_heightfield_overflow_in_a_fall_is_a_fall_and_elsewhere_unstable():
     stats = env.pop_episode_stats()
     assert stats["hfield_overflow_at_fall"] == 1
     assert stats["unstable_worlds"] == 2 and stats["overflow_worlds/hfield"] == 2 and stats["overflow_worlds/nefc"] == 1
+
+
+def test_contact_parameters_reach_every_robot_geom_and_bad_ones_name_the_field():
+    """env.physics.contact_solref / contact_solimp: MuJoCo takes the higher-priority geom's parameters for a
+    contact, and the robot's geoms outrank the ground's, so setting them on the robot sets every contact's."""
+    import numpy as np
+    from conftest import compose_cfg
+
+    from leggedrl.envs.scene import build_scene, plane_ground
+
+    physics = ("env.physics.contact_solref=[0.005,1.0]", "env.physics.contact_solimp=[0.95,0.99,0.001,0.5,2]")
+    cfg = compose_cfg(*physics)
+    model, info = build_scene(cfg.robot, cfg.env.physics, plane_ground)
+    robot = info.robot_geom_ids
+    np.testing.assert_allclose(model.geom_solref[robot], np.tile([0.005, 1.0], (len(robot), 1)))
+    np.testing.assert_allclose(model.geom_solimp[robot], np.tile([0.95, 0.99, 0.001, 0.5, 2.0], (len(robot), 1)))
+    ground = [i for i in range(model.ngeom) if i not in set(robot)]
+    assert (model.geom_priority[robot] > model.geom_priority[ground].max()).all()
+    default = compose_cfg()
+    model, _ = build_scene(default.robot, default.env.physics, plane_ground)
+    np.testing.assert_allclose(model.geom_solref[robot], np.tile([0.02, 1.0], (len(robot), 1)))  # MuJoCo's own
+    bad_values = (("contact_solref=[0.02]", "contact_solref"), ("contact_solimp=[0.99,0.9,0.001,0.5,2]", "solimp"))
+    for bad, field in bad_values:
+        bad_cfg = compose_cfg(f"env.physics.{bad}")
+        with pytest.raises(ValueError, match=field):
+            build_scene(bad_cfg.robot, bad_cfg.env.physics, plane_ground)

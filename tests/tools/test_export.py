@@ -177,3 +177,18 @@ def test_a_dc_motor_policy_states_the_motor_law_and_its_constants(tmp_path):
     pd = OmegaConf.to_container(OmegaConf.load(tmp_path / "export" / "policy.yaml"))["pd"]
     assert "saturation_torque * (1 - qdot / velocity_limit)" in pd["law"] and "DCMotor" in pd["training"]
     assert pd["saturation_torque"] == 33.5 and pd["velocity_limit"] == 21.0  # conf/robot/actuator/a1_dc_motor.yaml
+
+
+def test_contact_parameters_set_in_training_reach_the_contract_and_sim2sim(tmp_path):
+    from leggedrl.tools.sim2sim import MujocoRobot
+
+    checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat", "env.physics.contact_solref=[0.005,1.0]")
+    export(load_policy(checkpoint), tmp_path / "export")
+    contract = OmegaConf.to_container(OmegaConf.load(tmp_path / "export" / "policy.yaml"))
+    assert contract["physics"]["robot_contact"] == {"solref": [0.005, 1.0]}
+    model = MujocoRobot(contract).model
+    robot = [i for i in range(model.ngeom) if model.geom_bodyid[i] != 0]
+    np.testing.assert_allclose(model.geom_solref[robot], np.tile([0.005, 1.0], (len(robot), 1)))
+    plain = write_fresh_checkpoint(tmp_path / "plain", "terrain=flat")
+    export(load_policy(plain), tmp_path / "plain_export")
+    assert "robot_contact" not in OmegaConf.load(tmp_path / "plain_export" / "policy.yaml")["physics"]
