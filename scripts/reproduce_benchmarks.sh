@@ -15,6 +15,11 @@
 #                start to the end of the first iteration (COLD_SERIAL=1: flat once more, compiling serially)
 #   tf32         A1 flat, FLAT_ITERS iterations, seeds 0 and 1, algo.matmul_precision highest and high: the
 #                four runs side by side on the card (their learning is compared, not their speed)
+#   diagnose     the learning-result diagnosis: DIAG_ROBOT (anymal_c) on rough terrain, DIAG_ITERS (400)
+#                iterations from seed 0, once as it is and once per factor of DIAG_VARIANTS ("NAME=OVERRIDES;...",
+#                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization),
+#                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
+#                level per type at the end of each
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #   pack         everything under $OUT into bench_out.tar.gz
@@ -113,12 +118,32 @@ run_phase() {
             | tee -a "$log"
         done
       done ;;
+    diagnose)
+      local factors="pd=robot.actuator._target_=leggedrl.envs.actuators.PDServos ~robot.actuator.file"
+      factors+=";stiff_contact=env.physics.contact_solref=[0.01,1.0];no_push=env.domain_rand.push_robots=false"
+      factors+=";no_friction_rand=env.domain_rand.randomize_friction=false"
+      local variants=() v name pids=()
+      IFS=';' read -ra variants <<< "baseline=;${DIAG_VARIANTS:-$factors}"
+      for v in "${variants[@]}"; do
+        name=${v%%=*}
+        box "$(phase_s diagnose)" python -m leggedrl.train robot="${DIAG_ROBOT:-anymal_c}" terrain=rough seed=0 \
+          max_iterations="${DIAG_ITERS:-400}" logger=none save_interval=100000 ${v#*=} \
+          "hydra.run.dir=$OUT/runs/diagnose/$name" $EXTRA > "$OUT/diagnose_$name.log" 2>&1 &
+        pids+=($!)
+        if [ "${#pids[@]}" -ge "${DIAG_PARALLEL:-3}" ]; then wait "${pids[@]}"; pids=(); fi
+      done
+      [ "${#pids[@]}" -gt 0 ] && wait "${pids[@]}"
+      for v in "${variants[@]}"; do
+        name=${v%%=*}
+        echo "== diagnose: $name (${v#*=})" | tee -a "$log"
+        python scripts/summarize_run.py "$OUT/runs/diagnose/$name/metrics.jsonl" --every 100 2>&1 | tee -a "$log"
+      done ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
-    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 train_flat" \
+    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 diagnose train_flat" \
          "train_rough pack" \
          | tee -a "$log"; return 2 ;;
   esac

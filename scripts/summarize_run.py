@@ -63,6 +63,10 @@ def main() -> None:
             f"time to walk (tracking_lin_vel >= {WALKING} /s): iteration {walk + 1}, "
             f"{sum(records[i]['Perf/iteration_time'] for i in its if i <= walk):.1f} s of iterations"
         )
+    last = records[its[-1]]
+    per_type = {k.rsplit("/", 1)[1]: v for k, v in last.items() if k.startswith("Curriculum/terrain_levels/")}
+    if per_type:
+        print("terrain level per type at the end: " + ", ".join(f"{k} {v:.2f}" for k, v in per_type.items()))
     by_type = {}
     for i in its:
         for key, value in records[i].items():

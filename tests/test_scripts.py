@@ -53,6 +53,18 @@ def test_summary_merges_resumed_files_and_keeps_the_last_record(tmp_path):
     assert "overflowed worlds by buffer: nefc 3" in out  # iterations 1, 3, 5; none on hfield: not listed
 
 
+def test_summary_reports_the_time_to_walk_and_the_levels_per_type(tmp_path):
+    path = tmp_path / "m.jsonl"
+    with path.open("w") as f:
+        for i, tracking in enumerate([0.1, 0.5, 0.85, 0.7, 0.9]):
+            record = {"iteration": i, "Perf/iteration_time": 0.5, "Episode_Reward/tracking_lin_vel": tracking}
+            record |= {"Curriculum/terrain_levels": 2.0, "Curriculum/terrain_levels/stairs_up": 1.5 + i}
+            f.write(json.dumps(record) + "\n")
+    out = subprocess.run([sys.executable, str(SCRIPT), str(path)], capture_output=True, text=True, check=True).stdout
+    assert "time to walk (tracking_lin_vel >= 0.8 /s): iteration 3, 1.5 s of iterations" in out  # the first crossing
+    assert "terrain level per type at the end: stairs_up 5.50" in out
+
+
 def _runner(tmp_path: Path, *phases: str, **env: str) -> subprocess.CompletedProcess:
     tiny = "device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1"
     return subprocess.run(
