@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import logging
 import os
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +36,7 @@ from leggedrl.runtime.build import make_collector, make_env, validate
 from leggedrl.runtime.config import apply_robot_overrides
 from leggedrl.runtime.run_logger import RunLogger
 from leggedrl.runtime.stop_signal import Preempted, StopSignal
-from leggedrl.runtime.utils import resolve_device, seed_everything, synchronize
+from leggedrl.runtime.utils import resolve_device, seed_everything, synchronized_now
 from leggedrl.tools.policy import ActionMean, first_layer_inputs
 
 log = logging.getLogger("leggedrl.train")
@@ -82,23 +81,13 @@ def read_teacher(cfg: DictConfig) -> tuple[Path, dict[str, Any], DictConfig]:
 def check_teacher_fits(teacher_cfg: DictConfig, cfg: DictConfig, path: Path) -> None:
     """A ValueError naming every TEACHER_MUST_MATCH entry where the teacher's run and this one differ."""
     mine = OmegaConf.create(OmegaConf.to_container(apply_robot_overrides(cfg), resolve=True))
-    mismatches = []
-    for key, what in TEACHER_MUST_MATCH.items():
-        theirs, ours = _plain(OmegaConf.select(teacher_cfg, key)), _plain(OmegaConf.select(mine, key))
-        if key == "robot.default_joint_angles":  # the joint names in action order
-            theirs, ours = list(theirs or {}), list(ours or {})
-        if theirs != ours:
-            mismatches.append(f"  {what} ({key}): teacher {theirs!r}, this run {ours!r}")
+    mismatches = ckpt.config_mismatches(teacher_cfg, mine, TEACHER_MUST_MATCH, "teacher")
     if mismatches:
         raise ValueError(
             f"teacher checkpoint {path} does not fit this run:\n"
             + "\n".join(mismatches)
             + "\nchoose the teacher's robot, terrain and options on the command line"
         )
-
-
-def _plain(value: Any) -> Any:
-    return OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
 
 
 def make_teacher(teacher_cfg: DictConfig, state: Mapping[str, Any], env, path: Path, device) -> nn.Module:
@@ -255,11 +244,11 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             for iteration in range(start_iteration, int(cfg.max_iterations)):
                 beta = beta_at(dist, iteration)
                 policy.set_beta(beta)
-                t0 = _now(device)
+                t0 = synchronized_now(device)
                 batch = next(batches)
-                t1 = _now(device)
+                t1 = synchronized_now(device)
                 losses = update(batch.reshape(-1))
-                t2 = _now(device)
+                t2 = synchronized_now(device)
                 metrics = distillation_metrics(env, losses, beta, t1 - t0, t2 - t1, frames, iteration)
                 last = iteration == int(cfg.max_iterations) - 1
                 if iteration % int(cfg.log_interval) == 0 or last:
@@ -312,13 +301,7 @@ def start_actor_from(checkpoint: str | Path, actor: nn.Module, cfg: DictConfig) 
     state = ckpt.load(path, map_location="cpu")
     saved = OmegaConf.create(state.get("config") or {})
     mine = OmegaConf.create(OmegaConf.to_container(apply_robot_overrides(cfg), resolve=True))
-    mismatches = []
-    for key, what in INIT_ACTOR_MUST_MATCH.items():
-        theirs, ours = _plain(OmegaConf.select(saved, key)), _plain(OmegaConf.select(mine, key))
-        if key == "robot.default_joint_angles":
-            theirs, ours = list(theirs or {}), list(ours or {})
-        if theirs != ours:
-            mismatches.append(f"  {what} ({key}): checkpoint {theirs!r}, this run {ours!r}")
+    mismatches = ckpt.config_mismatches(saved, mine, INIT_ACTOR_MUST_MATCH, "checkpoint")
     if mismatches:
         raise ValueError(
             f"init_actor={checkpoint}: the actor of {path} does not fit this run:\n" + "\n".join(mismatches)
@@ -347,30 +330,8 @@ def _refuse_unsupported(cfg: DictConfig) -> None:
 
 def distillation_metrics(env, losses, beta, collect_s, learn_s, frames, iteration) -> dict[str, float]:
     """The iteration's metrics: the imitation loss, beta, and the env's episode statistics under train.py's names."""
-    from leggedrl.train import _metric_name
+    from leggedrl.train import episode_metrics, perf_metrics
 
     stats = env.base_env.pop_episode_stats()
-    metrics = {
-        "Perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
-        "Perf/collection_fps": frames / max(collect_s, 1e-9),
-        "Perf/collection_time": collect_s,
-        "Perf/learning_time": learn_s,
-        "Perf/iteration_time": collect_s + learn_s,
-        "Perf/total_timesteps": frames * (iteration + 1),
-        "Loss/imitation": losses["loss_imitation"],
-        "Distill/beta": beta,
-        "Sim/unstable_worlds": stats.pop("unstable_worlds"),
-        "Sim/overflow_worlds": stats.pop("overflow_worlds"),
-        "Train/finished_episodes": stats.pop("finished_episodes"),
-    }
-    if "mean_return" in stats:
-        metrics["Train/mean_reward"] = stats.pop("mean_return")
-        metrics["Train/mean_episode_length"] = stats.pop("mean_episode_length")
-    for key, value in stats.items():
-        metrics[_metric_name(key)] = value
-    return metrics
-
-
-def _now(device: torch.device) -> float:
-    synchronize(device)
-    return time.perf_counter()
+    learning = {"Loss/imitation": losses["loss_imitation"], "Distill/beta": beta}
+    return {**perf_metrics(collect_s, learn_s, frames, iteration), **learning, **episode_metrics(stats)}

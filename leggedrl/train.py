@@ -47,7 +47,7 @@ from leggedrl.runtime.build import make_collector, make_env, make_training_graph
 from leggedrl.runtime.config import apply_robot_overrides  # noqa: E402
 from leggedrl.runtime.run_logger import CONFIG_FILE, RunLogger  # noqa: E402
 from leggedrl.runtime.stop_signal import EXIT_PREEMPTED, Preempted, StopSignal  # noqa: E402
-from leggedrl.runtime.utils import seed_everything, synchronize  # noqa: E402
+from leggedrl.runtime.utils import seed_everything, synchronized_now  # noqa: E402
 from leggedrl.tools.training_video import TrainingVideos  # noqa: E402
 
 log = logging.getLogger("leggedrl.train")  # the same name under `python -m` (where __name__ is __main__)
@@ -172,13 +172,13 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
 
 def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, frames, iteration):
     """Collect a rollout -> advantages -> PPO update -> log; returns the iteration's metrics."""
-    t0 = _now(device)
+    t0 = synchronized_now(device)
     batch = next(batches)
-    t1 = _now(device)
+    t1 = synchronized_now(device)
     graph.value_estimator(batch)
     losses = graph.update(ppo_batch(batch, graph.actor))  # flat, or whole trajectories for a recurrent policy
     collector.update_policy_weights_()
-    t2 = _now(device)
+    t2 = synchronized_now(device)
 
     metrics = iteration_metrics(env, graph, losses, t1 - t0, t2 - t1, frames, iteration)
     last = iteration == int(cfg.max_iterations) - 1
@@ -212,13 +212,7 @@ def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration)
         stats, sum_keys=SUMMED_STATS + counted, count_key="finished_episodes", counted=_per_episode
     )
     losses = distributed.reduce_stats(losses)  # mean over the ranks
-    metrics = {
-        "Perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
-        "Perf/collection_fps": frames / max(collect_s, 1e-9),
-        "Perf/collection_time": collect_s,
-        "Perf/learning_time": learn_s,
-        "Perf/iteration_time": collect_s + learn_s,
-        "Perf/total_timesteps": frames * (iteration + 1),
+    learning = {
         "Loss/surrogate": losses["loss_objective"],
         "Loss/value_function": losses["loss_critic"],
         "Loss/entropy": losses["loss_entropy"],
@@ -226,6 +220,25 @@ def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration)
         "Policy/clip_fraction": losses["clip_fraction"],
         "Policy/learning_rate": float(graph.optimizer.param_groups[0]["lr"]),  # a tensor with cuda_graph
         "Policy/mean_noise_std": float(_action_std(graph.actor).mean()),
+    }
+    return {**perf_metrics(collect_s, learn_s, frames, iteration), **learning, **episode_metrics(stats)}
+
+
+def perf_metrics(collect_s: float, learn_s: float, frames: int, iteration: int) -> dict[str, float]:
+    """An iteration's Perf/* metrics from its collection and learning times."""
+    return {
+        "Perf/total_fps": frames / max(collect_s + learn_s, 1e-9),
+        "Perf/collection_fps": frames / max(collect_s, 1e-9),
+        "Perf/collection_time": collect_s,
+        "Perf/learning_time": learn_s,
+        "Perf/iteration_time": collect_s + learn_s,
+        "Perf/total_timesteps": frames * (iteration + 1),
+    }
+
+
+def episode_metrics(stats: dict[str, float]) -> dict[str, float]:
+    """The env's episode statistics (`pop_episode_stats`) under their metric names."""
+    metrics = {
         "Sim/unstable_worlds": stats.pop("unstable_worlds"),
         "Sim/overflow_worlds": stats.pop("overflow_worlds"),
         "Train/finished_episodes": stats.pop("finished_episodes"),
@@ -316,11 +329,6 @@ def save_curriculum_pictures(env, run_dir: Path, iteration: int, logger: RunLogg
     )
     logger.log_image(iteration, "curriculum/robots", positions)
     logger.log_image(iteration, "curriculum/levels", levels)
-
-
-def _now(device: torch.device) -> float:
-    synchronize(device)
-    return time.perf_counter()
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")

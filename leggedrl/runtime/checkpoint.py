@@ -204,16 +204,8 @@ def config_for_resume(
 def check_compatible(saved: Mapping[str, Any], current: Mapping[str, Any], path: Path) -> None:
     """A ValueError naming each MUST_MATCH entry where the checkpoint's config and this run's differ."""
     saved_cfg, current_cfg = OmegaConf.create(dict(saved)), OmegaConf.create(dict(current))
-    mismatches = []
-    for key, what in MUST_MATCH.items():
-        old, new = OmegaConf.select(saved_cfg, key), OmegaConf.select(current_cfg, key)
-        if old is None:  # a checkpoint from before this entry existed: nothing to compare
-            continue
-        old, new = _plain(old), _plain(new)
-        if key == "robot.default_joint_angles":  # the joint names in action order; the angles may be retuned
-            old, new = list(old), list(new or {})
-        if old != new:
-            mismatches.append(f"  {what} ({key}): checkpoint {old!r}, this run {new!r}")
+    # a checkpoint from before an entry existed has nothing to compare for it
+    mismatches = config_mismatches(saved_cfg, current_cfg, MUST_MATCH, "checkpoint", skip_unsaved=True)
     if mismatches:
         raise ValueError(
             f"checkpoint {path} does not fit this run:\n"
@@ -221,6 +213,24 @@ def check_compatible(saved: Mapping[str, Any], current: Mapping[str, Any], path:
             + "\nchoose the checkpoint's options on the command line, or pass resume_config=checkpoint "
             "to continue with the checkpoint's own config"
         )
+
+
+def config_mismatches(
+    saved: DictConfig, current: DictConfig, entries: Mapping[str, str], saved_name: str, skip_unsaved: bool = False
+) -> list[str]:
+    """A line per entry of `entries` ({key: what it is}) where the saved config and this run's differ;
+    `skip_unsaved`: an entry the saved config lacks is not compared."""
+    mismatches = []
+    for key, what in entries.items():
+        old, new = OmegaConf.select(saved, key), OmegaConf.select(current, key)
+        if skip_unsaved and old is None:
+            continue
+        old, new = _plain(old), _plain(new)
+        if key == "robot.default_joint_angles":  # the joint names in action order; the angles may be retuned
+            old, new = list(old or {}), list(new or {})
+        if old != new:
+            mismatches.append(f"  {what} ({key}): {saved_name} {old!r}, this run {new!r}")
+    return mismatches
 
 
 def _plain(value: Any) -> Any:

@@ -44,6 +44,12 @@ def synchronize(device: torch.device) -> None:
 GRAPH_WARMUP_CALLS = 2
 
 
+def synchronized_now(device: torch.device) -> float:
+    """perf_counter once the device has finished its queued work (timing a phase of an iteration)."""
+    synchronize(device)
+    return time.perf_counter()
+
+
 def seconds_per_call(fn, reps: int, device: torch.device, warmup: int = GRAPH_WARMUP_CALLS) -> float:
     """Mean wall time of `fn()` over `reps` calls after `warmup` untimed ones (kernel compiles, graph
     captures), the device's queue drained before and after."""

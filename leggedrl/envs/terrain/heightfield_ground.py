@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import torch
 
-from leggedrl.envs.scene import GROUND_CONAFFINITY, GROUND_CONTYPE
+from leggedrl.envs.scene import GROUND_CONAFFINITY, GROUND_CONTYPE, GROUND_FRICTION
 from leggedrl.envs.terrain import curriculum
 from leggedrl.envs.terrain.generation import HFIELD_CHUNK_M, HeightSampler, TerrainGrid, generate_terrain
 
@@ -57,15 +57,14 @@ class HeightfieldGround:
         if border not in BORDER_GEOMS:
             raise ValueError(f"terrain.border_geom={border!r} is not one of {list(BORDER_GEOMS)}")
         boxes = border == "box"
+        surface = dict(friction=list(GROUND_FRICTION), contype=GROUND_CONTYPE, conaffinity=GROUND_CONAFFINITY)
         for i, (centre, half) in enumerate(self.grid.flat_border_boxes() if boxes else []):
             spec.worldbody.add_geom(
                 name=f"border_{i}",
                 type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=list(half),
                 pos=list(centre),
-                friction=[1.0, 0.005, 0.0001],
-                contype=GROUND_CONTYPE,
-                conaffinity=GROUND_CONAFFINITY,
+                **surface,
             )
         for i, hf in enumerate(self.grid.to_mujoco_hfields(chunk_m, flat_border_as_boxes=boxes)):
             spec.add_hfield(
@@ -80,9 +79,7 @@ class HeightfieldGround:
                 type=mujoco.mjtGeom.mjGEOM_HFIELD,
                 hfieldname=f"terrain_{i}",
                 pos=list(hf.pos),
-                friction=[1.0, 0.005, 0.0001],
-                contype=GROUND_CONTYPE,
-                conaffinity=GROUND_CONAFFINITY,
+                **surface,
             )
 
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
