@@ -19,6 +19,18 @@ os.environ.setdefault("WANDB_MODE", "disabled")
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 
+# The smallest terrains with the curriculum: 2 levels x 5 columns of the rough mix (every type), and 2 levels of
+# stairs up, each with a 2 m border
+TINY_ROUGH = (
+    "terrain=rough",
+    "terrain.num_rows=2",
+    "terrain.num_cols=5",
+    "terrain.border_size=2.0",
+    "terrain.level_range=[0,1]",
+    "terrain.max_init_level=1",
+)
+TINY_STAIRS = ("terrain=stairs_up", "terrain.num_rows=2", "terrain.num_cols=1", *TINY_ROUGH[3:])
+
 # Fixed MJWarp buffers for the tests (the default, auto, probes every env it builds: seconds on the CPU);
 # tests/envs/test_env.py checks the probe itself.
 TEST_BUFFERS = ("env.buffers.nconmax=32", "env.buffers.njmax=192")

@@ -9,7 +9,7 @@ import json
 
 import pytest
 import torch
-from conftest import CONF, compose_cfg, count_host_reads
+from conftest import CONF, TINY_STAIRS, compose_cfg, count_host_reads
 from fresh_checkpoint import write_fresh_checkpoint
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
@@ -329,16 +329,6 @@ def test_a_distillation_run_on_cuda(teacher_checkpoint, tmp_path):
     metrics = train(cfg, tmp_path)
     assert torch.isfinite(torch.tensor(metrics["Loss/imitation"])) and (tmp_path / "model_4.pt").exists()
     assert load_policy(tmp_path).obs_dim == 5 * 48
-
-
-TINY_STAIRS = (
-    "terrain=stairs_up",
-    "terrain.num_rows=2",
-    "terrain.num_cols=1",
-    "terrain.border_size=2.0",
-    "terrain.level_range=[0,1]",
-    "terrain.max_init_level=1",
-)
 
 
 @pytest.mark.parametrize("kind", ["teacher", "student"])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from conftest import compose_cfg
+from conftest import TINY_ROUGH, compose_cfg
 
 pytestmark = pytest.mark.gpu
 
@@ -31,16 +31,6 @@ def test_graph_replay_matches_eager(robot):
 
     assert env.sim._step_graph not in (None, _WARMED_UP)  # replaying a captured graph by now
     torch.testing.assert_close(graphed, eager, atol=1e-3, rtol=1e-3)
-
-
-TINY_ROUGH = (
-    "terrain=rough",
-    "terrain.num_rows=2",
-    "terrain.num_cols=5",
-    "terrain.border_size=2.0",
-    "terrain.level_range=[0,1]",
-    "terrain.max_init_level=1",
-)
 
 
 def _collect(graphs: bool, overrides: tuple[str, ...], rollouts: int = 3):

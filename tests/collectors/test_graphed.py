@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from conftest import compose_cfg, count_host_reads
+from conftest import TINY_ROUGH, compose_cfg, count_host_reads
 from tensordict import TensorDictBase
 
 from leggedrl.collectors import GraphedCollector, LeanCollector
@@ -15,14 +15,6 @@ from leggedrl.runtime.build import make_collector, make_env, make_training_graph
 
 # 5-step episodes: every world ends (and is reset) several times within one 12-step rollout
 SHORT = ("device=cpu", "num_envs=4", "num_steps_per_env=12", "env.episode_length_s=0.1")
-TINY_ROUGH = (
-    "terrain=rough",
-    "terrain.num_rows=2",
-    "terrain.num_cols=5",
-    "terrain.border_size=2.0",
-    "terrain.level_range=[0,1]",
-    "terrain.max_init_level=1",
-)
 # random per-world delays on both paths and a 3-step observation history (docs/history_latency.md)
 LATENCY_HISTORY = (
     "env.latency.action_delay_steps=[0,6]",

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from conftest import CONF
+from conftest import CONF, TINY_ROUGH
 from fresh_checkpoint import write_fresh_checkpoint
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
@@ -17,14 +17,6 @@ from omegaconf import OmegaConf
 from leggedrl.tools.evaluate import evaluate, run_traversability, tracking_table, traversability_env
 from leggedrl.tools.policy import load_policy
 
-TINY_ROUGH = (
-    "terrain=rough",
-    "terrain.num_rows=2",
-    "terrain.num_cols=5",
-    "terrain.border_size=2.0",
-    "terrain.level_range=[0,1]",
-    "terrain.max_init_level=1",
-)
 # a smaller grid alone (rough's level_range [0, 9] left as it is): evaluate derives the rows to test
 SMALLER_ROUGH = ("terrain=rough", "terrain.num_rows=2", "terrain.num_cols=5", "terrain.border_size=2.0")
 # rough's columns for num_cols=5 (choice = col / 5 + 0.001 against the cumulative proportions)

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from conftest import TINY_ROUGH
 from fresh_checkpoint import write_fresh_checkpoint
 from omegaconf import OmegaConf
 from tensordict import TensorDict
@@ -19,14 +20,6 @@ from leggedrl.tools.policy import load_exported, load_policy
 
 pytest.importorskip("onnx", reason="the ONNX export needs the onnx package (pip install onnx)")
 ROOT = Path(__file__).resolve().parents[2]
-TINY_ROUGH = (
-    "terrain=rough",
-    "terrain.num_rows=2",
-    "terrain.num_cols=5",
-    "terrain.border_size=2.0",
-    "terrain.level_range=[0,1]",
-    "terrain.max_init_level=1",
-)
 
 
 def check_exported_outputs(out: Path, checkpoint: Path) -> dict:

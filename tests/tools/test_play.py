@@ -13,18 +13,11 @@ from functools import lru_cache
 from pathlib import Path
 
 import pytest
+from conftest import TINY_STAIRS
 from fresh_checkpoint import write_fresh_checkpoint
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBE = "import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); r.render(); r.close()"
-TINY_STAIRS = (
-    "terrain=stairs_up",
-    "terrain.num_rows=2",
-    "terrain.num_cols=1",
-    "terrain.border_size=2.0",
-    "terrain.level_range=[0,1]",
-    "terrain.max_init_level=1",
-)
 
 
 @lru_cache(maxsize=1)

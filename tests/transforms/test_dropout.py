@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from conftest import compose_cfg
+from conftest import TINY_ROUGH, compose_cfg
 from tensordict import TensorDict
 
 from leggedrl.runtime.build import make_env
@@ -41,19 +41,9 @@ def test_a_probability_outside_zero_one_is_refused():
         ObservationDropout(1.5, SCAN)
 
 
-ROUGH = (
-    "terrain=rough",
-    "terrain.num_rows=2",
-    "terrain.num_cols=5",
-    "terrain.border_size=2.0",
-    "terrain.level_range=[0,1]",
-    "terrain.max_init_level=1",
-)
-
-
 def test_the_env_drops_scan_points_after_the_noise_and_evaluation_leaves_it_out():
     cfg = compose_cfg(
-        "device=cpu", "num_envs=4", *ROUGH, "noise.height_scan_dropout.probability=1.0",
+        "device=cpu", "num_envs=4", *TINY_ROUGH, "noise.height_scan_dropout.probability=1.0",
         "noise.height_scan_dropout.value=3.0",
     )  # fmt: skip
     env = make_env(cfg, torch.device("cpu"))
