@@ -1,0 +1,71 @@
+"""leggedrl/envs/precompile.py: the dry run lists what a function would launch, runs none of it, and loads it."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import torch
+import warp as wp
+from conftest import TINY_ROUGH, compose_cfg
+
+from leggedrl.envs import precompile as pc
+
+
+@wp.kernel
+def _fill_ones(out: wp.array(dtype=float)):
+    out[wp.tid()] = 1.0
+
+
+def test_the_dry_run_loads_what_would_be_launched_and_runs_none_of_it():
+    out = wp.zeros(4, dtype=float, device="cpu")
+    launch = wp.launch
+    stats = pc.precompile([lambda: wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")], "cpu", max_workers=2)
+    assert stats["modules"] == 1
+    assert np.all(out.numpy() == 0.0)  # recorded, not executed
+    assert wp.launch is launch  # Warp's launch is itself again afterwards
+    assert any(exec_ is not None for exec_ in _fill_ones.module.execs.values())  # loaded for the CPU
+    wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")
+    assert np.all(out.numpy() == 1.0)
+
+
+def test_a_function_that_cannot_be_listed_leaves_warp_as_it_was(caplog):
+    launch = wp.launch
+
+    def broken():
+        raise RuntimeError("not listable")
+
+    with caplog.at_level(logging.WARNING):
+        assert pc.precompile([broken], "cpu") == {"modules": 0, "seconds": 0.0}
+    assert "compile on first use" in caplog.text and wp.launch is launch
+
+
+def test_the_simulation_lists_its_step_and_reset_and_the_dry_run_leaves_its_state():
+    from leggedrl.runtime.build import make_env
+
+    env = make_env(compose_cfg("device=cpu", "num_envs=2"), torch.device("cpu")).base_env
+    env.reset()
+    qpos = env.sim.qpos.clone()
+    before = pc.TOTALS["modules"]
+    stats = pc.precompile([env.sim._substeps, env.sim._masked_reset], "cpu")
+    assert env.sim.compile_stats["modules"] > 10  # MJWarp's step and reset: dozens of modules
+    assert stats["modules"] >= env.sim.compile_stats["modules"] and pc.TOTALS["modules"] == before + stats["modules"]
+    torch.testing.assert_close(env.sim.qpos, qpos)  # nothing ran
+
+
+def test_the_sort_and_sweep_broadphase_is_chosen_and_collides_like_all_pairs():
+    import mujoco_warp as mjw
+
+    from leggedrl.runtime.build import make_env
+
+    qpos = {}
+    for broadphase in ("nxn", "sap_tile"):
+        cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, f"env.physics.broadphase={broadphase}")
+        env = make_env(cfg, torch.device("cpu"), noise=False, seed=0).base_env
+        env.reset()
+        for _ in range(10):
+            env.sim.ctrl.copy_(env.default_joint_pos)
+            env.sim.step()
+        qpos[broadphase] = env.sim.qpos.clone()
+    assert env.sim.model.opt.broadphase == mjw.BroadphaseType.SAP_TILE
+    torch.testing.assert_close(qpos["sap_tile"], qpos["nxn"], atol=1e-4, rtol=0)
