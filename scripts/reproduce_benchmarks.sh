@@ -64,6 +64,8 @@ train() {  # train NAME ITERATIONS OVERRIDES...
   echo "whole command: $((SECONDS - start)) s" | tee -a "$log"
   local run
   run=$(latest_run "$name")
+  # the start-up line (cold start, kernels loaded) scrolls out of the tail above
+  [ -n "$run" ] && grep -h "first iteration done" "$run"*.log 2>/dev/null | tail -n 1 | tee -a "$log"
   [ -n "$run" ] && python scripts/summarize_run.py "$run"metrics.jsonl --every 100 2>&1 | tee -a "$log"
 }
 
