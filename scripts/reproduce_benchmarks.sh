@@ -17,7 +17,8 @@
 #                four runs side by side on the card (their learning is compared, not their speed)
 #   diagnose     the learning-result diagnosis: DIAG_ROBOT (anymal_c) on rough terrain, DIAG_ITERS (400)
 #                iterations from seed 0, once as it is and once per factor of DIAG_VARIANTS ("NAME=OVERRIDES;...",
-#                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization),
+#                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization,
+#                a heightfield twice as fine),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
 #                level per type at the end of each
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
@@ -124,6 +125,8 @@ run_phase() {
       local factors="pd=robot.actuator._target_=leggedrl.envs.actuators.PDServos ~robot.actuator.file"
       factors+=";stiff_contact=env.physics.contact_solref=[0.01,1.0];no_push=env.domain_rand.push_robots=false"
       factors+=";no_friction_rand=env.domain_rand.randomize_friction=false"
+      # steps as steeper faces: a 0.05 m heightfield pixel halves the ramp a step's edge becomes
+      factors+=";fine_hfield=terrain.horizontal_scale=0.05"
       local variants=() v name pids=()
       IFS=';' read -ra variants <<< "baseline=;${DIAG_VARIANTS:-$factors}"
       for v in "${variants[@]}"; do
