@@ -21,6 +21,10 @@
 #                a heightfield twice as fine),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
 #                level per type at the end of each
+#   ablate_critic  issue 20's privileged-critic ablation: A1 rough, ABL_ITERS (1500) iterations, seeds ABL_SEEDS
+#                (0 1 2), with and without env.critic_observation, ABL_PARALLEL (6) runs at a time
+#   ablate_rand  issue 20's wider randomization: A1 rough, ABL_ITERS iterations, the paper's set beside the full
+#                set (docs/randomization.md's example ranges), side by side (ABL_PARALLEL 2): level and s/iteration
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #   pack         everything under $OUT into bench_out.tar.gz
@@ -68,6 +72,31 @@ train() {  # train NAME ITERATIONS OVERRIDES...
   # the start-up line (cold start, kernels loaded) scrolls out of the tail above
   [ -n "$run" ] && grep -h "first iteration done" "$run"*.log 2>/dev/null | tail -n 1 | tee -a "$log"
   [ -n "$run" ] && python scripts/summarize_run.py "$run"metrics.jsonl --every 100 2>&1 | tee -a "$log"
+}
+
+# compare GROUP ROBOT ITERATIONS PARALLEL "SEEDS" "NAME=OVERRIDES;...": one rough-terrain run per variant and
+# seed, PARALLEL at a time on the card (their learning is compared; side by side, their s/iteration too), then
+# each run's summary (terrain level per type at the end) into session.log
+compare() {
+  local group=$1 robot=$2 iters=$3 parallel=$4 seeds=$5 v name seed pids=() runs=()
+  local variants
+  IFS=';' read -ra variants <<< "$6"
+  for v in "${variants[@]}"; do
+    for seed in $seeds; do
+      name=${v%%=*}_seed$seed
+      runs+=("$name=${v#*=}")
+      box "$(phase_s "$group")" python -m leggedrl.train robot="$robot" terrain=rough seed="$seed" \
+        max_iterations="$iters" logger=none save_interval=100000 ${v#*=} \
+        "hydra.run.dir=$OUT/runs/$group/$name" $EXTRA > "$OUT/${group}_$name.log" 2>&1 &
+      pids+=($!)
+      if [ "${#pids[@]}" -ge "$parallel" ]; then wait "${pids[@]}"; pids=(); fi
+    done
+  done
+  [ "${#pids[@]}" -gt 0 ] && wait "${pids[@]}"
+  for v in "${runs[@]}"; do
+    echo "== $group: ${v%%=*} (${v#*=})" | tee -a "$log"
+    python scripts/summarize_run.py "$OUT/runs/$group/${v%%=*}/metrics.jsonl" --every 100 2>&1 | tee -a "$log"
+  done
 }
 
 run_phase() {
@@ -127,29 +156,24 @@ run_phase() {
       factors+=";no_friction_rand=env.domain_rand.randomize_friction=false"
       # steps as steeper faces: a 0.05 m heightfield pixel halves the ramp a step's edge becomes
       factors+=";fine_hfield=terrain.horizontal_scale=0.05"
-      local variants=() v name pids=()
-      IFS=';' read -ra variants <<< "baseline=;${DIAG_VARIANTS:-$factors}"
-      for v in "${variants[@]}"; do
-        name=${v%%=*}
-        box "$(phase_s diagnose)" python -m leggedrl.train robot="${DIAG_ROBOT:-anymal_c}" terrain=rough seed=0 \
-          max_iterations="${DIAG_ITERS:-400}" logger=none save_interval=100000 ${v#*=} \
-          "hydra.run.dir=$OUT/runs/diagnose/$name" $EXTRA > "$OUT/diagnose_$name.log" 2>&1 &
-        pids+=($!)
-        if [ "${#pids[@]}" -ge "${DIAG_PARALLEL:-3}" ]; then wait "${pids[@]}"; pids=(); fi
-      done
-      [ "${#pids[@]}" -gt 0 ] && wait "${pids[@]}"
-      for v in "${variants[@]}"; do
-        name=${v%%=*}
-        echo "== diagnose: $name (${v#*=})" | tee -a "$log"
-        python scripts/summarize_run.py "$OUT/runs/diagnose/$name/metrics.jsonl" --every 100 2>&1 | tee -a "$log"
-      done ;;
+      compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" 0 \
+        "baseline=;${DIAG_VARIANTS:-$factors}" ;;
+    ablate_critic)
+      compare ablate_critic a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-6}" "${ABL_SEEDS:-0 1 2}" \
+        "paper=;privileged=env.critic_observation.enabled=true" ;;
+    ablate_rand)
+      local full="env.domain_rand.com_offset_range=[0.05,0.05,0.02] env.domain_rand.link_mass_scale_range=[0.8,1.2]"
+      full+=" env.domain_rand.kp_scale_range=[0.8,1.2] env.domain_rand.kd_scale_range=[0.5,1.5]"
+      full+=" env.domain_rand.motor_strength_range=[0.9,1.1] env.domain_rand.joint_friction_range=[0.0,0.3]"
+      full+=" env.domain_rand.armature_range=[0.0,0.01]"
+      compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "paper=;full=$full" ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
-    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 diagnose train_flat" \
-         "train_rough pack" \
+    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 diagnose" \
+         "ablate_critic ablate_rand train_flat train_rough pack" \
          | tee -a "$log"; return 2 ;;
   esac
 }
