@@ -30,8 +30,11 @@ from pathlib import Path
 
 PROCESS_START = time.perf_counter()  # the cold-start figure counts from here to the first iteration's end
 
-# Training videos render offscreen; MuJoCo picks its GL backend when first imported (tools/video.py).
-os.environ.setdefault("MUJOCO_GL", "egl")
+# Training videos render offscreen; MuJoCo picks its GL backend when first imported (tools/video.py), so
+# it is chosen before any other import: EGL where it loads, else MuJoCo's default (tools/headless_gl.py).
+from leggedrl.tools.headless_gl import prefer_egl  # noqa: E402
+
+prefer_egl()
 
 import hydra  # noqa: E402
 import torch  # noqa: E402

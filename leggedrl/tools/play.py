@@ -7,15 +7,17 @@ noise, no pushes, fixed commands, robots that fall are reset where they started.
 a camera tracking its base. Options (conf/play.yaml): num_envs, terrain=<preset> (default: the run's
 own), tile=[row,col] (start every robot at that tile's centre), steps, video, png, device.
 
-Headless rendering uses MUJOCO_GL=egl unless MUJOCO_GL is set (osmesa: Mesa's software renderer).
+Headless rendering uses MUJOCO_GL=egl where EGL loads, unless MUJOCO_GL is set (osmesa: Mesa's software
+renderer).
 """
 
 from __future__ import annotations
 
-import os
+# The GL backend is fixed when mujoco is first imported, so it is chosen before any other import: EGL
+# where it loads, else MuJoCo's default (tools/headless_gl.py).
+from leggedrl.tools.headless_gl import prefer_egl  # noqa: E402
 
-# The GL backend is fixed when mujoco is first imported, so it is chosen before any other import.
-os.environ.setdefault("MUJOCO_GL", "egl")
+prefer_egl()
 
 
 import hydra  # noqa: E402
