@@ -4,9 +4,11 @@ Warp compiles a kernel the first time it is launched, so the first `mjw.step` co
 kernels one after another (a minute and more on a cold cache; heightfield collisions add as much again).
 MJWarp puts most kernels in modules of their own, so they can be compiled side by side: `precompile`
 runs the given functions once with every launch recorded instead of executed, then loads the recorded
-modules with `wp.force_load(max_workers=...)`. The dry run executes nothing on the device, so it leaves
-the simulation's state as it found it; a kernel it missed (a branch not taken on the host) is simply
-compiled on first use, as without it.
+modules, every (module, block size) pair in one pool of threads (what `wp.force_load` does for one block
+size). A launch of size zero is not recorded: Warp would not load its module either. The dry run executes
+no kernel, but Warp's memsets and copies (`array.zero_`, `wp.copy`) do run: call it on a fresh simulation,
+before its first step. A kernel it missed (a branch not taken on the host) is simply compiled on first
+use, as without it, and so is everything where the listing or the loading fails (a warning says so).
 """
 
 from __future__ import annotations
@@ -16,9 +18,10 @@ import logging
 import os
 import time
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 
 import warp as wp
-from warp._src.context import _resolve_launch_block_dim
+from warp._src.context import _normalize_launch_dim, _resolve_launch_block_dim
 
 log = logging.getLogger(__name__)
 
@@ -33,10 +36,13 @@ def _recorded_launches(device: wp.context.Device) -> Iterator[dict[int, set]]:
     saved = {name: getattr(wp, name) for name in ("launch", "launch_tiled", "capture_while", "capture_if")}
 
     def launch(kernel, *args, block_dim=None, **kwargs):
+        dim = kwargs.get("dim", args[0] if args else None)
+        if dim is not None and _normalize_launch_dim(dim)[1] == 0:
+            return  # Warp skips an empty launch without loading its module
         modules.setdefault(_resolve_launch_block_dim(device, block_dim), set()).add(kernel.module)
 
     def launch_tiled(kernel, *args, block_dim=None, **kwargs):
-        launch(kernel, block_dim=block_dim)
+        launch(kernel, *args, block_dim=block_dim, **kwargs)  # the grid's size decides as for a launch
 
     def capture_while(condition, while_body, stream=None, **kwargs):
         while_body(**kwargs)  # once: the body's launches are all the loop can add
@@ -59,27 +65,37 @@ def _recorded_launches(device: wp.context.Device) -> Iterator[dict[int, set]]:
 def precompile(functions: list[Callable[[], None]], device: str, max_workers: int | None = None) -> dict:
     """Compile (or load from Warp's kernel cache) every module `functions` launch, in parallel.
 
-    Returns {"modules": how many, "seconds": wall time of the loading}. `max_workers`: None for the
-    number of CPU cores this process may use, 0 for one after another.
+    Returns {"modules": how many (module, block size) pairs, "seconds": wall time of the listing and the
+    loading (the listing compiles what `wp.get_suggested_block_size` asks for on CUDA, one at a time),
+    "listing_seconds": of the listing alone}. `max_workers`: None for the number of CPU cores this
+    process may use, 0 for one after another.
     """
     workers = len(os.sched_getaffinity(0)) if max_workers is None else int(max_workers)
     if workers < 0:
         raise ValueError(f"compile workers must be >= 0 (0: serial, None: every core), got {max_workers}")
+    start = time.perf_counter()
     with wp.ScopedDevice(device):
         dev = wp.get_device()
         try:
             with _recorded_launches(dev) as recorded:
                 for fn in functions:
                     fn()
+            listed = time.perf_counter()
+            pairs = sorted(((m, b) for b, ms in recorded.items() for m in ms), key=lambda p: (p[0].name, p[1]))
+            if workers <= 1:
+                for module, block_dim in pairs:
+                    module.load(dev, block_dim=block_dim)
+            else:
+                with ThreadPoolExecutor(max_workers=workers) as pool:
+                    for future in [pool.submit(m.load, dev, block_dim=b) for m, b in pairs]:
+                        future.result()
         except Exception as err:  # only speed is at stake: the kernels then compile on first use, as without this
-            log.warning("the kernels could not be listed ahead of the first step (%r): they compile on first use", err)
-            return {"modules": 0, "seconds": 0.0}
-        start = time.perf_counter()
-        for block_dim, modules in recorded.items():
-            ordered = sorted(modules, key=lambda m: m.name)
-            wp.force_load(device=dev, modules=ordered, block_dim=block_dim, max_workers=workers)
-        seconds = time.perf_counter() - start
-    stats = {"modules": sum(len(m) for m in recorded.values()), "seconds": seconds}
+            log.warning(
+                "the kernels could not be compiled ahead of the first step (%r): they compile on first use", err
+            )
+            return {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0}
+    seconds = time.perf_counter() - start
+    stats = {"modules": len(pairs), "seconds": seconds, "listing_seconds": listed - start}
     TOTALS["modules"] += stats["modules"]
     TOTALS["seconds"] += seconds
     return stats

@@ -29,6 +29,22 @@ def test_the_dry_run_loads_what_would_be_launched_and_runs_none_of_it():
     assert np.all(out.numpy() == 1.0)
 
 
+def test_an_empty_launch_is_not_listed_as_warp_would_not_load_its_module():
+    out = wp.zeros(4, dtype=float, device="cpu")
+    empty = [
+        lambda: wp.launch(_fill_ones, dim=0, inputs=[out], device="cpu"),
+        lambda: wp.launch(_fill_ones, (0, 4), [out]),
+    ]
+    assert pc.precompile(empty, "cpu")["modules"] == 0
+    assert pc.precompile([*empty, lambda: wp.launch(_fill_ones, 4, [out])], "cpu")["modules"] == 1
+
+
+def test_the_report_times_the_listing_and_the_loading():
+    out = wp.zeros(4, dtype=float, device="cpu")
+    stats = pc.precompile([lambda: wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")], "cpu", max_workers=0)
+    assert 0.0 <= stats["listing_seconds"] <= stats["seconds"]
+
+
 def test_a_function_that_cannot_be_listed_leaves_warp_as_it_was(caplog):
     launch = wp.launch
 
@@ -36,7 +52,7 @@ def test_a_function_that_cannot_be_listed_leaves_warp_as_it_was(caplog):
         raise RuntimeError("not listable")
 
     with caplog.at_level(logging.WARNING):
-        assert pc.precompile([broken], "cpu") == {"modules": 0, "seconds": 0.0}
+        assert pc.precompile([broken], "cpu") == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0}
     assert "compile on first use" in caplog.text and wp.launch is launch
 
 
