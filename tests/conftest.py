@@ -6,14 +6,17 @@ import collections
 import os
 from pathlib import Path
 
-# before anything imports mujoco, which picks its GL backend then: offscreen rendering in-process
-os.environ.setdefault("MUJOCO_GL", "egl")
+# before anything imports mujoco, which picks its GL backend then: offscreen rendering in-process where EGL loads
+# (with MUJOCO_GL=egl and no libEGL, `import mujoco` fails and every test importing torchrl with it)
+from leggedrl.tools.headless_gl import prefer_egl
 
-import pytest
-import torch
-from hydra import compose, initialize_config_dir
+prefer_egl()
 
-import leggedrl.runtime.config  # noqa: F401  (registers train_schema, the schema conf/train.yaml names)
+import pytest  # noqa: E402
+import torch  # noqa: E402
+from hydra import compose, initialize_config_dir  # noqa: E402
+
+import leggedrl.runtime.config  # noqa: E402, F401  (registers train_schema, the schema conf/train.yaml names)
 
 os.environ.setdefault("WANDB_MODE", "disabled")
 CONF = str(Path(__file__).resolve().parents[1] / "conf")

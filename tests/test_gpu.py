@@ -175,11 +175,13 @@ def test_graph_captured_ppo_update_matches_eager():
         torch.testing.assert_close(pc, pe, rtol=1e-3, atol=1e-4, msg=name)
 
 
-def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
+@pytest.mark.parametrize("fused", [True, False])
+def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch, fused):
     """A resume on CUDA: the generator states must reach set_state as CPU byte tensors.
 
     A CPU run cannot catch this: there every tensor lies on the CPU anyway. Loading the checkpoint
-    onto the GPU once made a rough run fail on an H100 before its first resumed iteration.
+    onto the GPU once made a rough run fail on an H100 before its first resumed iteration. Unfused:
+    Adam's loaded step counts stay on the CPU, which the graphed update's capturable Adam refuses.
     """
     from leggedrl.runtime import checkpoint as ckpt
     from leggedrl.train import train
@@ -193,6 +195,7 @@ def test_resume_on_cuda_restores_the_generators(tmp_path, monkeypatch):
         "algo.update.num_epochs=1",
         "logger=none",
         "save_interval=1",
+        f"algo.optimizer.fused={fused}",
     )
     train(compose_cfg(*tiny, "max_iterations=1"), tmp_path / "run")
     train(compose_cfg(*tiny, "max_iterations=2", f"resume={tmp_path / 'run'}"), tmp_path / "resumed")

@@ -70,6 +70,13 @@ class GraphedPPOUpdate(PPOUpdate):
             self._lr = torch.tensor(float(self.optimizer.param_groups[0]["lr"]), device=device)
         for group in self.optimizer.param_groups:
             group["capturable"] = device.type == "cuda"
+            if group[
+                "capturable"
+            ]:  # a resumed unfused Adam keeps its step counts on the CPU; capturable wants them here
+                for param in group["params"]:
+                    state = self.optimizer.state.get(param, {})
+                    if torch.is_tensor(state.get("step")):
+                        state["step"] = state["step"].to(param.device, torch.float32)
             if self._lr is not None:
                 group["lr"] = self._lr  # the groups share one device tensor (rsl_rl has one group)
 
