@@ -68,17 +68,11 @@ def policy_recurrence(node: Mapping[str, Any] | None) -> dict[str, Any]:
 
 
 def validate_recurrence(cfg: DictConfig) -> None:
-    """`algo.policy` is valid, and a recurrent policy asks for nothing that cannot run it yet (training videos
-    feed the policy one observation per step, without its hidden state)."""
+    """`algo.policy` is valid, and a recurrent policy's minibatches (whole trajectories of envs) can be filled."""
     algo = cfg.get("algo") or {}
     r = policy_recurrence(algo.get("policy"))
     if r["recurrent"] == "none":
         return
-    if int(cfg.get("video_interval", 0) or 0) > 0:
-        raise ValueError(
-            f"video_interval={cfg.video_interval} with algo.policy.recurrent={r['recurrent']}: training videos do not "
-            "run a recurrent policy yet; set video_interval=0"
-        )
     minibatches = int((algo.get("update") or {}).get("num_minibatches", 1))
     if int(cfg.num_envs) < minibatches:
         raise ValueError(

@@ -39,7 +39,6 @@ def small(cell: str, *overrides: str):
         ("algo.policy.rnn_layers=0", r"algo.policy.rnn_layers=0 is invalid: it must be >= 1"),
         ("algo.policy.rnn_hidden=abc", r"algo.policy.rnn_hidden is invalid: Value 'abc'"),
         ("+algo.policy.rnn_size=8", r"algo.policy.rnn_size is invalid: .*keys: recurrent, rnn_hidden, rnn_layers"),
-        ("algo.policy.recurrent=gru video_interval=5", r"training videos do not run a recurrent policy yet"),
         ("algo.policy.recurrent=lstm num_envs=2", r"num_envs=2 cannot fill algo.update.num_minibatches=4"),
     ],
 )

@@ -223,6 +223,17 @@ def test_a_sigterm_run_exits_75_and_its_train_log_holds_what_it_printed(tmp_path
     assert (run / "a1_flat" / "scalars" / "Perf" / "total_fps.csv").exists()  # logger=csv
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("actor", ["algo.policy.recurrent=gru", "+preset=teacher"])
+def test_training_videos_run_a_recurrent_actor_and_a_teacher(tmp_path, actor):
+    """The video's policy is the run's: a recurrent one with its state, a teacher on its privileged entry (a
+    failure there only warns and turns videos off, so a missing clip is the failure)."""
+    pytest.importorskip("imageio.v3", reason="videos need imageio + imageio-ffmpeg")
+    cfg = compose_cfg(*TINY, "max_iterations=1", "logger=none", "video_interval=1", "video.steps=3", actor)
+    train(cfg, tmp_path / "run")
+    assert [c.name for c in (tmp_path / "run" / "videos").glob("*.mp4")] == ["iteration_00001.mp4"]
+
+
 def test_training_videos_film_their_own_world_and_leave_training_as_it_was(tmp_path):
     """video_interval=1: a clip per iteration in <run>/videos/, filmed in a separate one-world env, so the
     training itself (losses, rewards) is identical to a run without videos."""

@@ -140,9 +140,14 @@ Policy = CheckpointPolicy | ExportedPolicy
 def act(policy: Policy, tensordict: TensorDictBase) -> torch.Tensor:
     """The policy's deterministic action for the env's TensorDict. A recurrent policy (docs/recurrent.md) also
     reads its hidden state there and writes the next one to tensordict["next", ...] for the env to carry."""
-    if isinstance(policy.mean, RecurrentActionMean):
-        return policy.mean.act(tensordict)
-    return policy.mean(tensordict[getattr(policy, "input_key", "observation")])
+    return act_with(policy.mean, getattr(policy, "input_key", "observation"), tensordict)
+
+
+def act_with(mean: nn.Module, input_key: str, tensordict: TensorDictBase) -> torch.Tensor:
+    """`act` for an action-mean network (ActionMean or RecurrentActionMean) reading `input_key`."""
+    if isinstance(mean, RecurrentActionMean):
+        return mean.act(tensordict)
+    return mean(tensordict[input_key])
 
 
 def policy_dims(config: DictConfig) -> tuple[int, int]:

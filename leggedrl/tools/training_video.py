@@ -40,7 +40,7 @@ class TrainingVideos:
         self.cfg, self.run_dir, self.device = cfg, Path(run_dir), device
         self.steps, self.width, self.height = int(steps), int(width), int(height)
         self.command = tuple(float(v) for v in command)
-        self._env = self._camera = self._mean = None
+        self._env = self._camera = self._mean = self._input_key = None
         self.enabled = True
 
     @classmethod
@@ -52,6 +52,7 @@ class TrainingVideos:
         return cls(cfg, run_dir, device, **options)
 
     def _build(self, actor: torch.nn.Module) -> None:
+        from leggedrl.recurrent import RecurrentActionMean, is_recurrent
         from leggedrl.runtime.build import make_env
         from leggedrl.tools.policy import ActionMean, fixed_commands, freeze_terrain_levels, nominal_env_config
         from leggedrl.tools.video import WorldCamera
@@ -63,7 +64,9 @@ class TrainingVideos:
         self._camera = WorldCamera(
             self._env.base_env, env_cfg.env.robot, env_cfg.env.physics, width=self.width, height=self.height
         )
-        self._mean = ActionMean(actor)
+        # what the run's actor reads: a teacher's the privileged entry, a recurrent one its state too (tools/policy.py)
+        self._mean = RecurrentActionMean(actor) if is_recurrent(actor) else ActionMean(actor)
+        self._input_key = str(config.algo.get("actor_observation", "observation"))
 
     @torch.no_grad()
     def record(self, iteration: int, actor: torch.nn.Module, metrics_logger) -> Path | None:
@@ -83,10 +86,12 @@ class TrainingVideos:
         return path
 
     def _film(self) -> np.ndarray:
+        from leggedrl.tools.policy import act_with
+
         td = self._env.reset()
         frames = [self._camera.frame()]
         for _ in range(self.steps):
-            td["action"] = self._mean(td["observation"])
+            td["action"] = act_with(self._mean, self._input_key, td)
             _, td = self._env.step_and_maybe_reset(td)
             frames.append(self._camera.frame())
         return np.stack(frames)  # (T, H, W, 3) uint8
