@@ -326,6 +326,12 @@ def _refuse_unsupported(cfg: DictConfig) -> None:
         raise ValueError(
             f"algo.actor_observation={key}: the student reads the policy's observation; drop +preset=teacher"
         )
+    recurrent = str((cfg.algo.get("policy") or {}).get("recurrent", "none"))
+    if recurrent != "none":
+        raise ValueError(
+            f"algo.policy.recurrent={recurrent}: the student is an MLP over the observation history "
+            "(docs/distillation.md); set algo.policy.recurrent=none and obs_history=N for its memory"
+        )
 
 
 def distillation_metrics(env, losses, beta, collect_s, learn_s, frames, iteration) -> dict[str, float]:

@@ -89,6 +89,14 @@ def test_a_teacher_of_another_robot_or_observation_layout_is_refused_naming_both
     check_teacher_fits(teacher_cfg, student_cfg(str(teacher_checkpoint)), teacher_checkpoint)  # its own settings fit
 
 
+def test_a_recurrent_student_is_refused_before_anything_is_built(teacher_checkpoint, tmp_path):
+    """Its imitation update reads no memory: unrefused, it failed after a whole rollout with a KeyError."""
+    from leggedrl.distillation import distill
+
+    with pytest.raises(ValueError, match=r"algo.policy.recurrent=lstm: the student is an MLP.*obs_history=N"):
+        distill(student_cfg(str(teacher_checkpoint), "algo.policy.recurrent=lstm"), tmp_path)
+
+
 def test_a_teacher_that_reads_the_policy_observation_is_refused(tmp_path):
     plain = write_fresh_checkpoint(tmp_path)
     with pytest.raises(ValueError, match=r"reads 'observation'.*\+preset=teacher"):
@@ -319,7 +327,8 @@ def test_a_graphed_dagger_rollout_on_cuda_stores_the_teachers_means_and_runs_the
     assert collector._graph is not None
     with torch.no_grad():
         expected = teacher(batch.clone())[TEACHER_ACTION_KEY]
-    torch.testing.assert_close(batch[TEACHER_ACTION_KEY], expected)
+    # the graph's GEMMs are one step (64 rows) at a time, the recomputation's 512 rows: cuBLAS may pick other kernels
+    torch.testing.assert_close(batch[TEACHER_ACTION_KEY], expected, rtol=1e-4, atol=1e-5)
     torch.testing.assert_close(batch["action"], batch[TEACHER_ACTION_KEY])  # beta = 1, set after the capture
 
 
