@@ -69,13 +69,13 @@ def test_the_simulation_lists_its_step_and_reset_and_the_dry_run_leaves_its_stat
     torch.testing.assert_close(env.sim.qpos, qpos)  # nothing ran
 
 
-def test_the_sort_and_sweep_broadphase_is_chosen_and_collides_like_all_pairs():
+def test_the_sort_and_sweep_broadphases_are_chosen_and_collide_like_all_pairs():
     import mujoco_warp as mjw
 
     from leggedrl.runtime.build import make_env
 
     qpos = {}
-    for broadphase in ("nxn", "sap_tile"):
+    for broadphase in ("nxn", "sap_tile", "sap_segmented"):
         cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, f"env.physics.broadphase={broadphase}")
         env = make_env(cfg, torch.device("cpu"), noise=False, seed=0).base_env
         env.reset()
@@ -83,5 +83,6 @@ def test_the_sort_and_sweep_broadphase_is_chosen_and_collides_like_all_pairs():
             env.sim.ctrl.copy_(env.default_joint_pos)
             env.sim.step()
         qpos[broadphase] = env.sim.qpos.clone()
-    assert env.sim.model.opt.broadphase == mjw.BroadphaseType.SAP_TILE
-    torch.testing.assert_close(qpos["sap_tile"], qpos["nxn"], atol=1e-4, rtol=0)
+    assert env.sim.model.opt.broadphase == mjw.BroadphaseType.SAP_SEGMENTED
+    for broadphase in ("sap_tile", "sap_segmented"):
+        torch.testing.assert_close(qpos[broadphase], qpos["nxn"], atol=1e-4, rtol=0, msg=broadphase)
