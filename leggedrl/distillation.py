@@ -31,6 +31,7 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 
 from leggedrl.objectives.distillation import TEACHER_ACTION_KEY, ImitationUpdate
+from leggedrl.recurrent import policy_recurrence
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime.build import make_collector, make_env, validate
 from leggedrl.runtime.config import apply_robot_overrides
@@ -326,7 +327,7 @@ def _refuse_unsupported(cfg: DictConfig) -> None:
         raise ValueError(
             f"algo.actor_observation={key}: the student reads the policy's observation; drop +preset=teacher"
         )
-    recurrent = str((cfg.algo.get("policy") or {}).get("recurrent", "none"))
+    recurrent = policy_recurrence(cfg.algo.get("policy"))["recurrent"]
     if recurrent != "none":
         raise ValueError(
             f"algo.policy.recurrent={recurrent}: the student is an MLP over the observation history "

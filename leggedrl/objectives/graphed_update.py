@@ -70,9 +70,8 @@ class GraphedPPOUpdate(PPOUpdate):
             self._lr = torch.tensor(float(self.optimizer.param_groups[0]["lr"]), device=device)
         for group in self.optimizer.param_groups:
             group["capturable"] = device.type == "cuda"
-            if group[
-                "capturable"
-            ]:  # a resumed unfused Adam keeps its step counts on the CPU; capturable wants them here
+            # a resumed unfused Adam keeps its step counts on the CPU, which a capturable Adam refuses
+            if group["capturable"]:
                 for param in group["params"]:
                     state = self.optimizer.state.get(param, {})
                     if torch.is_tensor(state.get("step")):

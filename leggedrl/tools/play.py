@@ -15,7 +15,7 @@ from __future__ import annotations
 
 # The GL backend is fixed when mujoco is first imported, so it is chosen before any other import: EGL
 # where it loads, else MuJoCo's default (tools/headless_gl.py).
-from leggedrl.tools.headless_gl import prefer_egl  # noqa: E402
+from leggedrl.tools.headless_gl import prefer_egl
 
 prefer_egl()
 

@@ -53,7 +53,7 @@ class TrainingVideos:
 
     def _build(self, actor: torch.nn.Module) -> None:
         from leggedrl.recurrent import RecurrentActionMean, is_recurrent
-        from leggedrl.runtime.build import make_env
+        from leggedrl.runtime.build import actor_observation_key, make_env
         from leggedrl.tools.policy import ActionMean, fixed_commands, freeze_terrain_levels, nominal_env_config
         from leggedrl.tools.video import WorldCamera
 
@@ -66,7 +66,7 @@ class TrainingVideos:
         )
         # what the run's actor reads: a teacher's the privileged entry, a recurrent one its state too (tools/policy.py)
         self._mean = RecurrentActionMean(actor) if is_recurrent(actor) else ActionMean(actor)
-        self._input_key = str(config.algo.get("actor_observation", "observation"))
+        self._input_key = actor_observation_key(config.algo, self._env)
 
     @torch.no_grad()
     def record(self, iteration: int, actor: torch.nn.Module, metrics_logger) -> Path | None:
