@@ -87,8 +87,31 @@ def test_runner_trains_resumes_and_packs(tmp_path):
     assert list((tmp_path / "out" / "runs" / "a1_flat").iterdir()) == runs and (runs[0] / "model_2.pt").exists()
     log = (tmp_path / "out" / "session.log").read_text()
     assert f"resume={runs[0]}/" in log and "whole command:" in log
+    assert "first iteration done" in log  # the start-up line, out of the training's own log
     with tarfile.open(tmp_path / "out" / "bench_out.tar.gz") as tar:
         assert "./session.log" in tar.getnames()
+
+
+@pytest.mark.slow
+def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
+    tiny_rough = "terrain.num_rows=2 terrain.num_cols=5 terrain.border_size=2.0 terrain.level_range=[0,1]"
+    result = _runner(
+        tmp_path,
+        "diagnose",
+        DIAG_ROBOT="a1",
+        DIAG_ITERS="1",
+        DIAG_PARALLEL="2",
+        DIAG_VARIANTS="no_push=env.domain_rand.push_robots=false",
+        EXTRA=f"device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1 "
+        f"env.buffers.nconmax=32 env.buffers.njmax=192 terrain.max_init_level=1 {tiny_rough}",
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    runs = tmp_path / "out" / "runs" / "diagnose"
+    assert sorted(p.name for p in runs.iterdir()) == ["baseline_seed0", "no_push_seed0"]
+    log = (tmp_path / "out" / "session.log").read_text()
+    assert "== diagnose: baseline_seed0 ()" in log
+    assert "== diagnose: no_push_seed0 (env.domain_rand.push_robots=false)" in log
+    assert log.count("terrain level per type at the end:") == 2
 
 
 def test_runner_names_an_unknown_phase(tmp_path):

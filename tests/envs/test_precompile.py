@@ -29,6 +29,20 @@ def test_the_dry_run_loads_what_would_be_launched_and_runs_none_of_it():
     assert np.all(out.numpy() == 1.0)
 
 
+def test_a_module_that_fails_to_load_leaves_the_kernels_to_compile_on_first_use(caplog, monkeypatch):
+    out, launch = wp.zeros(4, dtype=float, device="cpu"), wp.launch
+
+    def failing(self, *args, **kwargs):
+        raise RuntimeError("compiler gone")
+
+    monkeypatch.setattr(type(_fill_ones.module), "load", failing)
+    with caplog.at_level(logging.WARNING):
+        stats = pc.precompile([lambda: wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")], "cpu", max_workers=2)
+    assert stats == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0}
+    assert "compiler gone" in caplog.text and "compile on first use" in caplog.text
+    assert wp.launch is launch and np.all(out.numpy() == 0.0)
+
+
 def test_an_empty_launch_is_not_listed_as_warp_would_not_load_its_module():
     out = wp.zeros(4, dtype=float, device="cpu")
     empty = [
