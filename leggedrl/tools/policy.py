@@ -61,6 +61,11 @@ class ActionMean(nn.Module):
         return self.net(observation)
 
 
+def action_mean(actor: nn.Module) -> nn.Module:
+    """The actor's deterministic action network: a RecurrentActionMean (docs/recurrent.md) or an ActionMean."""
+    return RecurrentActionMean(actor) if is_recurrent(actor) else ActionMean(actor)
+
+
 def _mean_network(actor: nn.Module) -> nn.Module:
     """The layers of the actor's `loc`-writing network before its AddStateIndependentNormalScale."""
     for module in actor.modules():
@@ -239,7 +244,7 @@ def load_policy(
     actor.load_state_dict(state["actor"])
     actor.to(device).eval()
     iteration = int(state.get("iteration", 0))
-    mean = RecurrentActionMean(actor) if is_recurrent(actor) else ActionMean(actor)  # leggedrl/recurrent.py
+    mean = action_mean(actor)
     return CheckpointPolicy(path, iteration, config, actor, mean, obs_dim, action_dim, input_key)
 
 

@@ -52,9 +52,8 @@ class TrainingVideos:
         return cls(cfg, run_dir, device, **options)
 
     def _build(self, actor: torch.nn.Module) -> None:
-        from leggedrl.recurrent import RecurrentActionMean, is_recurrent
         from leggedrl.runtime.build import actor_observation_key, make_env
-        from leggedrl.tools.policy import ActionMean, fixed_commands, freeze_terrain_levels, nominal_env_config
+        from leggedrl.tools.policy import action_mean, fixed_commands, freeze_terrain_levels, nominal_env_config
         from leggedrl.tools.video import WorldCamera
 
         config = OmegaConf.create(OmegaConf.to_container(self.cfg, resolve=True, enum_to_str=True))
@@ -65,7 +64,7 @@ class TrainingVideos:
             self._env.base_env, env_cfg.env.robot, env_cfg.env.physics, width=self.width, height=self.height
         )
         # what the run's actor reads: a teacher's the privileged entry, a recurrent one its state too (tools/policy.py)
-        self._mean = RecurrentActionMean(actor) if is_recurrent(actor) else ActionMean(actor)
+        self._mean = action_mean(actor)
         self._input_key = actor_observation_key(config.algo, self._env)
 
     @torch.no_grad()
