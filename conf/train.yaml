@@ -55,7 +55,7 @@ env:
     contact_solimp: null           # [dmin, dmax, width m, midpoint, power] for the robot's contacts (null: the MJCF's)
     cuda_graphs: ${cuda_graphs}    # capture the substeps (and masked reset) in CUDA graphs on GPU
   buffers:                         # MJWarp per-world capacity; overflow is detected, reset and counted
-    nconmax: auto                  # contacts per world (pooled over worlds); auto: from a short probe
+    nconmax: auto                  # contacts and broadphase pairs per world (pooled over worlds); auto: probed
     njmax: auto                    # constraint rows per world (hard cap); auto: from a short probe
   commands:
     resampling_time_s: 10.0

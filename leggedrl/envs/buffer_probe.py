@@ -1,7 +1,11 @@
 """MJWarp's contact and constraint buffer sizes from a short probe of the robot on its terrain.
 
-MJWarp allocates its per-world contact pool (`nconmax`, contacts per world on average) and constraint rows
-(`njmax`, per world) once; a world that needs more overflows, is reset and counted by the env. Sizes set
+MJWarp allocates its contact pool (`nconmax` per world, shared by all worlds) and constraint rows (`njmax`, per
+world) once; a world that needs more overflows, is reset and counted by the env. The pool holds the broadphase's
+candidate pairs as well as the contacts, and the pairs can be the more: every robot geom inside a heightfield's
+bounding box is a pair with it, touching or not (ANYmal C at the bottom of a stairs pit: 16-18 pairs, no
+contact yet). Past the pool, MJWarp flags a broadphase overflow in every world at once, so the probe sizes
+`nconmax` from the larger of the two. Sizes set
 by hand per terrain are either wasteful (memory, and every constraint kernel loops over the rows) or too
 small for another robot. `env.buffers.nconmax: auto` / `njmax: auto` instead runs a few worlds of the real
 env with generous buffers for a short while under random, large actions (robots that flail and fall make
@@ -36,15 +40,15 @@ def probe_buffer_sizes(
     sim, n = env.sim, env.num_envs
     generator = torch.Generator(device=env.device).manual_seed(0)
     td = env.reset()
-    peak_contacts, peak_rows = 0, 0
+    peak_pool, peak_rows = 0, 0  # the pool: contacts or broadphase pairs, whichever is more
     for _ in range(steps):
         action = action_std * torch.randn(n, env.num_joints, device=env.device, generator=generator)
         _, td = env.step_and_maybe_reset(td.set("action", action))
-        peak_contacts = max(peak_contacts, int(sim.active_contacts()))
+        peak_pool = max(peak_pool, int(sim.active_contacts()), int(sim.broadphase_pairs()))
         peak_rows = max(peak_rows, int(sim.constraint_rows().max()))
     if sim.take_fatal_overflow().any():
         raise RuntimeError(f"the buffer probe overflowed its own capacity {PROBE_CAPACITY}; raise PROBE_CAPACITY")
-    peak = BufferSizes(nconmax=math.ceil(peak_contacts / n), njmax=peak_rows)
+    peak = BufferSizes(nconmax=math.ceil(peak_pool / n), njmax=peak_rows)
     sizes = BufferSizes(
         nconmax=max(MIN_SIZES.nconmax, math.ceil(peak.nconmax * headroom)),
         njmax=max(MIN_SIZES.njmax, math.ceil(peak.njmax * headroom)),

@@ -21,7 +21,7 @@ class EpisodeStats:
     def __init__(self, term_names: list[str], device: torch.device, overflow_bits: dict[str, int], num_envs: int):
         self.term_names = term_names
         self.terminations = torch.zeros(len(TERMINATIONS), device=device)
-        self._unstable = torch.zeros(num_envs, dtype=torch.bool, device=device)  # this step's, for record()
+        self.unstable = torch.zeros(num_envs, dtype=torch.bool, device=device)  # this step's worlds (N,)
         self.term_sums = torch.zeros(len(term_names), device=device)
         # episodes, return, length, unstable, overflow, heightfield overflows at a fall (not unstable)
         self.scalars = torch.zeros(6, device=device)
@@ -36,8 +36,8 @@ class EpisodeStats:
         self.scalars[0] += m.sum()
         self.scalars[1] += (env.state.episode_return * m).sum()
         self.scalars[2] += (env.state.episode_length.float() * m).sum()
-        unstable = mask & self._unstable
-        base_contact = mask & env.state.terminated & ~self._unstable
+        unstable = mask & self.unstable
+        base_contact = mask & env.state.terminated & ~self.unstable
         self.terminations += torch.stack([base_contact.sum(), (mask & ~env.state.terminated).sum(), unstable.sum()])
 
     def count_unstable(
@@ -49,7 +49,7 @@ class EpisodeStats:
     ) -> None:
         """unstable, overflowed, hfield_at_fall: bool (N,); overflow_bits: the fatal overflow bits each world
         raised (int (N,))."""
-        self._unstable.copy_(unstable)
+        self.unstable.copy_(unstable)
         self.scalars[3] += unstable.sum()
         self.scalars[4] += overflowed.sum()
         self.scalars[5] += hfield_at_fall.sum()

@@ -460,6 +460,11 @@ class LeggedEnv(EnvBase):
         restore_ground(state.get("ground"), self.ground)
 
     # =========================================================================== logging
+    @property
+    def unstable(self) -> torch.Tensor:
+        """The worlds the last step found unstable (bool (N,)): they terminate, and are not falls."""
+        return self._stats.unstable
+
     def pop_episode_stats(self) -> dict[str, float]:
         """Means over the episodes that ended since the last call (one host sync)."""
         stats = self._stats.pop(self.episode_length_s)

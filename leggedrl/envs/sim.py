@@ -47,7 +47,7 @@ _WARMED_UP = object()  # marks a graph slot whose kernels are compiled but not y
 class BufferSizes:
     """Per-world contact and constraint capacity (MJWarp allocates these once)."""
 
-    nconmax: int  # contacts per world, on average over a pool shared by all worlds
+    nconmax: int  # contacts (and broadphase pairs) per world, on average over a pool shared by all worlds
     njmax: int  # constraint rows per world, a hard cap
 
 
@@ -124,6 +124,7 @@ class Simulation:
         self.sensordata = t(d.sensordata)  # (N, nsensordata)
         self.overflow = t(d.overflow)  # (N,) bitmask, accumulated by MJWarp
         self._nacon = t(d.nacon)  # (1,) active contacts over all worlds, after the last collision pass
+        self._ncollision = t(d.ncollision)  # (1,) broadphase pairs over all worlds, same pool as the contacts
         self._nefc = t(d.nefc)  # (N,) constraint rows per world
         self.geom_friction = t(m.geom_friction)  # (N, ngeom, 3) batched per world
         self.body_mass = t(m.body_mass)  # (N, nbody) batched per world
@@ -222,6 +223,11 @@ class Simulation:
     def active_contacts(self) -> torch.Tensor:
         """Contacts in use over all worlds (a 0-d tensor), against a pool of `nconmax x num_envs`."""
         return self._nacon[0]
+
+    def broadphase_pairs(self) -> torch.Tensor:
+        """Broadphase candidate pairs over all worlds (a 0-d tensor), held in the same `nconmax x num_envs`
+        pool as the contacts: when they overflow it, MJWarp flags every world (a broadphase overflow)."""
+        return self._ncollision[0]
 
     def constraint_rows(self) -> torch.Tensor:
         """Constraint rows in use per world (N,), against `njmax` each."""

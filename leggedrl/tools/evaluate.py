@@ -17,6 +17,7 @@ Writes <out>/traversability.{csv,md,png} and <out>/tracking.{csv,md,png}.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,8 @@ from leggedrl.runtime.build import make_env
 from leggedrl.runtime.utils import resolve_device
 from leggedrl.tools import report as eval_report
 from leggedrl.tools.policy import CheckpointPolicy, Policy, PolicyInput, load_any, nominal_env_config, place_on_tiles
+
+log = logging.getLogger(__name__)
 
 # ---------------------------------------------------------------------------------------------- traversability
 
@@ -82,19 +85,45 @@ def run_traversability(env: LeggedEnv, policy: Policy, steps: int | None = None)
     net_input = inputs.reset(td)
     start = env.state.base_pos[:, :2].clone()
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
-    crossed = torch.zeros_like(alive)
+    crossed, lost = torch.zeros_like(alive), torch.zeros_like(alive)
     for _ in range(steps):
         with torch.no_grad():
             td["action"] = policy.mean(net_input)
         td = env.step(td)["next"]
         net_input = inputs.step(td)
-        alive &= ~td["terminated"].view(-1)
+        _end_episodes(env, td, alive, lost)
         crossed |= alive & (torch.linalg.vector_norm(env.state.base_pos[:, :2] - start, dim=1) > grid.tile_length / 2)
-    return traversability_table(env, crossed.cpu().numpy(), (~alive).cpu().numpy())
+    _warn_of_lost_robots(env, lost, "traversability")
+    fell = ~alive & ~lost
+    return traversability_table(env, crossed.cpu().numpy(), fell.cpu().numpy(), lost.cpu().numpy())
 
 
-def traversability_table(env: LeggedEnv, crossed: np.ndarray, fell: np.ndarray) -> list[dict[str, Any]]:
-    """One row per (terrain type, level) with robots: success rate, falls and the level's parameter."""
+def _end_episodes(env: LeggedEnv, td: TensorDict, alive: torch.Tensor, lost: torch.Tensor) -> None:
+    """Robots whose episode ended this step leave `alive`; those ended by an unstable world join `lost`."""
+    ended = alive & td["terminated"].view(-1)
+    lost |= ended & env.unstable
+    alive &= ~ended
+
+
+def _warn_of_lost_robots(env: LeggedEnv, lost: torch.Tensor, test: str) -> None:
+    """A world lost to a non-finite state or a buffer overflow is the simulation's failure, not a fall: it is
+    counted apart (unstable_rate) and said here, with the MJWarp buffer to enlarge if one overflowed."""
+    env.pop_episode_stats()  # logs which buffer overflowed and a size that would do
+    count = int(lost.sum())
+    if count:
+        log.warning(
+            "%s: %d of %d robots ended in an unstable world (counted in unstable_rate, not as falls)",
+            test,
+            count,
+            env.num_envs,
+        )
+
+
+def traversability_table(
+    env: LeggedEnv, crossed: np.ndarray, fell: np.ndarray, unstable: np.ndarray
+) -> list[dict[str, Any]]:
+    """One row per (terrain type, level) with robots: success rate, falls, robots lost to unstable worlds and
+    the level's parameter."""
     grid = env.ground.grid
     terrain_types = parse_terrain_types(env.ground.cfg["types"])
     rows, cols = env.ground.levels.cpu().numpy(), env.ground.cols.cpu().numpy()
@@ -118,6 +147,7 @@ def traversability_table(env: LeggedEnv, crossed: np.ndarray, fell: np.ndarray) 
                     "robots": int(robots.sum()),
                     "success_rate": float(crossed[robots].mean()),
                     "fall_rate": float(fell[robots].mean()),
+                    "unstable_rate": float(unstable[robots].mean()),
                 }
             )
     return table
@@ -158,13 +188,14 @@ def run_tracking(
     inputs = PolicyInput(policy)
     net_input = inputs.reset(td)
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+    lost = torch.zeros_like(alive)
     sums = torch.zeros(env.num_envs, 4, device=env.device)  # vx, |vx error|, |vy error|, |yaw rate error|
     for t in range(steps):
         with torch.no_grad():
             td["action"] = policy.mean(net_input)
         td = env.step(td)["next"]
         net_input = inputs.step(td)
-        alive &= ~td["terminated"].view(-1)
+        _end_episodes(env, td, alive, lost)
         if t >= settle_steps:
             vx, vy, wz = env.state.base_lin_vel[:, 0], env.state.base_lin_vel[:, 1], env.state.base_ang_vel[:, 2]
             sample = torch.stack(
@@ -172,18 +203,21 @@ def run_tracking(
             )
             sums += sample * alive.unsqueeze(1)
     means = (sums / (steps - settle_steps)).cpu().numpy()
+    _warn_of_lost_robots(env, lost, "tracking")
     return {
         "command_vx": commands[:, 0].cpu().numpy(),
         "mean_vx": means[:, 0],
         "vx_abs_error": means[:, 1],
         "vy_abs_error": means[:, 2],
         "yaw_rate_abs_error": means[:, 3],
-        "fell": (~alive).cpu().numpy(),
+        "fell": (~alive & ~lost).cpu().numpy(),
+        "unstable": lost.cpu().numpy(),
     }
 
 
 def tracking_table(per_robot: Mapping[str, np.ndarray], bins: Sequence[float]) -> list[dict[str, Any]]:
-    """Mean errors per |vx command| bin, over the robots that never fell; fall rate over all of them."""
+    """Mean errors per |vx command| bin, over the robots whose episode never ended; fall rate (and the rate
+    of robots lost to unstable worlds) over all of them."""
     edges = np.asarray(bins, dtype=np.float64)
     if edges.ndim != 1 or len(edges) < 2 or np.any(np.diff(edges) <= 0):
         raise ValueError(f"tracking.bins={list(bins)} must be at least two increasing edges")
@@ -197,12 +231,14 @@ def tracking_table(per_robot: Mapping[str, np.ndarray], bins: Sequence[float]) -
         robots = index == b
         if not robots.any():
             continue
-        standing = robots & ~per_robot["fell"]
+        unstable = per_robot.get("unstable", np.zeros_like(per_robot["fell"]))
+        standing = robots & ~per_robot["fell"] & ~unstable
         row = {
             "abs_vx_from": float(edges[b]),
             "abs_vx_to": float(edges[b + 1]),
             "robots": int(robots.sum()),
             "fall_rate": float(per_robot["fell"][robots].mean()),
+            "unstable_rate": float(unstable[robots].mean()),
         }
         for key in ("vx_abs_error", "vy_abs_error", "yaw_rate_abs_error"):
             row[key] = float(per_robot[key][standing].mean()) if standing.any() else float("nan")

@@ -280,6 +280,37 @@ def test_auto_buffers_come_from_a_probe_with_headroom(terrain, caplog):
     assert env.pop_episode_stats()["overflow_worlds"] == 0
 
 
+@pytest.mark.slow
+def test_auto_nconmax_holds_the_broadphase_pairs_of_a_robot_in_a_stairs_pit():
+    """The contact pool also holds the broadphase's pairs: ANYmal C at the bottom of a stairs pit has more
+    geoms inside the heightfield's box (16-18) than twice its contacts, and with a pool sized from the
+    contacts alone MJWarp flagged a broadphase overflow in every world at every step."""
+    from conftest import compose_cfg
+
+    from leggedrl.runtime.build import make_env
+
+    pit = ("terrain=stairs_up", "terrain.num_rows=2", "terrain.num_cols=2", "terrain.border_size=2.0")
+    cfg = compose_cfg(
+        "device=cpu",
+        "num_envs=4",
+        "robot=anymal_c",
+        *pit,
+        "terrain.max_init_level=1",
+        "terrain.level_range=[0,1]",
+        "env.buffers.nconmax=auto",
+        "env.buffers.njmax=auto",
+    )
+    env = make_env(cfg, torch.device("cpu")).base_env
+    td = full_reset(env)
+    peak_pairs = 0
+    for _ in range(10):
+        _, td = step(env, td)
+        peak_pairs = max(peak_pairs, int(env.sim.broadphase_pairs()))
+    assert peak_pairs > 12 * env.num_envs  # the robots' geoms in the pit, whether they touch or not
+    assert env.sim.buffers.nconmax * env.num_envs >= peak_pairs
+    assert env.pop_episode_stats()["overflow_worlds/broadphase"] == 0
+
+
 def test_the_substep_hook_is_refused_once_the_step_graph_is_recorded(env):
     """A hook set after the capture would never run on CUDA, so the simulation refuses it."""
     sim = env.sim

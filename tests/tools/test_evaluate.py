@@ -83,6 +83,32 @@ def test_traversability_places_robots_and_keeps_levels_fixed(checkpoint):
         assert np.abs(t).max() == pytest.approx(h, abs=1e-6)
 
 
+@pytest.mark.slow
+def test_a_robot_lost_to_an_unstable_world_is_not_a_fall_and_is_said(checkpoint, caplog, monkeypatch):
+    """A contact pool too small for the broadphase (MJWarp then flags every world): the robots are counted as
+    lost to unstable worlds, not as falls of the policy, and the evaluation says so with the buffer to raise."""
+    import logging
+
+    from leggedrl.envs.sim import BufferSizes
+    from leggedrl.runtime import build
+
+    # the evaluation probes its own buffers; this one answers with a 1-pair pool (each robot has more geoms
+    # inside a heightfield's box)
+    tiny = BufferSizes(nconmax=1, njmax=256)
+    monkeypatch.setattr(build, "probe_buffer_sizes", lambda make_probe_env: (tiny, tiny))
+    policy = load_policy(checkpoint)
+    terrain = dict(policy.config.terrain)
+    env = traversability_env(
+        policy, terrain, robots_per_tile=1, forward=0.75, lateral=[-0.1, 0.1], device=torch.device("cpu"), seed=0
+    )
+    with caplog.at_level(logging.WARNING):
+        table = run_traversability(env, policy, steps=2)
+    assert all(r["unstable_rate"] == 1.0 and r["fall_rate"] == 0.0 and r["success_rate"] == 0.0 for r in table)
+    messages = [r.getMessage() for r in caplog.records]
+    assert any("10 of 10 robots ended in an unstable world" in m for m in messages), messages
+    assert any("broadphase" in m and "env.buffers.nconmax=1 is too small" in m for m in messages), messages
+
+
 def test_tracking_table_bins_by_command_speed():
     per_robot = {
         "command_vx": np.array([-1.0, -0.5, 0.0, 0.5, 1.0]),
@@ -98,6 +124,10 @@ def test_tracking_table_bins_by_command_speed():
     assert table[1]["vx_abs_error"] == pytest.approx(0.2 / 3)  # the fallen robot is not scored
     with pytest.raises(ValueError, match="do not cover"):
         tracking_table(per_robot, [0.0, 0.5])
+    # a robot lost to an unstable world: neither a fall nor scored
+    lost = tracking_table({**per_robot, "unstable": np.array([False, False, False, True, False])}, [0.0, 0.5, 1.0])
+    assert lost[1]["unstable_rate"] == 0.25 and lost[1]["fall_rate"] == 0.25
+    assert lost[1]["vx_abs_error"] == pytest.approx(0.1 / 2)
     with pytest.raises(ValueError, match="increasing"):
         tracking_table(per_robot, [0.0, 1.0, 0.5])
 
@@ -136,7 +166,7 @@ def test_evaluate_command_writes_tables_and_plots(checkpoint, tmp_path):
             assert (tmp_path / f"{name}{suffix}").stat().st_size > 0
     assert (tmp_path / "traversability.csv").read_text().splitlines()[
         0
-    ] == "terrain,level,difficulty,parameter,value,unit,robots,success_rate,fall_rate"
+    ] == "terrain,level,difficulty,parameter,value,unit,robots,success_rate,fall_rate,unstable_rate"
 
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         flat = compose("evaluate", overrides=[f"checkpoint={checkpoint}", "device=cpu", "terrain=flat"])
