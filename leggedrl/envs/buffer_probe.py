@@ -5,11 +5,11 @@ world) once; a world that needs more overflows, is reset and counted by the env.
 candidate pairs as well as the contacts, and the pairs can be the more: every robot geom inside a heightfield's
 bounding box is a pair with it, touching or not (ANYmal C at the bottom of a stairs pit: 16-18 pairs, no
 contact yet). Past the pool, MJWarp flags a broadphase overflow in every world at once, so the probe sizes
-`nconmax` from the larger of the two. Sizes set
-by hand per terrain are either wasteful (memory, and every constraint kernel loops over the rows) or too
-small for another robot. `env.buffers.nconmax: auto` / `njmax: auto` instead runs a few worlds of the real
-env with generous buffers for a short while under random, large actions (robots that flail and fall make
-more contacts than walking ones), takes the peak use, and adds headroom.
+`nconmax` from the larger of the two. Sizes set by hand per terrain are either wasteful (memory, and every
+constraint kernel loops over the rows) or too small for another robot. `env.buffers.nconmax: auto` /
+`njmax: auto` instead runs a few worlds of the real env with generous buffers for a short while under random,
+large actions (robots that flail and fall make more contacts than walking ones), takes the peak use, and adds
+headroom.
 """
 
 from __future__ import annotations
