@@ -226,19 +226,19 @@ def tracking_table(per_robot: Mapping[str, np.ndarray], bins: Sequence[float]) -
     if outside.any():
         raise ValueError(f"tracking.bins={list(bins)} do not cover |vx| = {sorted(set(speed[outside].round(3)))}")
     index = np.clip(np.searchsorted(edges, speed, side="right") - 1, 0, len(edges) - 2)
+    never_ended = eval_report.standing_robots(per_robot)
     table = []
     for b in range(len(edges) - 1):
         robots = index == b
         if not robots.any():
             continue
-        unstable = per_robot.get("unstable", np.zeros_like(per_robot["fell"]))
-        standing = robots & ~per_robot["fell"] & ~unstable
+        standing = robots & never_ended
         row = {
             "abs_vx_from": float(edges[b]),
             "abs_vx_to": float(edges[b + 1]),
             "robots": int(robots.sum()),
             "fall_rate": float(per_robot["fell"][robots].mean()),
-            "unstable_rate": float(unstable[robots].mean()),
+            "unstable_rate": float(per_robot["unstable"][robots].mean()),
         }
         for key in ("vx_abs_error", "vy_abs_error", "yaw_rate_abs_error"):
             row[key] = float(per_robot[key][standing].mean()) if standing.any() else float("nan")

@@ -65,19 +65,24 @@ def plot_traversability(rows: Sequence[Mapping[str, Any]], path: Path, title: st
     return save_figure(fig, path)
 
 
+def standing_robots(per_robot: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The tracking robots whose episode never ended: neither fallen nor lost to an unstable world."""
+    return ~per_robot["fell"] & ~per_robot["unstable"]
+
+
 def plot_tracking(
     per_robot: Mapping[str, np.ndarray], rows: Sequence[Mapping[str, Any]], path: Path, title: str
 ) -> Path:
     """Measured vs commanded vx per robot (left) and the mean absolute errors per |vx| bin (right)."""
     fig, (left, right) = plt.subplots(1, 2, figsize=(9.0, 3.8))
-    standing = ~per_robot["fell"]
+    standing = standing_robots(per_robot)
     command, measured = per_robot["command_vx"], per_robot["mean_vx"]
-    fallen = int((~standing).sum())
+    ended = int((~standing).sum())
     left.scatter(
         command[standing],
         measured[standing],
         s=12,
-        label=f"robots that stayed up ({fallen} fell, not shown)" if fallen else "robots",
+        label=f"robots that stayed up ({ended} fell or were lost, not shown)" if ended else "robots",
     )
     span = [float(command.min()), float(command.max())]
     left.plot(span, span, "k--", lw=0.8, label="perfect tracking")

@@ -117,6 +117,7 @@ def test_tracking_table_bins_by_command_speed():
         "vy_abs_error": np.full(5, 0.05),
         "yaw_rate_abs_error": np.full(5, 0.02),
         "fell": np.array([False, False, False, False, True]),
+        "unstable": np.zeros(5, dtype=bool),
     }
     table = tracking_table(per_robot, [0.0, 0.5, 1.0])
     assert [(r["abs_vx_from"], r["abs_vx_to"], r["robots"]) for r in table] == [(0.0, 0.5, 1), (0.5, 1.0, 4)]
