@@ -80,7 +80,8 @@ def _probed_buffers(cfg: DictConfig, device: torch.device, overrides: dict) -> d
         for key in ("nconmax", "njmax")
     }
     log.info(
-        "env.buffers from a probe of %d worlds: peak nconmax %d (contacts or broadphase pairs per world), njmax %d "
+        "env.buffers from a probe of %d worlds: peak nconmax %d (contacts or broadphase pairs per world, at least a "
+        "robot's geoms that can pair with the ground), njmax %d "
         "-> nconmax=%d njmax=%d",
         probe_overrides["num_envs"],
         peak.nconmax,

@@ -311,6 +311,63 @@ def test_auto_nconmax_holds_the_broadphase_pairs_of_a_robot_in_a_stairs_pit():
     assert env.pop_episode_stats()["overflow_worlds/broadphase"] == 0
 
 
+def test_a_robot_pairs_with_the_ground_through_each_geom_that_can_touch_it():
+    """The pool's floor: geoms whose contype/conaffinity meet the world body's; a geom that collides with
+    nothing, or only with other robot geoms, is no pair."""
+    from leggedrl.envs.buffer_probe import ground_pairs_per_robot
+
+    model = mujoco.MjModel.from_xml_string(
+        """<mujoco><worldbody>
+          <geom type="plane" size="5 5 0.1" contype="1" conaffinity="2"/>
+          <body pos="0 0 1"><freejoint/>
+            <geom size="0.1" contype="2" conaffinity="1"/>
+            <geom size="0.1" pos="0.2 0 0" contype="0" conaffinity="1"/>
+            <geom size="0.1" pos="0.4 0 0" contype="0" conaffinity="0"/>
+            <geom size="0.1" pos="0.6 0 0" contype="4" conaffinity="4"/>
+          </body></worldbody></mujoco>"""
+    )
+    assert ground_pairs_per_robot(model) == 2
+
+
+@pytest.mark.slow
+def test_auto_nconmax_probed_on_a_hill_top_holds_a_robot_that_walked_down_into_the_terrain():
+    """A probe on the hills of stairs down sees few pairs (flailing ANYmal Cs keep most geoms above the
+    terrain's box: 5 a world); with the pool sized from that (nconmax=10), every world of an evaluation
+    overflowed once the robots had walked down the stairs. The pool's floor is a robot wholly inside."""
+    from conftest import compose_cfg
+
+    from leggedrl.envs.buffer_probe import ground_pairs_per_robot
+    from leggedrl.runtime.build import make_env
+
+    hill = ("terrain=stairs_down", "terrain.num_rows=2", "terrain.num_cols=2", "terrain.border_size=2.0")
+    cfg = compose_cfg(
+        "device=cpu",
+        "num_envs=4",
+        "robot=anymal_c",
+        *hill,
+        "terrain.max_init_level=1",
+        "terrain.level_range=[0,1]",
+        "env.buffers.nconmax=auto",
+        "env.buffers.njmax=auto",
+    )
+    env = make_env(cfg, torch.device("cpu")).base_env
+    sim = env.sim
+    assert sim.buffers.nconmax >= 2 * ground_pairs_per_robot(sim.mj_model)
+    full_reset(env)
+    # 3.2 m down the stairs from the hill-top spawn, standing at the nominal height above the ground there
+    base = sim.qpos[:, :3].clone()
+    base[:, 0] += 3.2
+    base[:, 2] = env.ground.heights(base[:, None, :2])[:, 0] + (
+        sim.qpos[:, 2] - env.ground.heights(sim.qpos[:, None, :2])[:, 0]
+    )
+    sim.qpos[:, :3] = base
+    sim.qvel.zero_()
+    sim.take_fatal_overflow()
+    sim.step()
+    assert int(sim.broadphase_pairs()) > 12 * env.num_envs  # the robots are inside the terrain's box now
+    assert not sim.take_fatal_overflow().any()
+
+
 def test_the_substep_hook_is_refused_once_the_step_graph_is_recorded(env):
     """A hook set after the capture would never run on CUDA, so the simulation refuses it."""
     sim = env.sim
