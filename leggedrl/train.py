@@ -198,9 +198,10 @@ def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, 
 
 
 # How the per-rank episode statistics combine (distributed.reduce_stats; a single process keeps its own):
-# these, the per-type overflow counts ("overflow_worlds/<type>") and the episode ends per reason
-# ("termination/<reason>") are summed, the rest averaged.
+# these, and the counts of COUNTED_STATS' prefixes (per overflow type, end reason, terrain type) are summed,
+# the rest averaged.
 SUMMED_STATS = ("unstable_worlds", "overflow_worlds", "hfield_overflow_at_fall", "finished_episodes")
+COUNTED_STATS = ("overflow_worlds/", "termination/", "top_level_episodes/", "top_level_crossed/")
 
 
 def _per_episode(key: str) -> bool:
@@ -210,7 +211,7 @@ def _per_episode(key: str) -> bool:
 def iteration_metrics(env, graph, losses, collect_s, learn_s, frames, iteration) -> dict[str, float]:
     """The iteration's metrics under rsl_rl / Isaac Lab names (docs/training.md lists them)."""
     stats = env.base_env.pop_episode_stats()
-    counted = tuple(k for k in stats if k.startswith(("overflow_worlds/", "termination/")))
+    counted = tuple(k for k in stats if k.startswith(COUNTED_STATS))
     stats = distributed.reduce_stats(
         stats, sum_keys=SUMMED_STATS + counted, count_key="finished_episodes", counted=_per_episode
     )
@@ -251,6 +252,11 @@ def episode_metrics(stats: dict[str, float]) -> dict[str, float]:
         metrics["Train/mean_episode_length"] = stats.pop("mean_episode_length")
     for key, value in stats.items():
         metrics[_metric_name(key)] = value
+    # the share of the episodes on a type's top level that crossed it, where there were any
+    for key, episodes in stats.items():
+        if key.startswith("top_level_episodes/") and episodes > 0:
+            kind = key.removeprefix("top_level_episodes/")
+            metrics[f"Curriculum/top_level_success/{kind}"] = stats[f"top_level_crossed/{kind}"] / episodes
     return metrics
 
 
@@ -262,6 +268,8 @@ def _metric_name(stat: str) -> str:
         return f"Episode_Termination/{stat.removeprefix('termination/')}"
     if stat.startswith("terrain_level"):
         return "Curriculum/terrain_levels" + stat.removeprefix("terrain_level")
+    if stat.startswith("top_level_"):
+        return f"Curriculum/{stat}"
     return f"Sim/{stat}" if stat.startswith(("overflow_worlds/", "hfield_overflow")) else f"Episode/{stat}"
 
 

@@ -3,7 +3,8 @@
     python scripts/summarize_run.py RUN/metrics.jsonl [MORE.jsonl ...] [--every 100]
 
 Prints a Markdown table (iteration, mean reward, episode length, tracking terms, terrain level,
-iteration time, steps/s, unstable worlds) and the total and median iteration time, and the overflowed
+iteration time, steps/s, unstable worlds) and the total and median iteration time, the terrain level per type
+and the share of the top level's episodes that crossed it over the last N iterations, and the overflowed
 worlds by MJWarp buffer where there were any. A run resumed
 across several calls appends to one file, or leaves one file per call: pass them in order; a repeated
 iteration keeps its last record.
@@ -29,6 +30,20 @@ COLUMNS = [
 ]
 
 WALKING = 0.8  # tracking_lin_vel per second at which a run counts as walking (the speed issue's measure)
+
+
+def top_level_success(records: dict, its: list[int]) -> dict[str, tuple[float, float]]:
+    """Per terrain type: the share of the episodes ended on its top level that crossed it, and their number,
+    pooled over the iterations `its` (the logged counts add up; per-iteration rates would not)."""
+    out = {}
+    for key in records[its[-1]]:
+        if key.startswith("Curriculum/top_level_episodes/"):
+            kind = key.rsplit("/", 1)[1]
+            episodes = sum(records[i].get(key, 0.0) for i in its)
+            crossed = sum(records[i].get(f"Curriculum/top_level_crossed/{kind}", 0.0) for i in its)
+            if episodes > 0:
+                out[kind] = (crossed / episodes, episodes)
+    return out
 
 
 def main() -> None:
@@ -67,6 +82,12 @@ def main() -> None:
     per_type = {k.rsplit("/", 1)[1]: v for k, v in last.items() if k.startswith("Curriculum/terrain_levels/")}
     if per_type:
         print("terrain level per type at the end: " + ", ".join(f"{k} {v:.2f}" for k, v in per_type.items()))
+    top = top_level_success(records, its[-args.every :])
+    if top:
+        print(
+            f"top level crossed per type over the last {min(args.every, len(its))} iterations (episodes there): "
+            + ", ".join(f"{k} {rate:.2f} ({n:.0f})" for k, (rate, n) in top.items())
+        )
     by_type = {}
     for i in its:
         for key, value in records[i].items():

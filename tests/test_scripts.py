@@ -65,6 +65,25 @@ def test_summary_reports_the_time_to_walk_and_the_levels_per_type(tmp_path):
     assert "terrain level per type at the end: stairs_up 5.50" in out
 
 
+def test_summary_pools_the_top_level_counts_over_the_last_iterations(tmp_path):
+    """Crossed / episodes summed over the window, not a mean of per-iteration rates: 1 of 1 then 1 of 3 is
+    2 of 4 = 0.50 (the rates' mean would be 0.67); an iteration before the window does not count."""
+    path = tmp_path / "m.jsonl"
+    counts = [(5, 5), (1, 1), (3, 1)]  # (episodes on the top level, of those crossed)
+    with path.open("w") as f:
+        for i, (episodes, crossed) in enumerate(counts):
+            record = {"iteration": i, "Perf/iteration_time": 0.5}
+            record |= {
+                "Curriculum/top_level_episodes/obstacles": episodes,
+                "Curriculum/top_level_crossed/obstacles": crossed,
+            }
+            f.write(json.dumps(record) + "\n")
+    out = subprocess.run(
+        [sys.executable, str(SCRIPT), str(path), "--every", "2"], capture_output=True, text=True, check=True
+    ).stdout
+    assert "top level crossed per type over the last 2 iterations (episodes there): obstacles 0.50 (4)" in out
+
+
 def _runner(tmp_path: Path, *phases: str, **env: str) -> subprocess.CompletedProcess:
     tiny = "device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1"
     return subprocess.run(

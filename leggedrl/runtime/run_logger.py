@@ -176,6 +176,14 @@ def format_summary(iteration: int, total: int, m: Mapping[str, float], elapsed_s
             row(label, f"{m[key]:.4g}")
     for key in sorted(k for k in m if k.startswith("Episode_Reward/")):
         row(f"Mean episode rew_{key.removeprefix('Episode_Reward/')}", f"{m[key]:.4f}")
+    top = {
+        k.removeprefix("Curriculum/top_level_episodes/"): v
+        for k, v in m.items()
+        if k.startswith("Curriculum/top_level_episodes/")
+    }
+    if any(top.values()):  # the episodes on each type's top level, and how many of them crossed it
+        crossed = ", ".join(f"{t} {m[f'Curriculum/top_level_crossed/{t}']:.0f}/{n:.0f}" for t, n in top.items() if n)
+        row("Top level crossed", crossed)
     ends = {k.removeprefix("Episode_Termination/"): v for k, v in m.items() if k.startswith("Episode_Termination/")}
     if ends:
         row("Episodes ended by", ", ".join(f"{name} {count:.0f}" for name, count in ends.items()))

@@ -37,6 +37,10 @@ def test_the_summary_and_the_names_of_older_runs():
     text = format_summary(0, 10, {**METRICS, "Episode_Reward/tracking_lin_vel": 0.5}, 1.0, 1)
     assert "Mean reward: 1.5" in text and "Mean episode rew_tracking_lin_vel: 0.5000" in text
     assert "Episodes ended by: time_out 3" in text
+    assert "Top level crossed" not in text  # no episode on a top level yet
+    top = {"Curriculum/top_level_episodes/stairs_up": 4.0, "Curriculum/top_level_crossed/stairs_up": 3.0}
+    top |= {"Curriculum/top_level_episodes/obstacles": 0.0, "Curriculum/top_level_crossed/obstacles": 0.0}
+    assert "Top level crossed: stairs_up 3/4\n" in format_summary(0, 10, {**METRICS, **top}, 1.0, 1)
     assert current_name("train/mean_reward") == "Train/mean_reward"
     assert current_name("episode/rew_feet_air_time") == "Episode_Reward/feet_air_time"
     assert current_name("episode/terrain_level/stairs_up") == "Curriculum/terrain_levels/stairs_up"

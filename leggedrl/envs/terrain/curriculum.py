@@ -6,6 +6,11 @@ covered less than half the distance its velocity command asked for moves one lev
 promoted past the last level loop back to a uniformly random level, which keeps them spread out
 and avoids forgetting easy terrain.
 
+The loop-back caps the mean level: a policy that walks off every tile it is given spends, per pass from
+a random start, one episode on every level from the start up, so level k holds (k + 1) / (n (n + 1) / 2)
+of the robots, 2 / (n + 1) of them on the top level, and the mean is 2 (n - 1) / 3: 6.0 for legged_gym's
+10 levels (docs/parity.md). The top level's own success rate says how well the hardest level is solved.
+
 All functions are batched torch code: no Python loops over worlds and no host syncs.
 """
 
@@ -19,6 +24,11 @@ def _device_of(generator: torch.Generator | None, device: torch.device | str | N
     if device is not None:
         return torch.device(device)
     return generator.device if generator is not None else torch.device("cpu")
+
+
+def walked_off(distance: torch.Tensor, tile_length: float) -> torch.Tensor:
+    """Robots that walked farther than half a tile from its centre: they crossed it (and are promoted)."""
+    return distance > tile_length / 2.0
 
 
 def update_terrain_levels(
@@ -46,7 +56,7 @@ def update_terrain_levels(
         reset_mask: bool [N], worlds being reset now; all other worlds keep their level.
         generator: torch generator (on ``levels.device``) for the loop-back draw.
     """
-    move_up = distance > tile_length / 2.0
+    move_up = walked_off(distance, tile_length)
     move_down = (distance < command_xy_norm * episode_length_s * 0.5) & ~move_up
     stepped = levels + move_up.long() - move_down.long()
     random_levels = torch.randint(0, num_rows, levels.shape, generator=generator, device=levels.device)

@@ -49,6 +49,10 @@ class HeightfieldGround:
         self.col_types = torch.as_tensor(
             self.grid.col_types if self.grid.curriculum else self.grid.tile_types[0], device=device
         )
+        # per type, since the last stats(): episodes that ended on the top level, and those that crossed it.
+        # The mean level cannot tell a solved top level from one robots are stuck on (it is capped at 6.0).
+        self.top_episodes = torch.zeros(len(self.grid.type_names), device=device)
+        self.top_crossed = torch.zeros_like(self.top_episodes)
 
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
         """One hfield geom per terrain chunk (small fields keep MJWarp's collision precise)."""
@@ -93,6 +97,10 @@ class HeightfieldGround:
             return
         distance = torch.linalg.vector_norm(base_xy - self.origins[:, :2], dim=1)
         # in place: a captured rollout reads and writes these same buffers on every replay
+        at_top = mask & (self.levels == self.grid.num_rows - 1)
+        types = self.col_types[self.cols]
+        self.top_episodes.index_add_(0, types, at_top.float())
+        self.top_crossed.index_add_(0, types, (at_top & curriculum.walked_off(distance, self.grid.tile_length)).float())
         new_levels = curriculum.update_terrain_levels(
             self.levels,
             None,
@@ -152,10 +160,20 @@ class HeightfieldGround:
         )
 
     def stats(self) -> dict[str, torch.Tensor]:
+        """The mean level, overall and per type; per type, the episodes that ended on the top level since the
+        last call and how many of them crossed it (counts, so that ranks and iterations add up); resets those."""
         out = {"terrain_level": self.levels.float().mean()}
         hist = self.level_histogram().float()
         rows = torch.arange(self.grid.num_rows, device=hist.device, dtype=torch.float32)
         per_type = (hist * rows).sum(1) / hist.sum(1).clamp_min(1)
         for name, level in zip(self.grid.type_names, per_type):
             out[f"terrain_level/{name}"] = level
+        if self.curriculum:
+            for name, episodes, crossed in zip(
+                self.grid.type_names, self.top_episodes.clone(), self.top_crossed.clone()
+            ):
+                out[f"top_level_episodes/{name}"] = episodes
+                out[f"top_level_crossed/{name}"] = crossed
+            self.top_episodes.zero_()
+            self.top_crossed.zero_()
         return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 from leggedrl.envs.terrain.curriculum import assign_columns, initial_levels, level_histogram, update_terrain_levels
@@ -95,3 +96,19 @@ def test_level_histogram_counts_per_type_and_level():
     for c, level in zip(cols.tolist(), levels.tolist()):
         expected[col_type[c], level] += 1
     assert torch.equal(hist, expected)
+
+
+def test_the_loop_back_caps_the_mean_level_of_a_policy_that_crosses_every_tile():
+    """Robots that always walk off their tile spread as (k + 1) / 55 over the 10 levels: mean 6.0, 2/11 on
+    the top level, whatever the rate at which they cross. A mean level of 7.5 is out of this rule's reach."""
+    generator = torch.Generator().manual_seed(0)
+    n = 20000
+    for crossing in (1.0, 0.5):  # the rest of the episodes stay (no demotion)
+        levels = initial_levels(n, 5, generator)
+        for _ in range(300):
+            crossed = torch.rand(n, generator=generator) < crossing
+            levels = update(levels, torch.where(crossed, 4.5, 3.0), torch.full((n,), 0.2), generator=generator)
+        share = torch.bincount(levels, minlength=NUM_ROWS).float() / n
+        expected = (torch.arange(NUM_ROWS) + 1) / (NUM_ROWS * (NUM_ROWS + 1) / 2)
+        assert levels.float().mean() == pytest.approx(2 * (NUM_ROWS - 1) / 3, abs=0.06)
+        assert share == pytest.approx(expected, abs=0.01)

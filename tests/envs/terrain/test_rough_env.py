@@ -126,6 +126,32 @@ def test_curriculum_levels_survive_a_checkpoint_round_trip(caplog):
     assert "holds no terrain levels" in caplog.text
 
 
+def test_the_top_level_episodes_and_crossings_are_counted_per_type_and_reset_by_stats():
+    """Only resets on the top level count; a crossing is the curriculum's own (farther than half a tile)."""
+    from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
+    from leggedrl.train import episode_metrics
+
+    ground = HeightfieldGround(compose_cfg(*SMALL).terrain, 4, torch.device("cpu"), torch.Generator().manual_seed(0))
+    ground.levels.copy_(torch.tensor([2, 2, 2, 1]))  # the top level is 2 (3 rows)
+    ground.origins.copy_(ground.tile_origins[ground.levels, ground.cols])
+    walked = torch.tensor([[4.5, 0.0], [1.0, 0.0], [4.5, 0.0], [4.5, 0.0]])  # worlds 0, 2 and 3 crossed
+    mask = torch.tensor([True, True, False, True])  # world 2 is not being reset
+    ground.on_reset(mask, ground.origins[:, :2] + walked, torch.zeros(4, 2), 20.0)
+
+    types = [ground.grid.type_names[t] for t in ground.col_types[ground.cols].tolist()]
+    stats = {k: float(v) for k, v in ground.stats().items()}
+    episodes = {name: stats[f"top_level_episodes/{name}"] for name in ground.grid.type_names}
+    crossed = {name: stats[f"top_level_crossed/{name}"] for name in ground.grid.type_names}
+    assert sum(episodes.values()) == 2 and episodes[types[0]] >= 1 and episodes[types[1]] >= 1
+    assert sum(crossed.values()) == 1 and crossed[types[0]] == 1
+    metrics = episode_metrics({"unstable_worlds": 0, "overflow_worlds": 0, "finished_episodes": 2, **stats})
+    rates = {k.rsplit("/", 1)[1]: v for k, v in metrics.items() if k.startswith("Curriculum/top_level_success/")}
+    assert set(rates) == {name for name, n in episodes.items() if n > 0}  # no rate for a type without episodes
+    assert sum(rates[name] * episodes[name] for name in rates) == 1
+    after = ground.stats()
+    assert all(float(after[f"top_level_episodes/{name}"]) == 0 for name in ground.grid.type_names)
+
+
 def test_a_checkpoint_holds_the_levels_and_resume_puts_them_back(rough_env, tmp_path):
     """train.save writes the curriculum's levels; train.restore loads them into the env (before its reset)."""
     from types import SimpleNamespace
