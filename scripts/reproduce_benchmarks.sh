@@ -18,7 +18,7 @@
 #   diagnose     the learning-result diagnosis: DIAG_ROBOT (anymal_c) on rough terrain, DIAG_ITERS (400)
 #                iterations from seed 0, once as it is and once per factor of DIAG_VARIANTS ("NAME=OVERRIDES;...",
 #                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization,
-#                a heightfield twice as fine),
+#                a heightfield twice as fine, legged_gym's base capsule),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
 #                level per type at the end of each
 #   ablate_critic  issue 20's privileged-critic ablation: A1 rough, ABL_ITERS (1500) iterations, seeds ABL_SEEDS
@@ -156,6 +156,8 @@ run_phase() {
       factors+=";no_friction_rand=env.domain_rand.randomize_friction=false"
       # steps as steeper faces: a 0.05 m heightfield pixel halves the ramp a step's edge becomes
       factors+=";fine_hfield=terrain.horizontal_scale=0.05"
+      # the base as legged_gym's capsule instead of the envelope of the real shells (docs/robots.md 4.4)
+      factors+=";legged_gym_base=robot.collision=legged_gym"
       compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" 0 \
         "baseline=;${DIAG_VARIANTS:-$factors}" ;;
     ablate_critic)

@@ -34,6 +34,15 @@ foot_geoms: [LF_FOOT, LH_FOOT, RF_FOOT, RH_FOOT]
 penalized_geoms: [LF_THIGH, LH_THIGH, RF_THIGH, RH_THIGH, LF_KNEE, LH_KNEE, RF_KNEE, RH_KNEE,
                   LF_SHANK, LH_SHANK, RF_SHANK, RH_SHANK]
 termination_geoms: [base, base_left, base_right, arm]
+# Alternative collision shapes (leggedrl/envs/collision_variants.py): robot.collision=legged_gym puts back
+# legged_gym's base, one capsule r 0.1 along x, 0.95 m long with its caps (Isaac Gym turns the URDF's cylinder
+# r 0.1, length 0.75 into a capsule), in place of the MJCF's envelope of the real shells (1.05 x 0.32 x 0.18 m).
+collision: null
+collision_variants:
+  legged_gym:
+    base: {type: capsule, size: [0.1], fromto: [-0.375, 0, 0, 0.375, 0, 0]}
+    base_left: null
+    base_right: null
 base_body: base
 soft_dof_pos_limit: 1.0      # legged_gym default (the URDF has no position limits)
 added_mass_range: [-5, 5]    # [kg] added to the base once per env (legged_gym randomize_base_mass)

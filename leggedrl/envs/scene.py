@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from leggedrl.envs.actuators.drives import resolve_drive
+from leggedrl.envs.collision_variants import apply_geom_edits, collision_edits, kept
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
 
@@ -59,6 +60,7 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     if not path.exists():
         raise ValueError(f"robot MJCF {robot['mjcf']!r} not found; available: {available_robots()}")
     spec = mujoco.MjSpec.from_file(str(path))
+    removed = apply_geom_edits(spec, collision_edits(robot))
     _set_physics_options(spec, physics)
     solref, solimp = _contact_parameters(physics)
     for geom in spec.geoms:
@@ -73,7 +75,10 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     ground(spec)
     sensor_names = {}
     for group in ("foot_geoms", "penalized_geoms", "termination_geoms"):
-        sensor_names[group] = [_add_net_force_sensor(spec, g) for g in robot[group]]
+        names = kept(robot[group], removed)
+        if robot[group] and not names:
+            raise ValueError(f"robot.collision={robot.get('collision')!r} removes every geom of robot.{group}")
+        sensor_names[group] = [_add_net_force_sensor(spec, g) for g in names]
 
     model = spec.compile()
     joints = list(robot["default_joint_angles"].keys())

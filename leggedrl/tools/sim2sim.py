@@ -30,6 +30,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 import leggedrl
+from leggedrl.envs.collision_variants import apply_geom_edits
 from leggedrl.envs.terrain.render import load_preset
 from leggedrl.runtime.build import make_env
 from leggedrl.tools.policy import (
@@ -77,6 +78,7 @@ class MujocoRobot:
                 "changed since the export (check_mjcf_sha256=false runs it anyway)"
             )
         spec = mujoco.MjSpec.from_file(str(mjcf))
+        apply_geom_edits(spec, robot.get("collision_edits") or {})
         spec.option.timestep = float(physics["timestep"])
         spec.option.integrator = _choose(INTEGRATORS, physics["integrator"], "physics.integrator")
         spec.option.cone = _choose(CONES, physics["cone"], "physics.cone")

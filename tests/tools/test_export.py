@@ -185,3 +185,20 @@ def test_contact_parameters_set_in_training_reach_the_contract_and_sim2sim(tmp_p
     plain = write_fresh_checkpoint(tmp_path / "plain", "terrain=flat")
     export(load_policy(plain), tmp_path / "plain_export")
     assert "robot_contact" not in OmegaConf.load(tmp_path / "plain_export" / "policy.yaml")["physics"]
+
+
+def test_a_collision_variant_reaches_the_contract_and_sim2sim(tmp_path):
+    """robot.collision=legged_gym: the contract carries the edits and the remaining termination geoms, and
+    sim2sim's plain-MuJoCo model has the same single base capsule as training had."""
+    from leggedrl.tools.sim2sim import MujocoRobot
+
+    pd = ("robot.actuator._target_=leggedrl.envs.actuators.PDServos", "~robot.actuator.file")  # sim2sim runs PD
+    checkpoint = write_fresh_checkpoint(tmp_path, "terrain=flat", "robot=anymal_c", *pd, "robot.collision=legged_gym")
+    export(load_policy(checkpoint), tmp_path / "export")
+    robot = OmegaConf.to_container(OmegaConf.load(tmp_path / "export" / "policy.yaml"))["robot"]
+    assert robot["termination_geoms"] == ["base"]
+    assert robot["collision_edits"]["base_left"] is None and robot["collision_edits"]["base"]["type"] == "capsule"
+    model = MujocoRobot(OmegaConf.to_container(OmegaConf.load(tmp_path / "export" / "policy.yaml"))).model
+    base_body = model.body("base").id
+    (base,) = [g for g in range(model.ngeom) if model.geom_bodyid[g] == base_body]
+    np.testing.assert_allclose(model.geom_size[base][:2], [0.1, 0.375])
