@@ -24,8 +24,9 @@ from omegaconf import OmegaConf
 
 from leggedrl import CONF_DIR
 from leggedrl.envs.math_utils import quat_rotate_inverse
+from leggedrl.envs.terrain import curriculum
 from leggedrl.envs.terrain.render import load_preset
-from leggedrl.tools.evaluate import traversability_env
+from leggedrl.tools.evaluate import end_episodes, traversability_env
 from leggedrl.tools.policy import PolicyInput, load_any
 
 CAPSULE_RADIUS, CAPSULE_HALF_LENGTH = 0.1, 0.375  # legged_gym's ANYmal C base (docs/robots.md 4.4)
@@ -71,11 +72,11 @@ def main() -> None:
             td["action"] = policy.mean(net_input)
         td = env.step(td)["next"]
         net_input = inputs.step(td)
-        ended = alive & td["terminated"].view(-1)
-        lost |= ended & env.unstable
-        fell = ended & ~env.unstable
-        alive &= ~ended
-        crossed |= alive & (torch.linalg.vector_norm(env.state.base_pos[:, :2] - start, dim=1) > 4.0)
+        was_alive = alive.clone()
+        end_episodes(env, td, alive, lost)
+        fell = was_alive & ~alive & ~lost
+        walked = torch.linalg.vector_norm(env.state.base_pos[:, :2] - start, dim=1)
+        crossed |= alive & curriculum.walked_off(walked, env.ground.grid.tile_length)
         if not fell.any():
             continue
         n = int(data.nacon.numpy()[0])  # the contacts of the step's last substep, before the reset

@@ -38,9 +38,13 @@ def collision_edits(robot: Mapping[str, Any]) -> dict[str, dict[str, Any] | None
     return {str(name): (None if edit is None else dict(edit)) for name, edit in variants[chosen].items()}
 
 
+def removed_geoms(edits: Mapping[str, Mapping[str, Any] | None]) -> set[str]:
+    """The geoms the edits remove (those mapped to null)."""
+    return {name for name, edit in edits.items() if edit is None}
+
+
 def apply_geom_edits(spec: mujoco.MjSpec, edits: Mapping[str, Mapping[str, Any] | None]) -> set[str]:
     """Edit or remove the named geoms of `spec` in place; returns the names removed."""
-    removed = set()
     for name, edit in edits.items():
         geom = spec.geom(name)
         if geom is None:
@@ -48,7 +52,6 @@ def apply_geom_edits(spec: mujoco.MjSpec, edits: Mapping[str, Mapping[str, Any] 
             raise ValueError(f"collision edit of geom {name!r}: the MJCF has no such geom; named geoms: {known}")
         if edit is None:
             spec.delete(geom)
-            removed.add(name)
             continue
         unknown = set(edit) - set(EDITABLE)
         if unknown:
@@ -66,7 +69,7 @@ def apply_geom_edits(spec: mujoco.MjSpec, edits: Mapping[str, Mapping[str, Any] 
         for field in ("fromto", "pos", "quat"):
             if field in edit:
                 setattr(geom, field, [float(v) for v in edit[field]])
-    return removed
+    return removed_geoms(edits)
 
 
 def kept(names: Iterable[str], removed: set[str]) -> list[str]:

@@ -31,6 +31,7 @@ from tensordict import TensorDict
 from leggedrl import CONF_DIR
 from leggedrl.envs import LeggedEnv
 from leggedrl.envs.observations import write_observation
+from leggedrl.envs.terrain import curriculum
 from leggedrl.envs.terrain.generation import parse_terrain_types
 from leggedrl.envs.terrain.ground import ground_class
 from leggedrl.envs.terrain.levels import level_parameter
@@ -91,14 +92,15 @@ def run_traversability(env: LeggedEnv, policy: Policy, steps: int | None = None)
             td["action"] = policy.mean(net_input)
         td = env.step(td)["next"]
         net_input = inputs.step(td)
-        _end_episodes(env, td, alive, lost)
-        crossed |= alive & (torch.linalg.vector_norm(env.state.base_pos[:, :2] - start, dim=1) > grid.tile_length / 2)
+        end_episodes(env, td, alive, lost)
+        walked = torch.linalg.vector_norm(env.state.base_pos[:, :2] - start, dim=1)
+        crossed |= alive & curriculum.walked_off(walked, grid.tile_length)
     _warn_of_lost_robots(env, lost, "traversability")
     fell = ~alive & ~lost
     return traversability_table(env, crossed.cpu().numpy(), fell.cpu().numpy(), lost.cpu().numpy())
 
 
-def _end_episodes(env: LeggedEnv, td: TensorDict, alive: torch.Tensor, lost: torch.Tensor) -> None:
+def end_episodes(env: LeggedEnv, td: TensorDict, alive: torch.Tensor, lost: torch.Tensor) -> None:
     """Robots whose episode ended this step leave `alive`; those ended by an unstable world join `lost`."""
     ended = alive & td["terminated"].view(-1)
     lost |= ended & env.unstable
@@ -195,7 +197,7 @@ def run_tracking(
             td["action"] = policy.mean(net_input)
         td = env.step(td)["next"]
         net_input = inputs.step(td)
-        _end_episodes(env, td, alive, lost)
+        end_episodes(env, td, alive, lost)
         if t >= settle_steps:
             vx, vy, wz = env.state.base_lin_vel[:, 0], env.state.base_lin_vel[:, 1], env.state.base_ang_vel[:, 2]
             sample = torch.stack(

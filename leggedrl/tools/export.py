@@ -30,7 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 import leggedrl
 from leggedrl import CONF_DIR
 from leggedrl.envs.actuators import resolve_drive
-from leggedrl.envs.collision_variants import collision_edits, kept
+from leggedrl.envs.collision_variants import collision_edits, kept, removed_geoms
 from leggedrl.envs.commands import HEADING_GAIN
 from leggedrl.envs.observations import HEIGHT_SCAN_CLIP, HEIGHT_SCAN_OFFSET, command_scale
 from leggedrl.envs.scene import GROUND_FRICTION, ROBOT_GEOM_PRIORITY, ROBOTS_DIR, build_scene, plane_ground
@@ -118,7 +118,6 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
     physics_dt, decimation = float(physics.dt), int(env.decimation)
     mjcf = ROBOTS_DIR / str(robot.mjcf)
     edits = collision_edits(robot)
-    removed = [name for name, edit in edits.items() if edit is None]
     noise = config.get("noise") or {}
     latency = env.get("latency") or {}
     return {
@@ -134,7 +133,7 @@ def sidecar(config: DictConfig, source: dict[str, Any], files: dict[str, str]) -
             "base_body": str(robot.get("base_body", "base")),
             # the edits of `robot.collision` (collision_variants.py), applied to the MJCF wherever it is loaded
             "collision_edits": edits,
-            "termination_geoms": kept([str(g) for g in robot.termination_geoms], set(removed)),
+            "termination_geoms": kept([str(g) for g in robot.termination_geoms], removed_geoms(edits)),
             "actuator": drive.name,
             "actuator_net": getattr(drive, "file", None),
         },
