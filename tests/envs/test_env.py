@@ -280,27 +280,34 @@ def test_auto_buffers_come_from_a_probe_with_headroom(terrain, caplog):
     assert env.pop_episode_stats()["overflow_worlds"] == 0
 
 
-@pytest.mark.slow
-def test_auto_nconmax_holds_the_broadphase_pairs_of_a_robot_in_a_stairs_pit():
-    """The contact pool also holds the broadphase's pairs: ANYmal C at the bottom of a stairs pit has more
-    geoms inside the heightfield's box (16-18) than twice its contacts, and with a pool sized from the
-    contacts alone MJWarp flagged a broadphase overflow in every world at every step."""
+def four_anymal_cs_with_probed_buffers(terrain: str):
+    """Four ANYmal Cs on the two lowest levels of a 2 x 2 `terrain` preset, buffers sized by the probe."""
     from conftest import compose_cfg
 
     from leggedrl.runtime.build import make_env
 
-    pit = ("terrain=stairs_up", "terrain.num_rows=2", "terrain.num_cols=2", "terrain.border_size=2.0")
     cfg = compose_cfg(
         "device=cpu",
         "num_envs=4",
         "robot=anymal_c",
-        *pit,
+        f"terrain={terrain}",
+        "terrain.num_rows=2",
+        "terrain.num_cols=2",
+        "terrain.border_size=2.0",
         "terrain.max_init_level=1",
         "terrain.level_range=[0,1]",
         "env.buffers.nconmax=auto",
         "env.buffers.njmax=auto",
     )
-    env = make_env(cfg, torch.device("cpu")).base_env
+    return make_env(cfg, torch.device("cpu")).base_env
+
+
+@pytest.mark.slow
+def test_auto_nconmax_holds_the_broadphase_pairs_of_a_robot_in_a_stairs_pit():
+    """The contact pool also holds the broadphase's pairs: ANYmal C at the bottom of a stairs pit has more
+    geoms inside the heightfield's box (16-18) than twice its contacts, and with a pool sized from the
+    contacts alone MJWarp flagged a broadphase overflow in every world at every step."""
+    env = four_anymal_cs_with_probed_buffers("stairs_up")
     td = full_reset(env)
     peak_pairs = 0
     for _ in range(10):
@@ -334,23 +341,9 @@ def test_auto_nconmax_probed_on_a_hill_top_holds_a_robot_that_walked_down_into_t
     """A probe on the hills of stairs down sees few pairs (flailing ANYmal Cs keep most geoms above the
     terrain's box: 5 a world); with the pool sized from that (nconmax=10), every world of an evaluation
     overflowed once the robots had walked down the stairs. The pool's floor is a robot wholly inside."""
-    from conftest import compose_cfg
-
     from leggedrl.envs.buffer_probe import ground_pairs_per_robot
-    from leggedrl.runtime.build import make_env
 
-    hill = ("terrain=stairs_down", "terrain.num_rows=2", "terrain.num_cols=2", "terrain.border_size=2.0")
-    cfg = compose_cfg(
-        "device=cpu",
-        "num_envs=4",
-        "robot=anymal_c",
-        *hill,
-        "terrain.max_init_level=1",
-        "terrain.level_range=[0,1]",
-        "env.buffers.nconmax=auto",
-        "env.buffers.njmax=auto",
-    )
-    env = make_env(cfg, torch.device("cpu")).base_env
+    env = four_anymal_cs_with_probed_buffers("stairs_down")
     sim = env.sim
     assert sim.buffers.nconmax >= 2 * ground_pairs_per_robot(sim.mj_model)
     full_reset(env)
