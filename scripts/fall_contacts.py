@@ -29,8 +29,20 @@ from leggedrl.envs.terrain.render import load_preset
 from leggedrl.tools.evaluate import end_episodes, traversability_env
 from leggedrl.tools.policy import PolicyInput, load_any
 
-CAPSULE_RADIUS, CAPSULE_HALF_LENGTH = 0.1, 0.375  # legged_gym's ANYmal C base (docs/robots.md 4.4)
 END_X = 0.3  # [m] a contact farther along the base axis than this is at an end
+
+
+def legged_gym_capsule() -> tuple[float, float]:
+    """legged_gym's ANYmal C base, (radius, half-length along the base x axis), from the one place it is written:
+    the `legged_gym` collision variant of conf/robot/anymal_c.yaml (docs/robots.md 4.4)."""
+    base = OmegaConf.load(f"{CONF_DIR}/robot/anymal_c.yaml").collision_variants.legged_gym.base
+    start, end = base.fromto[:3], base.fromto[3:]
+    if base.type != "capsule" or list(start) != [-end[0], 0, 0] or list(end[1:]) != [0, 0]:
+        raise ValueError(f"expected a capsule along the base x axis, centred on it; the variant has {base}")
+    return float(base.size[0]), float(end[0])
+
+
+CAPSULE_RADIUS, CAPSULE_HALF_LENGTH = legged_gym_capsule()
 
 
 def within_capsule(point: np.ndarray, tolerance: float = 0.01) -> bool:

@@ -1,8 +1,10 @@
-"""scripts/summarize_run.py (the table of one run resumed over several files) and
-scripts/reproduce_benchmarks.sh (phases in time boxes, a resumed training, the archive)."""
+"""scripts/summarize_run.py (the table of one run resumed over several files),
+scripts/reproduce_benchmarks.sh (phases in time boxes, a resumed training, the archive) and
+scripts/fall_contacts.py's capsule test."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -10,6 +12,7 @@ import sys
 import tarfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
@@ -82,6 +85,19 @@ def test_summary_pools_the_top_level_counts_over_the_last_iterations(tmp_path):
         [sys.executable, str(SCRIPT), str(path), "--every", "2"], capture_output=True, text=True, check=True
     ).stdout
     assert "top level crossed per type over the last 2 iterations (episodes there): obstacles 0.50 (4)" in out
+
+
+def test_fall_contacts_bins_a_point_by_legged_gym_capsule_as_the_robot_file_has_it():
+    """The capsule the fall table tests against is the `legged_gym` variant's (r 0.1, x in [-0.375, 0.375]):
+    a point within 1 cm of it counts, one farther out or past a cap does not."""
+    spec = importlib.util.spec_from_file_location("fall_contacts", SCRIPT.parent / "fall_contacts.py")
+    fall_contacts = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fall_contacts)
+    assert (fall_contacts.CAPSULE_RADIUS, fall_contacts.CAPSULE_HALF_LENGTH) == (0.1, 0.375)
+    inside = [(0.0, 0.0, 0.109), (0.0, -0.105, 0.0), (0.484, 0.0, 0.0), (0.375, 0.07, 0.07), (-0.3, 0.0, -0.1)]
+    outside = [(0.0, 0.0, 0.112), (0.49, 0.0, 0.0), (0.45, 0.0, 0.09), (0.0, 0.1, 0.1), (0.52, 0.16, 0.09)]
+    assert all(fall_contacts.within_capsule(np.array(p)) for p in inside)
+    assert not any(fall_contacts.within_capsule(np.array(p)) for p in outside)
 
 
 def _runner(tmp_path: Path, *phases: str, **env: str) -> subprocess.CompletedProcess:
