@@ -87,17 +87,36 @@ def test_summary_pools_the_top_level_counts_over_the_last_iterations(tmp_path):
     assert "top level crossed per type over the last 2 iterations (episodes there): obstacles 0.50 (4)" in out
 
 
+def _fall_contacts_module():
+    """scripts/fall_contacts.py as a module (scripts/ is not a package)."""
+    spec = importlib.util.spec_from_file_location("fall_contacts", SCRIPT.parent / "fall_contacts.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_fall_contacts_bins_a_point_by_legged_gym_capsule_as_the_robot_file_has_it():
     """The capsule the fall table tests against is the `legged_gym` variant's (r 0.1, x in [-0.375, 0.375]):
     a point within 1 cm of it counts, one farther out or past a cap does not."""
-    spec = importlib.util.spec_from_file_location("fall_contacts", SCRIPT.parent / "fall_contacts.py")
-    fall_contacts = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fall_contacts)
+    fall_contacts = _fall_contacts_module()
     assert (fall_contacts.CAPSULE_RADIUS, fall_contacts.CAPSULE_HALF_LENGTH) == (0.1, 0.375)
     inside = [(0.0, 0.0, 0.109), (0.0, -0.105, 0.0), (0.484, 0.0, 0.0), (0.375, 0.07, 0.07), (-0.3, 0.0, -0.1)]
     outside = [(0.0, 0.0, 0.112), (0.49, 0.0, 0.0), (0.45, 0.0, 0.09), (0.0, 0.1, 0.1), (0.52, 0.16, 0.09)]
     assert all(fall_contacts.within_capsule(np.array(p)) for p in inside)
     assert not any(fall_contacts.within_capsule(np.array(p)) for p in outside)
+
+
+def test_fall_contacts_refuses_a_legged_gym_variant_off_the_base_axis(tmp_path, monkeypatch):
+    """The bins assume a capsule centred on the base's x axis; a variant moved off it is an error, not a wrong table."""
+    fall_contacts = _fall_contacts_module()
+    robot = (Path(fall_contacts.CONF_DIR) / "robot" / "anymal_c.yaml").read_text()
+    centred = "fromto: [-0.375, 0, 0, 0.375, 0, 0]"
+    assert centred in robot
+    (tmp_path / "robot").mkdir()
+    (tmp_path / "robot" / "anymal_c.yaml").write_text(robot.replace(centred, "fromto: [-0.3, 0, 0, 0.45, 0, 0]"))
+    monkeypatch.setattr(fall_contacts, "CONF_DIR", str(tmp_path))
+    with pytest.raises(ValueError, match="centred"):
+        fall_contacts.legged_gym_capsule()
 
 
 def _runner(tmp_path: Path, *phases: str, **env: str) -> subprocess.CompletedProcess:
