@@ -76,17 +76,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
 
         return distill(cfg, run_dir)
     # the checkpoint is found, read and checked against the config before anything is built
-    resume_state = None
-    if cfg.resume:
-        found = ckpt.find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
-        resume_path, resume_state = ckpt.load_for_resume(found)
-        if "teacher" in resume_state:  # a student's checkpoint has no critic to go on with
-            raise ValueError(
-                f"resume={cfg.resume}: {resume_path} is a distillation checkpoint; go on distilling with "
-                f"+distill=student resume={cfg.resume}, or start PPO from its actor with init_actor={resume_path}"
-            )
-        cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, *ckpt.resume_overrides())
-        log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
+    cfg, resume_path, resume_state = load_resume(cfg, run_dir) if cfg.resume else (cfg, None, None)
     validate(cfg)
     cfg = apply_robot_overrides(cfg)  # the robot's reward / height-scan settings, also in the checkpoint
     device = distributed.init(cfg.device)  # this rank's device; without torchrun: resolve_device
@@ -171,6 +161,20 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     if stopped_at is not None:
         raise Preempted(stopped_at)
     return metrics
+
+
+def load_resume(cfg: DictConfig, run_dir: Path) -> tuple[DictConfig, Path, dict]:
+    """`cfg.resume`'s checkpoint: (the run's config as the checkpoint had it, its path, its state)."""
+    found = ckpt.find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
+    resume_path, resume_state = ckpt.load_for_resume(found)
+    if "teacher" in resume_state:  # a student's checkpoint has no critic to go on with
+        raise ValueError(
+            f"resume={cfg.resume}: {resume_path} is a distillation checkpoint; go on distilling with "
+            f"+distill=student resume={cfg.resume}, or start PPO from its actor with init_actor={resume_path}"
+        )
+    cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, *ckpt.resume_overrides())
+    log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
+    return cfg, resume_path, resume_state
 
 
 def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, frames, iteration):
