@@ -77,6 +77,8 @@ def test_resolve_checkpoint_picks_the_newest_of_a_run_dir(tmp_path):
 
 
 @pytest.mark.slow
+# torchrl's Collector must not find transforms missing (conf/algo/collector/torchrl.yaml says why)
+@pytest.mark.filterwarnings("error:The env passed to Collector is missing transforms:FutureWarning")
 @pytest.mark.parametrize("variant", ["algo/collector=torchrl", "sync_free_reset=true"])
 def test_one_iteration_with_the_other_collection_paths(tmp_path, variant):
     metrics = train(compose_cfg(*TINY, "max_iterations=1", "logger=none", variant), tmp_path)
