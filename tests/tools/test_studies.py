@@ -107,6 +107,7 @@ def test_timeout_study_groups_seeds_by_bootstrap(tmp_path):
     assert (tmp_path / "timeout_ablation.png").exists()
 
 
+@pytest.mark.filterwarnings("error:No artists with labels found:UserWarning")  # an empty panel says why instead
 def test_a_run_is_grouped_by_the_config_json_its_logger_wrote_before_any_checkpoint(tmp_path):
     config = {"algo": {"value_estimator": {"timeout_bootstrap": "exact"}}, "num_envs": 8}
     RunLogger({"_target_": None}, tmp_path / "run", config, total_iterations=1, enabled=True)
