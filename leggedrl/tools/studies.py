@@ -191,7 +191,6 @@ def timeout_table(runs: Sequence[Run], window: int) -> list[dict[str, Any]]:
 
 def _plot_over_seeds(ax, runs: Sequence[Run], key: str) -> None:
     """One line per bootstrap variant: the mean of `key` over seeds per iteration, a band over min..max."""
-    drawn = False
     for variant in sorted({timeout_bootstrap(r) for r in runs}):
         curves = [r.series(key) for r in runs if timeout_bootstrap(r) == variant]
         iterations = np.unique(np.concatenate([it for it, _ in curves]))
@@ -205,10 +204,9 @@ def _plot_over_seeds(ax, runs: Sequence[Run], key: str) -> None:
             mean, low, high = np.nanmean(values, 0), np.nanmin(values, 0), np.nanmax(values, 0)
         (line,) = ax.plot(iterations, mean, label=f"{variant} ({len(curves)} seeds)")
         ax.fill_between(iterations, low, high, color=line.get_color(), alpha=0.2)
-        drawn = True
     ax.set_xlabel("iteration")
     ax.grid(alpha=0.3)
-    if drawn:
+    if ax.lines:
         ax.legend(fontsize=8)
     else:  # say why the panel is empty rather than leave a blank one
         ax.text(0.5, 0.5, f"no run logged {key}", ha="center", va="center", transform=ax.transAxes)

@@ -117,6 +117,20 @@ def test_a_run_is_grouped_by_the_config_json_its_logger_wrote_before_any_checkpo
     assert study("timeout_ablation", tmp_path, tmp_path, window=1)[0]["final_reward_mean"] == 2.0
 
 
+def test_a_panel_no_run_logged_says_so_instead_of_an_empty_legend(tmp_path):
+    from matplotlib.figure import Figure
+
+    from leggedrl.tools.studies import REWARD, _plot_over_seeds
+
+    write_run(tmp_path / "run", {"algo": {"value_estimator": {"timeout_bootstrap": "exact"}}}, rewards=[1.0, 2.0])
+    runs = find_runs(tmp_path)
+    logged, missing = Figure().subplots(1, 2)
+    _plot_over_seeds(logged, runs, REWARD)
+    _plot_over_seeds(missing, runs, "Loss/never_logged")
+    assert logged.get_legend() is not None and not logged.texts
+    assert missing.get_legend() is None and [t.get_text() for t in missing.texts] == ["no run logged Loss/never_logged"]
+
+
 def test_metrics_of_older_runs_are_read_under_todays_names(tmp_path):
     path = tmp_path / "metrics.jsonl"
     path.write_text('{"iteration": 0, "train/mean_reward": 1.0, "perf/iteration_time": 2.0, "episode/rew_x": 3}\n')
