@@ -190,17 +190,16 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     _refuse_unsupported(cfg)
     resume_state = None
     if cfg.resume:  # found, read and checked against the config before anything is built, as in train.py
-        found = ckpt.find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
-        resume_path, resume_state = ckpt.load_for_resume(found)
-        if "teacher" not in resume_state:
-            raise ValueError(
-                f"resume={cfg.resume}: {resume_path} is not a distillation checkpoint (no teacher); to start PPO "
-                "from a student's actor use init_actor= without +distill"
-            )
-        overrides, groups = ckpt.resume_overrides()  # +distill=student chose this story: not an override to apply
-        overrides = [o for o in overrides if o.lstrip("+").partition("=")[0] != "distill"]
-        cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, overrides, groups - {"distill"})
-        log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
+
+        def refuse_a_ppo_run(path: Path, state: dict) -> None:
+            if "teacher" not in state:
+                raise ValueError(
+                    f"resume={cfg.resume}: {path} is not a distillation checkpoint (no teacher); to start PPO "
+                    "from a student's actor use init_actor= without +distill"
+                )
+
+        # +distill=student chose this story: not an override to apply
+        cfg, _, resume_state = ckpt.resume(cfg, run_dir, refuse_a_ppo_run, story_group="distill")
     validate(cfg)
     teacher_path, teacher_state, teacher_cfg = read_teacher(cfg)
     cfg = apply_robot_overrides(cfg)

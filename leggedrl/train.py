@@ -165,16 +165,15 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
 
 def load_resume(cfg: DictConfig, run_dir: Path) -> tuple[DictConfig, Path, dict]:
     """`cfg.resume`'s checkpoint: (the run's config as the checkpoint had it, its path, its state)."""
-    found = ckpt.find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
-    resume_path, resume_state = ckpt.load_for_resume(found)
-    if "teacher" in resume_state:  # a student's checkpoint has no critic to go on with
-        raise ValueError(
-            f"resume={cfg.resume}: {resume_path} is a distillation checkpoint; go on distilling with "
-            f"+distill=student resume={cfg.resume}, or start PPO from its actor with init_actor={resume_path}"
-        )
-    cfg = ckpt.config_for_resume(cfg, resume_state, resume_path, *ckpt.resume_overrides())
-    log.info("resuming from %s (iteration %d)", resume_path, int(resume_state["iteration"]))
-    return cfg, resume_path, resume_state
+
+    def refuse_a_student(path: Path, state: dict) -> None:  # a student's checkpoint has no critic to go on with
+        if "teacher" in state:
+            raise ValueError(
+                f"resume={cfg.resume}: {path} is a distillation checkpoint; go on distilling with "
+                f"+distill=student resume={cfg.resume}, or start PPO from its actor with init_actor={path}"
+            )
+
+    return ckpt.resume(cfg, run_dir, refuse_a_student)
 
 
 def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, frames, iteration):

@@ -23,7 +23,7 @@ import os
 import pickle
 import tempfile
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -175,6 +175,27 @@ def resume_overrides() -> tuple[list[str], set[str]]:
         return [], set()
     hydra_cfg = HydraConfig.get()
     return list(hydra_cfg.overrides.task), set(hydra_cfg.runtime.choices)
+
+
+def resume(
+    cfg: DictConfig,
+    run_dir: Path,
+    check: Callable[[Path, Mapping[str, Any]], None],
+    story_group: str | None = None,
+) -> tuple[DictConfig, Path, dict[str, Any]]:
+    """`cfg.resume`'s checkpoint, found, read and `check`ed (which raises where it belongs to another kind of run):
+    (the config the resumed run uses, the file, its state). `story_group`: a config group that chose which kind of
+    run this is (`distill`), so neither an override to apply nor a choice to compare."""
+    found = find_resume(cfg.resume, cfg.get("log_root", "logs"), cfg.run_name, exclude=run_dir)
+    path, state = load_for_resume(found)
+    check(path, state)
+    overrides, groups = resume_overrides()
+    if story_group is not None:
+        overrides = [o for o in overrides if o.lstrip("+").partition("=")[0] != story_group]
+        groups = groups - {story_group}
+    cfg = config_for_resume(cfg, state, path, overrides, groups)
+    log.info("resuming from %s (iteration %d)", path, int(state["iteration"]))
+    return cfg, path, state
 
 
 def config_for_resume(
