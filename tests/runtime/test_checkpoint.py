@@ -100,3 +100,17 @@ def test_rng_state_round_trip_and_the_names_of_older_checkpoints():
     old_style = {("torch" if k == "torch_cpu" else k): v for k, v in state.items()}
     ckpt.set_rng_state(old_style)
     assert torch.equal(torch.rand(3), expected)
+
+
+def test_resume_leaves_the_story_group_out_of_the_command_lines_groups(tmp_path, monkeypatch):
+    """`+distill=student` on a distillation's resume command line chose the kind of run, not a config group
+    to re-apply: with story_group="distill" resume_config=checkpoint takes the rest, without it refuses."""
+    path = fake_checkpoint(tmp_path / "model_1.pt", "robot=go1")
+    overrides = ["+distill=student", f"resume={path}", "resume_config=checkpoint", "max_iterations=7"]
+    cfg = compose_cfg(*overrides)
+    monkeypatch.setattr(ckpt, "resume_overrides", lambda: (overrides, GROUPS | {"distill"}))
+    resumed, found, state = ckpt.resume(cfg, tmp_path / "this_run", lambda path, state: None, story_group="distill")
+    assert found == path and state["iteration"] == 1
+    assert resumed.robot.name == "go1" and resumed.max_iterations == 7
+    with pytest.raises(ValueError, match=r"drop '\+distill=student'"):
+        ckpt.resume(cfg, tmp_path / "this_run", lambda path, state: None)
