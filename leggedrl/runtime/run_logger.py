@@ -12,6 +12,7 @@ record (so Hydra's `train.log` in the run directory holds it too); the bar stays
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import logging
 import os
@@ -62,6 +63,8 @@ def make_metrics_logger(cfg: Mapping[str, Any], run_dir: Path, exp_name: str, co
     None for `logger=none` (`_target_: null`)."""
     if cfg.get("_target_") is None:
         return None
+    if str(cfg["_target_"]).endswith("TensorboardLogger") and importlib.util.find_spec("tensorboard") is None:
+        raise ImportError("logger=tensorboard needs the tensorboard package: pip install -e '.[tensorboard]'")
     logger = instantiate(cfg, exp_name=exp_name, log_dir=str(run_dir))
     from torchrl.record.loggers import WandbLogger
 

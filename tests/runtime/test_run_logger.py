@@ -24,6 +24,19 @@ def test_each_logger_choice_writes_into_the_run_directory(tmp_path, choice, writ
         assert (tmp_path / written).read_text().splitlines() == ["0,1.5"]
 
 
+def test_logger_tensorboard_without_the_package_names_the_extra_to_install(tmp_path, monkeypatch):
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "tensorboard" else find_spec(name, *a)
+    )
+    with pytest.raises(
+        ImportError, match=r"logger=tensorboard needs the tensorboard package: pip install -e '\.\[tensorboard\]'"
+    ):
+        RunLogger(compose_cfg("logger=tensorboard").logger, tmp_path, {"run_name": "x"}, total_iterations=1)
+
+
 def test_logger_none_writes_only_the_config_and_metrics_jsonl(tmp_path):
     logger = RunLogger(compose_cfg("logger=none").logger, tmp_path, {"run_name": "x"}, total_iterations=1)
     logger.log(0, METRICS)
