@@ -340,6 +340,7 @@ def test_a_distillation_run_on_cuda(teacher_checkpoint, tmp_path):
     assert load_policy(tmp_path).obs_dim == 5 * 48
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["teacher", "student"])
 def test_evaluate_traversability_runs_a_teacher_and_a_history_student(tmp_path, kind):
     """The comparison the workflow ends with: evaluate's stairs test takes both (fresh networks here)."""

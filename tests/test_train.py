@@ -159,6 +159,7 @@ def test_sweep_subdirs_are_plain_paths_that_resume_accepts(tmp_path):
     assert ckpt.find_resume(cfg.resume, tmp_path, cfg.run_name) == run
 
 
+@pytest.mark.slow
 def test_a_missing_resume_path_fails_before_anything_is_built_and_leaves_no_run_dir(tmp_path):
     """The command line: exit status 1, the path named, no env built, no run directory left behind."""
     import os
@@ -236,6 +237,7 @@ def test_training_videos_run_a_recurrent_actor_and_a_teacher(tmp_path, actor):
     assert [c.name for c in (tmp_path / "run" / "videos").glob("*.mp4")] == ["iteration_00001.mp4"]
 
 
+@pytest.mark.slow
 def test_training_videos_film_their_own_world_and_leave_training_as_it_was(tmp_path):
     """video_interval=1: a clip per iteration in <run>/videos/, filmed in a separate one-world env, so the
     training itself (losses, rewards) is identical to a run without videos."""

@@ -431,6 +431,7 @@ def test_a_command_line_reward_value_that_the_robot_overrides_is_refused_naming_
         _refuse_shadowed_overrides(cassie, ["env.height_scan.step=0.2"])
 
 
+@pytest.mark.slow
 def test_the_train_command_refuses_a_shadowed_reward_value(tmp_path):
     import subprocess
     import sys

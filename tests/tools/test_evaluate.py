@@ -175,6 +175,7 @@ def test_evaluate_command_writes_tables_and_plots(checkpoint, tmp_path):
         evaluate(flat)
 
 
+@pytest.mark.slow
 def test_evaluate_runs_a_shipped_policy_that_tracks_its_commands(tmp_path):
     """policy=a1_rough: the exported ONNX network (no checkpoint, no training) walks at the commanded speeds."""
     pytest.importorskip("onnxruntime", reason="running an exported policy needs onnxruntime")
@@ -205,6 +206,7 @@ def test_evaluate_wants_exactly_one_policy_source():
         evaluate(neither)
 
 
+@pytest.mark.slow
 def test_a_smaller_terrain_than_its_preset_needs_no_level_range_by_hand(checkpoint):
     """terrain=rough terrain.num_rows=2 keeps rough's level_range [0, 9]: evaluate tests rows 0..1."""
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):

@@ -6,6 +6,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -86,6 +88,7 @@ def test_another_pyopengl_platform_is_not_overridden(tmp_path):
     assert out == "None osmesa"
 
 
+@pytest.mark.slow
 def test_training_imports_on_a_host_without_egl(tmp_path):
     """leggedrl.train imports torchrl, which imports mujoco: the whole entry point must load without EGL."""
     out = _run("import os, leggedrl.train; print(os.environ.get('MUJOCO_GL'))", tmp_path, broken_egl=True)

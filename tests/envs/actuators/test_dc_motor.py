@@ -110,6 +110,7 @@ def settled(*overrides: str):
     return env
 
 
+@pytest.mark.slow
 def test_a1_on_dc_motors_stands_on_its_default_pose_and_feet_carry_its_weight():
     env = settled(A1_DC_MOTOR)
     assert isinstance(env.actuator_net, DCMotorActuator)
