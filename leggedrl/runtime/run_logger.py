@@ -64,7 +64,9 @@ def make_metrics_logger(cfg: Mapping[str, Any], run_dir: Path, exp_name: str, co
     if cfg.get("_target_") is None:
         return None
     if str(cfg["_target_"]).endswith("TensorboardLogger") and importlib.util.find_spec("tensorboard") is None:
-        raise ImportError("logger=tensorboard needs the tensorboard package: pip install -e '.[tensorboard]'")
+        raise ImportError(
+            "logger=tensorboard needs tensorboard: pip install tensorboard (or pip install -e '.[tensorboard]')"
+        )
     logger = instantiate(cfg, exp_name=exp_name, log_dir=str(run_dir))
     from torchrl.record.loggers import WandbLogger
 

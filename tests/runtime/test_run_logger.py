@@ -31,9 +31,8 @@ def test_logger_tensorboard_without_the_package_names_the_extra_to_install(tmp_p
     monkeypatch.setattr(
         importlib.util, "find_spec", lambda name, *a: None if name == "tensorboard" else find_spec(name, *a)
     )
-    with pytest.raises(
-        ImportError, match=r"logger=tensorboard needs the tensorboard package: pip install -e '\.\[tensorboard\]'"
-    ):
+    install = r"pip install tensorboard \(or pip install -e '\.\[tensorboard\]'\)"
+    with pytest.raises(ImportError, match="logger=tensorboard needs tensorboard: " + install):
         RunLogger(compose_cfg("logger=tensorboard").logger, tmp_path, {"run_name": "x"}, total_iterations=1)
 
 
