@@ -19,6 +19,7 @@ averaged over the ranks every minibatch (leggedrl/distributed.py), and rank 0 al
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 import os
@@ -56,10 +57,20 @@ from leggedrl.tools.training_video import TrainingVideos  # noqa: E402
 log = logging.getLogger("leggedrl.train")  # the same name under `python -m` (where __name__ is __main__)
 
 
+PATH_SAFE_MAX_CHARS = 200  # a file system's name limit is 255 bytes; Hydra puts `<job num>_` in front
+
+
 def path_safe(text: str) -> str:
     """`text` as one plain path component: `/` becomes `.`, anything but letters, digits and `._+-` `_`
-    (Hydra's sweep subdir, conf/train.yaml: a list value such as [512,256] would bring `,` `[` `]`)."""
-    return re.sub(r"[^A-Za-z0-9._+-]", "_", text.replace("/", "."))
+    (Hydra's sweep subdir, conf/train.yaml: a list value such as [512,256] would bring `,` `[` `]`).
+
+    A name over PATH_SAFE_MAX_CHARS (a multirun with many overrides) is cut and ends in a hash of the whole
+    text, so that it stays unique and creatable; the run's full overrides are in its .hydra/overrides.yaml."""
+    safe = re.sub(r"[^A-Za-z0-9._+-]", "_", text.replace("/", "."))
+    if len(safe) <= PATH_SAFE_MAX_CHARS:
+        return safe
+    digest = hashlib.sha1(text.encode()).hexdigest()[:10]
+    return f"{safe[: PATH_SAFE_MAX_CHARS - len(digest) - 2]}__{digest}"
 
 
 OmegaConf.register_new_resolver("path_safe", path_safe, replace=True)

@@ -159,6 +159,27 @@ def test_sweep_subdirs_are_plain_paths_that_resume_accepts(tmp_path):
     assert ckpt.find_resume(cfg.resume, tmp_path, cfg.run_name) == run
 
 
+def test_a_sweep_subdir_of_many_overrides_stays_under_the_file_name_limit():
+    """A multirun with a long command line: the job folder's name is cut (Linux refuses names over 255 bytes)
+    and ends in a hash of the whole text, so that two long command lines differing at the end stay apart."""
+    from conftest import CONF
+    from hydra import compose, initialize_config_dir
+
+    common = ["env.buffers.nconmax=32", "env.buffers.njmax=192", "env.episode_length_s=0.1",
+              "algo.update.num_minibatches=1", "algo.update.num_epochs=1", "num_steps_per_env=4",
+              "max_iterations=2", "algo.value_estimator.timeout_bootstrap=exact", "num_envs=2",
+              "+sweep=timeout_ablation", "terrain.max_init_level=1"]  # fmt: skip
+    subdirs = []
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        for seed in (1, 2):
+            hydra_cfg = compose("train", overrides=[*common, f"seed={seed}"], return_hydra_config=True).hydra
+            hydra_cfg.job.num = 11
+            subdirs.append(hydra_cfg.sweep.subdir)
+    assert all(len(s.encode()) <= 255 for s in subdirs), [len(s) for s in subdirs]
+    assert subdirs[0] != subdirs[1] and subdirs[0].startswith("11_+sweep-timeout_ablation__algo.update")
+    assert not set(subdirs[0]) & set("=,/[]'\" ")
+
+
 @pytest.mark.slow
 def test_a_missing_resume_path_fails_before_anything_is_built_and_leaves_no_run_dir(tmp_path):
     """The command line: exit status 1, the path named, no env built, no run directory left behind."""
