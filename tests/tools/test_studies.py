@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 import torch
-from conftest import CONF
+from conftest import CONF, TEST_BUFFERS
 from hydra import compose, initialize_config_dir
 
 from leggedrl.runtime.build import validate
@@ -168,6 +168,7 @@ def test_a_tiny_timeout_multirun_and_the_throughput_benchmark_feed_the_studies(t
             "env.episode_length_s=0.1",
             "algo.update.num_minibatches=1",
             "algo.update.num_epochs=1",
+            *TEST_BUFFERS,  # also makes the job folders' names long: cut with a hash (path_safe, train.py)
             f"hydra.sweep.dir={sweep}",
         ],
         cwd=ROOT,
@@ -198,6 +199,7 @@ def test_a_tiny_timeout_multirun_and_the_throughput_benchmark_feed_the_studies(t
             "--out",
             str(bench / "cpu.json"),
             "device=cpu",
+            *TEST_BUFFERS,
         ],
         cwd=ROOT,
         check=True,
