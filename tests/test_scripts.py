@@ -119,12 +119,18 @@ def test_fall_contacts_refuses_a_legged_gym_variant_off_the_base_axis(tmp_path, 
         fall_contacts.legged_gym_capsule()
 
 
+# a tiny training; fixed MJWarp buffers because the auto probe takes seconds on the CPU at every start
+_TINY = (
+    "device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1 "
+    "env.buffers.nconmax=32 env.buffers.njmax=192"
+)
+
+
 def _runner(tmp_path: Path, *phases: str, **env: str) -> subprocess.CompletedProcess:
-    tiny = "device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1"
     return subprocess.run(
         ["bash", str(RUNNER), *phases],
         cwd=RUNNER.parents[1],
-        env={**os.environ, "OUT": str(tmp_path / "out"), "EXTRA": tiny, **env},
+        env={**os.environ, "OUT": str(tmp_path / "out"), "EXTRA": _TINY, **env},
         capture_output=True,
         text=True,
     )
@@ -156,8 +162,7 @@ def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
         DIAG_ITERS="1",
         DIAG_PARALLEL="2",
         DIAG_VARIANTS="no_push=env.domain_rand.push_robots=false",
-        EXTRA=f"device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1 "
-        f"env.buffers.nconmax=32 env.buffers.njmax=192 terrain.max_init_level=1 {tiny_rough}",
+        EXTRA=f"{_TINY} terrain.max_init_level=1 {tiny_rough}",
     )
     assert result.returncode == 0, result.stdout + result.stderr
     runs = tmp_path / "out" / "runs" / "diagnose"
