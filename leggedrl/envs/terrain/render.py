@@ -148,7 +148,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="terrain.png")
     args = parser.parse_args(argv)
-    grid = generate_terrain(load_preset(args.preset), seed=args.seed)
+    try:
+        preset = load_preset(args.preset)
+    except ValueError as error:  # an unknown preset: the message lists the available ones
+        parser.error(str(error))
+    grid = generate_terrain(preset, seed=args.seed)
     out = render_terrain(grid, args.out, title=f"terrain preset '{args.preset}', seed {args.seed}")
     print(f"wrote {out}")
 

@@ -448,6 +448,17 @@ def test_render_smoke(tmp_path):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_render_command_names_an_unknown_preset_and_the_available_ones(capsys):
+    """A usage error (exit status 2, one line), not a traceback."""
+    from leggedrl.envs.terrain.render import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--preset", "no_such_preset"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "no terrain preset 'no_such_preset'" in err and "rough, rough_slopes" in err and "Traceback" not in err
+
+
 @pytest.mark.parametrize("border_geom", ["hfield", "box"])
 def test_the_collision_surface_is_the_grid_with_either_border(border_geom):
     """Rays cast down in plain MuJoCo meet the ground at the grid's height at every sample, on the tiles,
