@@ -146,7 +146,10 @@ class HeightfieldGround:
             raise ValueError(f"rows/cols must have shape ({n},), got {tuple(rows.shape)}/{tuple(cols.shape)}")
         grid = self.grid
         if rows.min() < 0 or rows.max() >= grid.num_rows or cols.min() < 0 or cols.max() >= grid.num_cols:
-            raise ValueError(f"tiles must lie in rows [0, {grid.num_rows}) and cols [0, {grid.num_cols})")
+            raise ValueError(
+                f"tiles must lie in rows [0, {grid.num_rows}) and cols [0, {grid.num_cols}) of this terrain; got "
+                f"rows {int(rows.min())}..{int(rows.max())}, cols {int(cols.min())}..{int(cols.max())}"
+            )
         self.curriculum = False
         self.levels.copy_(rows)
         self.cols.copy_(cols)

@@ -126,6 +126,19 @@ def test_curriculum_levels_survive_a_checkpoint_round_trip(caplog):
     assert "holds no terrain levels" in caplog.text
 
 
+def test_placing_robots_on_tiles_fixes_their_origins_and_names_a_tile_off_the_grid():
+    """place(): world i at tile (rows[i], cols[i]) with the curriculum off; a tile outside the grid is refused
+    with the grid's size and the tiles asked for (play's tile=[row,col] comes here)."""
+    from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
+
+    ground = HeightfieldGround(compose_cfg(*SMALL).terrain, 2, torch.device("cpu"), torch.Generator())
+    rows, cols = ground.grid.num_rows, ground.grid.num_cols
+    ground.place(torch.tensor([rows - 1, 0]), torch.tensor([0, cols - 1]))
+    assert not ground.curriculum and ground.levels.tolist() == [rows - 1, 0] and ground.cols.tolist() == [0, cols - 1]
+    with pytest.raises(ValueError, match=rf"rows \[0, {rows}\) and cols \[0, {cols}\).*got rows 0..{rows}, cols 0..0"):
+        ground.place(torch.tensor([0, rows]), torch.tensor([0, 0]))
+
+
 def test_the_top_level_episodes_and_crossings_are_counted_per_type_and_reset_by_stats():
     """Only resets on the top level count; a crossing is the curriculum's own (farther than half a tile)."""
     from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
