@@ -16,9 +16,11 @@ from __future__ import annotations
 
 import copy
 import logging
+import os
+import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import hydra
@@ -297,11 +299,22 @@ def run_mujoco_viewer(cfg: DictConfig) -> None:
         run_paced(frame, loop.dt, bool(cfg.real_time), keep_going)
 
 
+def require_display(platform: str = sys.platform, environ: Mapping[str, str] = os.environ) -> None:
+    """MuJoCo's window needs a display; without one GLFW fails after the policy and env are built and MuJoCo
+    exits with only "could not initialize GLFW". Say so first, with the way that works headless."""
+    if platform.startswith("linux") and not (environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY")):
+        raise RuntimeError(
+            "viewer=mujoco opens a window, and this machine has no display (DISPLAY and WAYLAND_DISPLAY are "
+            "unset); use viewer=viser (the default: a web page, reachable through ssh -L PORT:localhost:PORT)"
+        )
+
+
 def view(cfg: DictConfig) -> None:
     """Run the viewer `cfg.viewer` until it is closed (or Ctrl-C, or `cfg.steps` policy steps)."""
     if cfg.viewer not in VIEWERS:
         raise ValueError(f"viewer={cfg.viewer!r} is not one of {VIEWERS}")
     if cfg.viewer == "mujoco":
+        require_display()
         run_mujoco_viewer(cfg)
         return
     logging.getLogger("websockets").setLevel(logging.WARNING)  # one line per connection otherwise

@@ -9,7 +9,9 @@ so no velocity is asserted. Without viser, playwright or a chromium binary the t
 
 from __future__ import annotations
 
+import os
 import shutil
+import sys
 import threading
 import time
 
@@ -74,6 +76,19 @@ def test_the_scene_draws_the_visible_robot_geoms_at_their_body_poses():
         assert len(scene.chunk_handles) == 1  # the terrain was sent
     finally:
         server.stop()
+
+
+def test_the_mujoco_window_without_a_display_is_refused_before_anything_is_built():
+    from leggedrl.tools.view import require_display, view
+
+    with pytest.raises(RuntimeError, match=r"no display \(DISPLAY and WAYLAND_DISPLAY are unset\).*viewer=viser"):
+        require_display("linux", {})
+    require_display("linux", {"DISPLAY": ":0"})
+    require_display("linux", {"WAYLAND_DISPLAY": "wayland-0"})
+    require_display("darwin", {})  # macOS and Windows windows need no X server
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        with pytest.raises(RuntimeError, match="viewer=mujoco opens a window"):  # a policy that does not exist:
+            view(view_config("policy=no_such_policy", "viewer=mujoco"))  # refused before it is looked for
 
 
 def view_config(*overrides: str):
