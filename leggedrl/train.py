@@ -14,7 +14,7 @@ also goes to <run_dir>/train.log (docs/training.md).
 
 Under torchrun (`torchrun --nproc_per_node=N -m leggedrl.train ...`) every rank runs this same story
 on its own device with its own `num_envs` robots and seed `seed + rank`; gradients and the KL are
-averaged over the ranks every minibatch (leggedrl/distributed.py), and rank 0 alone logs and saves.
+averaged over the ranks every minibatch (leggedrl/runtime/distributed.py), and rank 0 alone logs and saves.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@
 #   cols 11-15 stairs_down, cols 16-19 obstacles.
 # sign = sign of the centre platform height: -1 pit (robot spawns low and climbs out = "up"),
 # +1 hill (robot spawns on top and walks down). Unlisted generator parameters keep the defaults
-# in leggedrl/envs/terrain_types.py.
+# in leggedrl/envs/terrain/generators.py (each generator's keyword defaults).
 ground:                    # PlaneGround (flat.yaml) | HeightfieldGround: generated tiles + curriculum
   _target_: leggedrl.envs.terrain.heightfield_ground.HeightfieldGround
   _partial_: true

@@ -7,7 +7,7 @@ step. rsl_rl draws one permutation per update and reuses it for every epoch
 Data-parallel training plugs in through two optional callables, so this module needs no
 torch.distributed: `kl_sync(kl) -> kl` averages the minibatch KL over the ranks before the LR step
 (every rank then computes the same learning rate), `grad_sync(params)` averages the gradients after
-backward and before clipping (see leggedrl/distributed.py). Without them the update is single-process.
+backward and before clipping (see leggedrl/runtime/distributed.py). Without them the update is single-process.
 """
 
 from __future__ import annotations

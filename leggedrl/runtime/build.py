@@ -166,7 +166,7 @@ def make_training_graph(
     cfg: DictConfig, env: EnvBase, device: torch.device, seed: int | None = None, grad_sync=None, kl_sync=None
 ) -> TrainingGraph:
     """`seed` (default `cfg.seed`) seeds the update's minibatch generator; `grad_sync` / `kl_sync` are
-    PPOUpdate's data-parallel hooks (leggedrl/distributed.py), None for a single process."""
+    PPOUpdate's data-parallel hooks (leggedrl/runtime/distributed.py), None for a single process."""
     algo = cfg.algo
     precision = algo.get("matmul_precision", "highest")
     if precision not in MATMUL_PRECISIONS:

@@ -3,7 +3,7 @@ one: `python -m leggedrl.evaluate policy=a1_rough` (leggedrl/policies/, or an ex
 
 Traversability, the paper's test: every tile of the terrain preset gets `robots_per_tile` robots at
 its exact centre, facing +x, commanded 0.75 m/s forward and a lateral velocity drawn from
-U[-0.1, 0.1] m/s, no yaw rate, all fixed for one episode under nominal conditions (leggedrl/policy.py)
+U[-0.1, 0.1] m/s, no yaw rate, all fixed for one episode under nominal conditions (leggedrl/tools/policy.py)
 with the levels fixed. A robot succeeds when its base gets farther than half a tile from where it
 started (it crossed its tile: the curriculum's promotion rule) before any base contact. The result is
 the success rate per terrain type x level, against the level's physical parameter (step height,

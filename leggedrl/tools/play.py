@@ -2,7 +2,7 @@
 shipped one without training: `python -m leggedrl.play policy=a1_rough` (leggedrl/policies/; an export folder
 works too; the ONNX network runs through onnxruntime).
 
-Runs the deterministic policy (the action mean) under nominal conditions (leggedrl/policy.py): no
+Runs the deterministic policy (the action mean) under nominal conditions (leggedrl/tools/policy.py): no
 noise, no pushes, fixed commands, robots that fall are reset where they started. Records world 0 from
 a camera tracking its base. Options (conf/play.yaml): num_envs, terrain=<preset> (default: the run's
 own), tile=[row,col] (start every robot at that tile's centre), steps, video, png, device.
