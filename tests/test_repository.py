@@ -41,3 +41,21 @@ def test_the_path_pattern_finds_our_paths_and_not_other_projects():
     text = "see leggedrl/tools/policy.py and `conf/robot/a1.yaml`; rsl_rl/modules/actor_critic.py is theirs"
     assert OUR_PATH.findall(text) == ["leggedrl/tools/policy.py", "conf/robot/a1.yaml"]
     assert OUR_PATH.findall("legged_gym/envs/base/legged_robot.py, mjlab/tests/x.py") == []
+
+
+def test_the_config_layout_in_the_docs_lists_every_option_of_each_group():
+    """docs/config.md's `conf/` tree: a group line `algo/collector/   graphed | lean | torchrl` names exactly the
+    files in that folder, so that a new option (or a changed default's name) shows up there."""
+    text = (ROOT / "docs" / "config.md").read_text()
+    layout = text.split("```\nconf/\n", 1)[1].split("```", 1)[0]
+    groups = {}
+    for line in layout.splitlines():
+        match = re.match(r"\s+([\w/]+)/\s{2,}([\w| ]+)$", line)  # options written bare, `|`-separated
+        if match:
+            groups[match.group(1)] = {o.strip() for o in match.group(2).split("|")}
+    assert {"algo/collector", "algo/update", "logger"} <= set(groups), groups
+    for group, listed in groups.items():
+        on_disk = {p.stem for p in (ROOT / "conf" / group).glob("*.yaml")}
+        assert listed == on_disk, (
+            f"docs/config.md lists {sorted(listed)} for conf/{group}/, which holds {sorted(on_disk)}"
+        )
