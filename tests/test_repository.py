@@ -7,6 +7,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 SEARCHED = ["README.md", "pyproject.toml", "docs", "leggedrl", "conf", "scripts", "benchmarks", "tests"]
 SUFFIXES = {".md", ".py", ".yaml", ".sh", ".toml", ".xml"}
@@ -59,3 +61,72 @@ def test_the_config_layout_in_the_docs_lists_every_option_of_each_group():
         assert listed == on_disk, (
             f"docs/config.md lists {sorted(listed)} for conf/{group}/, which holds {sorted(on_disk)}"
         )
+
+
+# ------------------------------------------------------------------------------ documented commands
+
+COMMAND = re.compile(r"python -m leggedrl\.(train|evaluate|play|view|export|sim2sim)\b([^`\n#]*)")
+PLACEHOLDER = re.compile(r"\S*<[^>]*>\S*|\S*\.\.\.\S*")  # checkpoint=logs/a1_rough/<date>, robot=...
+# written to be refused: docs/config.md shows the typed schema rejecting them
+REFUSED_ON_PURPOSE = {"num_envs=abc", "env.physics.integrator=rk9"}
+# records of runs from before an option was renamed: the command as it ran (docs/results.md gives the new name)
+RENAMED_SINCE = {"algo.update.cuda_graph=true": "algo/update=cuda_graph"}
+
+
+def documented_commands() -> list[tuple[str, str, list[str]]]:
+    """(file, command, Hydra overrides) of every `python -m leggedrl.<command> ...` in the README, the docs and
+    the configs' comments; a sweep's `a=1,2` keeps its first value (compose takes no sweeps)."""
+    import shlex
+
+    files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "conf").rglob("*.yaml"))]
+    found = []
+    for file in files:
+        for command, rest in COMMAND.findall(file.read_text().replace("\\\n", " ")):
+            args = iter(shlex.split(PLACEHOLDER.sub("", rest)))
+            overrides = []
+            for arg in args:
+                if arg in ("--cfg", "-c"):  # Hydra's own flags: --cfg job prints the config
+                    next(args, None)
+                if arg.startswith(("-", "[")):  # -m (multirun), an optional [key=value]
+                    continue
+                if "=" not in arg:  # the end of the overrides: prose, `|` between alternatives
+                    break
+                key, _, value = arg.partition("=")
+                if "," in value and not value.startswith(("[", "{", "'", '"')):
+                    arg = f"{key}={value.split(',')[0]}"
+                overrides.append(arg)
+            found.append((str(file.relative_to(ROOT)), command, overrides))
+    return found
+
+
+@pytest.mark.slow  # ~25 s: about a hundred compositions
+def test_every_documented_command_line_composes():
+    """Each command line the docs show composes with today's configs (a renamed key or group in the docs is a
+    reader's first error); the ones written to be refused are refused."""
+    from hydra import compose, initialize_config_dir
+
+    import leggedrl.runtime.config  # noqa: F401  (registers the typed schemas)
+    import leggedrl.train  # noqa: F401  (registers the path_safe resolver)
+
+    commands = documented_commands()
+    assert len(commands) > 50  # the README and docs show about a hundred
+    failed, refused = [], set()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        for file, command, overrides in commands:
+            if any(o in RENAMED_SINCE for o in overrides):
+                continue
+            try:
+                compose(command, overrides=overrides)
+            except Exception as error:  # noqa: BLE001  (any composition error is the finding)
+                if set(overrides) & REFUSED_ON_PURPOSE:
+                    refused |= set(overrides) & REFUSED_ON_PURPOSE
+                else:
+                    failed.append(f"{file}: python -m leggedrl.{command} {' '.join(overrides)}\n    {error}")
+    assert not failed, "documented commands that no longer compose:\n" + "\n".join(failed)
+    assert refused == REFUSED_ON_PURPOSE
+
+
+def test_the_command_extraction_reads_placeholders_sweeps_and_continued_lines():
+    assert PLACEHOLDER.sub("", "checkpoint=logs/a1/<date> seed=1 ...").split() == ["seed=1"]
+    match = COMMAND.findall("`python -m leggedrl.train -m seed=1,2 robot=a1  # a sweep`")
+    assert match == [("train", " -m seed=1,2 robot=a1  ")]
