@@ -110,9 +110,10 @@ def test_every_documented_command_line_composes():
 
     commands = documented_commands()
     assert len(commands) > 50  # the README and docs show about a hundred
+    distinct = {(command, tuple(overrides)): file for file, command, overrides in reversed(commands)}
     failed, refused = [], set()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        for file, command, overrides in commands:
+        for (command, overrides), file in distinct.items():
             if any(o in RENAMED_SINCE for o in overrides):
                 continue
             try:
