@@ -1,6 +1,6 @@
-"""The repository as a product: every path of ours that the docs, the configs and the code's comments name
-exists, so that a reader who follows one lands on a file (files moved in a reorganization leave such
-references behind)."""
+"""The repository as a product: what the docs, the configs and the code's comments tell a reader holds today.
+Every path of ours they name exists (files moved in a reorganization leave such references behind), the
+config layout in docs/config.md lists each group's files, and every command line they show composes."""
 
 from __future__ import annotations
 
@@ -73,30 +73,35 @@ REFUSED_ON_PURPOSE = {"num_envs=abc", "env.physics.integrator=rk9"}
 RENAMED_SINCE = {"algo.update.cuda_graph=true": "algo/update=cuda_graph"}
 
 
-def documented_commands() -> list[tuple[str, str, list[str]]]:
-    """(file, command, Hydra overrides) of every `python -m leggedrl.<command> ...` in the README, the docs and
-    the configs' comments; a sweep's `a=1,2` keeps its first value (compose takes no sweeps)."""
+def commands_in(text: str) -> list[tuple[str, list[str]]]:
+    """(command, Hydra overrides) of every `python -m leggedrl.<command> ...` in `text`: lines continued with
+    `\\` joined, placeholders and optional `[key=value]` left out, a sweep's `a=1,2` kept at its first value
+    (compose takes no sweeps), up to the first word that is not an override."""
     import shlex
 
-    files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "conf").rglob("*.yaml"))]
     found = []
-    for file in files:
-        for command, rest in COMMAND.findall(file.read_text().replace("\\\n", " ")):
-            args = iter(shlex.split(PLACEHOLDER.sub("", rest)))
-            overrides = []
-            for arg in args:
-                if arg in ("--cfg", "-c"):  # Hydra's own flags: --cfg job prints the config
-                    next(args, None)
-                if arg.startswith(("-", "[")):  # -m (multirun), an optional [key=value]
-                    continue
-                if "=" not in arg:  # the end of the overrides: prose, `|` between alternatives
-                    break
-                key, _, value = arg.partition("=")
-                if "," in value and not value.startswith(("[", "{", "'", '"')):
-                    arg = f"{key}={value.split(',')[0]}"
-                overrides.append(arg)
-            found.append((str(file.relative_to(ROOT)), command, overrides))
+    for command, rest in COMMAND.findall(text.replace("\\\n", " ")):
+        args = iter(shlex.split(PLACEHOLDER.sub("", rest)))
+        overrides = []
+        for arg in args:
+            if arg in ("--cfg", "-c"):  # Hydra's own flags: --cfg job prints the config
+                next(args, None)
+            if arg.startswith(("-", "[")):  # -m (multirun), an optional [key=value]
+                continue
+            if "=" not in arg:  # the end of the overrides: prose, `|` between alternatives
+                break
+            key, _, value = arg.partition("=")
+            if "," in value and not value.startswith(("[", "{", "'", '"')):
+                arg = f"{key}={value.split(',')[0]}"
+            overrides.append(arg)
+        found.append((command, overrides))
     return found
+
+
+def documented_commands() -> list[tuple[str, str, list[str]]]:
+    """(file, command, overrides) of the command lines in the README, the docs and the configs' comments."""
+    files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "conf").rglob("*.yaml"))]
+    return [(str(f.relative_to(ROOT)), *found) for f in files for found in commands_in(f.read_text())]
 
 
 @pytest.mark.slow  # ~25 s: about a hundred compositions
@@ -127,7 +132,15 @@ def test_every_documented_command_line_composes():
     assert refused == REFUSED_ON_PURPOSE
 
 
-def test_the_command_extraction_reads_placeholders_sweeps_and_continued_lines():
-    assert PLACEHOLDER.sub("", "checkpoint=logs/a1/<date> seed=1 ...").split() == ["seed=1"]
-    match = COMMAND.findall("`python -m leggedrl.train -m seed=1,2 robot=a1  # a sweep`")
-    assert match == [("train", " -m seed=1,2 robot=a1  ")]
+def test_the_command_extraction_reads_continued_lines_placeholders_sweeps_and_flags():
+    text = """
+    python -m leggedrl.train -m seed=1,2 robot=a1 \\
+        terrain=rough [resume=<a run>] max_iterations=5 ...   # a sweep, continued
+    `python -m leggedrl.play checkpoint=logs/a1/<date> command=[0.5,0,0] tile=[1,2]`
+    python -m leggedrl.train --cfg job robot=anymal_c prints | the config
+    """
+    assert commands_in(text) == [
+        ("train", ["seed=1", "robot=a1", "terrain=rough", "max_iterations=5"]),
+        ("play", ["command=[0.5,0,0]", "tile=[1,2]"]),
+        ("train", ["robot=anymal_c"]),
+    ]
