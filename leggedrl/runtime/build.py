@@ -24,7 +24,7 @@ from leggedrl.envs.observations import per_element
 from leggedrl.envs.sim import BufferSizes
 from leggedrl.envs.sync_free_reset import SyncFreeResetEnv
 from leggedrl.objectives import PPOUpdate
-from leggedrl.recurrent import validate_recurrence
+from leggedrl.recurrent import policy_recurrence, validate_recurrence
 from leggedrl.runtime.config import apply_robot_overrides
 from leggedrl.transforms import ObservationDropout, ObservationHistory, UniformObservationNoise
 
@@ -261,3 +261,29 @@ def validate(cfg: DictConfig) -> None:
         if not isinstance(value, (int, float)) or not ok(value):
             raise ValueError(f"{field}={value!r} is invalid: it must be {rule}")
     validate_recurrence(cfg)  # algo.policy: recurrent, rnn_hidden, rnn_layers
+    if cfg.get("distill") is None:  # a distillation's update has its own distill.num_minibatches
+        check_minibatches(cfg)
+
+
+def check_minibatches(cfg: DictConfig) -> None:
+    """The rollout must fill `algo.update.num_minibatches`; samples left over by an uneven split sit out each
+    epoch (rsl_rl's rule: minibatches of samples // num_minibatches), which is said once, not left silent."""
+    algo = cfg.get("algo") or {}
+    minibatches = int((algo.get("update") or {}).get("num_minibatches", 1))
+    if policy_recurrence(algo.get("policy"))["recurrent"] != "none":  # minibatches of whole env trajectories
+        samples, unit = int(cfg.num_envs), f"env trajectories (num_envs={cfg.num_envs})"
+    else:
+        samples = int(cfg.num_envs) * int(cfg.num_steps_per_env)
+        unit = f"samples (num_envs={cfg.num_envs} x num_steps_per_env={cfg.num_steps_per_env})"
+    if samples < minibatches:
+        raise ValueError(
+            f"algo.update.num_minibatches={minibatches} is invalid: a rollout of {samples} {unit} cannot fill them"
+        )
+    if samples % minibatches:
+        log.warning(
+            "a rollout of %d %s does not split evenly into algo.update.num_minibatches=%d: %d sit out each epoch",
+            samples,
+            unit,
+            minibatches,
+            samples % minibatches,
+        )

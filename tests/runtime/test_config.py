@@ -81,6 +81,22 @@ def test_invalid_numbers_name_the_field(override, field):
         validate(compose_cfg(override))
 
 
+def test_a_rollout_too_small_for_its_minibatches_is_refused_and_an_uneven_split_is_said(caplog):
+    with pytest.raises(ValueError, match=r"num_minibatches=7 is invalid: a rollout of 6 samples \(num_envs=2 x"):
+        validate(compose_cfg("num_envs=2", "num_steps_per_env=3", "algo.update.num_minibatches=7"))
+    with caplog.at_level("WARNING"):
+        validate(compose_cfg("num_envs=10", "num_steps_per_env=24", "algo.update.num_minibatches=7"))
+    assert "a rollout of 240 samples" in caplog.text and "num_minibatches=7: 2 sit out each epoch" in caplog.text
+    with caplog.at_level("WARNING"):  # a recurrent policy's minibatches are of whole env trajectories
+        validate(compose_cfg("num_envs=10", "algo.update.num_minibatches=4", "algo.policy.recurrent=gru"))
+    assert "a rollout of 10 env trajectories (num_envs=10)" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING"):
+        validate(compose_cfg("num_envs=12", "algo.update.num_minibatches=4", "algo.policy.recurrent=gru"))
+        validate(compose_cfg("num_envs=4096"))  # the paper's 98,304 samples in 4 minibatches
+    assert "sit out" not in caplog.text
+
+
 def test_swapping_a_graph_part_from_the_command_line():
     cfg = compose_cfg(
         "algo/collector=torchrl",
