@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import TEST_BUFFERS
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
 RUNNER = SCRIPT.with_name("reproduce_benchmarks.sh")
@@ -119,10 +120,9 @@ def test_fall_contacts_refuses_a_legged_gym_variant_off_the_base_axis(tmp_path, 
         fall_contacts.legged_gym_capsule()
 
 
-# a tiny training; fixed MJWarp buffers because the auto probe takes seconds on the CPU at every start
-_TINY = (
-    "device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1 "
-    "env.buffers.nconmax=32 env.buffers.njmax=192"
+# a tiny training; the tests' fixed MJWarp buffers because the auto probe takes seconds on the CPU at every start
+_TINY = " ".join(
+    ["device=cpu num_envs=4 num_steps_per_env=4 algo.update.num_minibatches=1 algo.update.num_epochs=1", *TEST_BUFFERS]
 )
 
 

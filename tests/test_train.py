@@ -162,10 +162,10 @@ def test_sweep_subdirs_are_plain_paths_that_resume_accepts(tmp_path):
 def test_a_sweep_subdir_of_many_overrides_stays_under_the_file_name_limit():
     """A multirun with a long command line: the job folder's name is cut (Linux refuses names over 255 bytes)
     and ends in a hash of the whole text, so that two long command lines differing at the end stay apart."""
-    from conftest import CONF
+    from conftest import CONF, TEST_BUFFERS
     from hydra import compose, initialize_config_dir
 
-    common = ["env.buffers.nconmax=32", "env.buffers.njmax=192", "env.episode_length_s=0.1",
+    common = [*TEST_BUFFERS, "env.episode_length_s=0.1",
               "algo.update.num_minibatches=1", "algo.update.num_epochs=1", "num_steps_per_env=4",
               "max_iterations=2", "algo.value_estimator.timeout_bootstrap=exact", "num_envs=2",
               "+sweep=timeout_ablation", "terrain.max_init_level=1"]  # fmt: skip
