@@ -94,6 +94,7 @@ class LeggedEnv(EnvBase):
             cuda_graphs=bool(physics.get("cuda_graphs", True)),
             broadphase=str(physics.get("broadphase", "auto")),
             compile_workers=physics.get("compile_workers"),
+            cuda_output=str(physics.get("cuda_output", "auto")),
         )
         self.info = info
         self.max_episode_length = math.ceil(episode_length_s / self.dt)

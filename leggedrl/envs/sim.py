@@ -40,6 +40,8 @@ BROADPHASES = {
     "sap_segmented": mjw.BroadphaseType.SAP_SEGMENTED,
 }
 
+CUDA_OUTPUTS = {"auto": None, "ptx": "ptx", "cubin": "cubin"}  # None: Warp decides by driver and toolkit
+
 _WARMED_UP = object()  # marks a graph slot whose kernels are compiled but not yet captured
 
 
@@ -72,6 +74,7 @@ class Simulation:
         cuda_graphs: bool = True,
         compile_workers: int | None = None,
         broadphase: str = "auto",
+        cuda_output: str = "auto",
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -84,6 +87,11 @@ class Simulation:
         self.device = device
         self.cuda_graphs = cuda_graphs and device.type == "cuda"
         self.wp_device = wp_device(device)
+        if cuda_output not in CUDA_OUTPUTS:
+            raise ValueError(f"cuda_output {cuda_output!r} is not one of {list(CUDA_OUTPUTS)}")
+        # process-wide and read when a module loads: PTX leaves the machine code to the driver, which builds it
+        # at load (and caches it outside Warp's kernel cache); cubin builds it in the compile threads
+        wp.config.cuda_output = CUDA_OUTPUTS[cuda_output]
         with wp.ScopedDevice(self.wp_device):
             self.model = mjw.put_model(mj_model, batch_sizes={f: num_envs for f in batched_fields})
             # Overflows are counted and handled by the env; MJWarp's per-kernel printing would flood.

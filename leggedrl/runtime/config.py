@@ -46,6 +46,12 @@ class Broadphase(_Choice):
     sap_segmented = "sap_segmented"
 
 
+class CudaOutput(_Choice):
+    auto = "auto"
+    ptx = "ptx"
+    cubin = "cubin"
+
+
 class ResumeConfig(_Choice):
     """Which config a resumed run continues with: this command line's (checked against the checkpoint's)
     or the checkpoint's own (with this command line's key=value overrides on top)."""
@@ -81,6 +87,9 @@ class PhysicsConfig:
     broadphase: Broadphase = Broadphase.auto  # MJWarp's collision broadphase; auto: MJWarp's choice by pair count
     # threads compiling MJWarp's kernels before the first step (null: all cores); Optional: OmegaConf's spelling
     compile_workers: Optional[int] = None  # noqa: UP045
+    # what Warp compiles CUDA kernels to: auto (Warp's choice, PTX on a driver as new as its toolkit), ptx, or
+    # cubin (machine code for this card, built in the compile threads instead of by the driver at load)
+    cuda_output: CudaOutput = CudaOutput.auto
     # MuJoCo's soft-contact parameters for every robot geom's contacts (null: the robot's MJCF); the robot's
     # geoms outrank the ground's (priority), so theirs are the contact's: solref [time constant s, damping
     # ratio], solimp [dmin, dmax, width m, midpoint, power] (docs/config.md)

@@ -100,3 +100,18 @@ def test_the_sort_and_sweep_broadphases_are_chosen_and_collide_like_all_pairs():
     assert env.sim.model.opt.broadphase == mjw.BroadphaseType.SAP_SEGMENTED
     for broadphase in ("sap_tile", "sap_segmented"):
         torch.testing.assert_close(qpos[broadphase], qpos["nxn"], atol=1e-4, rtol=0, msg=broadphase)
+
+
+def test_the_cuda_output_reaches_warp():
+    """`env.physics.cuda_output` sets what Warp compiles CUDA kernels to (the CPU compiles as always); an unknown
+    one is refused at compose time (tests/runtime/test_config.py)."""
+    from leggedrl.runtime.build import make_env
+
+    saved = wp.config.cuda_output
+    try:
+        make_env(compose_cfg("device=cpu", "num_envs=1", "env.physics.cuda_output=cubin"), torch.device("cpu"))
+        assert wp.config.cuda_output == "cubin"
+        make_env(compose_cfg("device=cpu", "num_envs=1"), torch.device("cpu"))
+        assert wp.config.cuda_output is None  # auto: Warp chooses by driver and toolkit
+    finally:
+        wp.config.cuda_output = saved
