@@ -135,11 +135,23 @@ def _ppo_update_on_cuda(update_class, batches):
     return loss, opt, logs, update
 
 
-def test_graph_captured_ppo_update_matches_eager():
-    """algo/update=cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate."""
+@pytest.fixture
+def restores_matmul_precision():
+    saved = torch.get_float32_matmul_precision()
+    yield
+    torch.set_float32_matmul_precision(saved)
+
+
+@pytest.mark.parametrize("precision", ["highest", "high"])
+def test_graph_captured_ppo_update_matches_eager(precision, restores_matmul_precision):
+    """algo/update=cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate, in exact
+    fp32 and in TF32 (the default's algo.matmul_precision=high), set here rather than left to earlier tests."""
     from tensordict import TensorDict
 
     from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
+    from leggedrl.runtime.build import apply_matmul_precision
+
+    apply_matmul_precision(precision, torch.device("cuda"))
 
     g = torch.Generator("cuda").manual_seed(1)
     n = 4096

@@ -7,10 +7,11 @@ defaults:
   - update: cuda_graph          # cuda_graph (GraphedPPOUpdate: eager on the CPU and under torchrun) | eager
   - _self_
 
-# float32 matmuls of the actor, critic and their gradients: highest (exact fp32, torch's default) |
-# high (TF32 tensor cores on Ampere+ GPUs: ~3x faster GEMMs, 10-bit mantissa inputs) | medium.
-# highest until a same-seed comparison shows TF32 learns the same (scripts/reproduce_benchmarks.sh tf32)
-matmul_precision: highest
+# float32 matmuls of the actor, critic and their gradients on a GPU: highest (exact fp32) |
+# high (TF32 tensor cores on Ampere+ GPUs: faster GEMMs, 10-bit mantissa inputs) | medium. The CPU always
+# runs exact fp32. high: A1 flat, 300 iterations, seeds 0 and 1 learned the same as with highest on an H200
+# (docs/results.md, "TF32"; scripts/reproduce_benchmarks.sh tf32)
+matmul_precision: high
 
 # what the actor reads: observation (the policy's: noisy, delayed, stacked; what a robot has) |
 # critic_observation (privileged, needs env.critic_observation.enabled=true: a teacher, docs/distillation.md)

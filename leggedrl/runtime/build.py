@@ -162,16 +162,24 @@ def _plain_lr(optimizer_state: dict) -> dict:
 MATMUL_PRECISIONS = ("highest", "high", "medium")
 
 
+def apply_matmul_precision(precision: str, device: torch.device) -> str:
+    """Set torch's float32 matmul precision (process-wide: the networks are the only fp32 GEMMs) and return it.
+    TF32 and bf16 are for a GPU's tensor cores; the CPU keeps exact fp32, so that CPU results (the tests, CI)
+    do not depend on whether the CPU has such units."""
+    if precision not in MATMUL_PRECISIONS:
+        raise ValueError(f"algo.matmul_precision={precision!r} is invalid: it must be one of {MATMUL_PRECISIONS}")
+    applied = precision if device.type == "cuda" else "highest"
+    torch.set_float32_matmul_precision(applied)
+    return applied
+
+
 def make_training_graph(
     cfg: DictConfig, env: EnvBase, device: torch.device, seed: int | None = None, grad_sync=None, kl_sync=None
 ) -> TrainingGraph:
     """`seed` (default `cfg.seed`) seeds the update's minibatch generator; `grad_sync` / `kl_sync` are
     PPOUpdate's data-parallel hooks (leggedrl/runtime/distributed.py), None for a single process."""
     algo = cfg.algo
-    precision = algo.get("matmul_precision", "highest")
-    if precision not in MATMUL_PRECISIONS:
-        raise ValueError(f"algo.matmul_precision={precision!r} is invalid: it must be one of {MATMUL_PRECISIONS}")
-    torch.set_float32_matmul_precision(precision)  # process-wide: the networks are the only fp32 GEMMs
+    apply_matmul_precision(algo.get("matmul_precision", "highest"), device)
     obs_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
     actor_key = actor_observation_key(algo, env)

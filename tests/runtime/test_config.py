@@ -135,14 +135,16 @@ def test_env_transforms_are_composed_from_the_config():
     assert [type(t).__name__ for t in extra.transform] == ["UniformObservationNoise", "RewardSum"]
 
 
-def test_matmul_precision_is_applied_and_checked():
-    from leggedrl.runtime.build import make_env, make_training_graph
+def test_matmul_precision_is_applied_on_cuda_checked_and_exact_on_the_cpu():
+    from leggedrl.runtime.build import apply_matmul_precision, make_env, make_training_graph
 
     cfg = compose_cfg("device=cpu", "num_envs=2", "algo.matmul_precision=high")
     env = make_env(cfg, torch.device("cpu"))
     try:
-        make_training_graph(cfg, env, torch.device("cpu"))
+        assert apply_matmul_precision("high", torch.device("cuda")) == "high"  # no GPU needed to set it
         assert torch.get_float32_matmul_precision() == "high"
+        make_training_graph(cfg, env, torch.device("cpu"))
+        assert torch.get_float32_matmul_precision() == "highest"  # the CPU stays exact
         with pytest.raises(ValueError, match="algo.matmul_precision='tf32' is invalid.*highest"):
             make_training_graph(
                 compose_cfg("device=cpu", "num_envs=2", "algo.matmul_precision=tf32"), env, torch.device("cpu")
