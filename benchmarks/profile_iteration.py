@@ -4,8 +4,10 @@
 
 For the rollout (one collector batch) and the update (epochs x minibatches) separately it prints the
 wall time, the GPU busy time (sum of kernel times; Warp's graph launches show as one entry), the
-ratio of the two (well below 1: the GPU waits for Python), and the top operators by self CPU and by
-self device time. A script that prints figures; it asserts nothing.
+ratio of the two (below 1: the GPU waits for Python, or idles between the kernels of a graph), the
+number of device work items (kernels, copies, memsets; per env step for the rollout) with the mean idle
+time per item, and the top operators by self CPU and by self device time. A script that prints figures;
+it asserts nothing.
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ from leggedrl.runtime.utils import resolve_device, seed_everything, synchronize
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 
-def profiled(name: str, fn, device, rows: int) -> None:
+def profiled(name: str, fn, device, rows: int, steps: int = 0) -> None:
+    """`steps`: the env steps inside `fn`, to report its device work per step."""
     activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device.type == "cuda" else [])
     synchronize(device)
     with profile(activities=activities) as prof:
@@ -39,6 +42,13 @@ def profiled(name: str, fn, device, rows: int) -> None:
         f"\n## {name}: wall {wall * 1e3:.1f} ms (under the profiler), device busy {device_us / 1e3:.1f} ms "
         f"({device_us / 1e6 / wall:.0%} of wall)"
     )
+    # kernels, copies and memsets, also those inside a replayed CUDA graph: where one graph launch leaves the
+    # device idle, the idle time is the gaps between these
+    items = sum(e.count for e in events if e.self_device_time_total > 0)
+    if items:
+        per_step = f", {items / steps:,.0f} per env step" if steps else ""
+        idle_us = max(wall * 1e6 - device_us, 0.0)
+        print(f"device work items: {items:,}{per_step}; idle {idle_us / items:.2f} us per item on average")
     print(events.table(sort_by="self_cpu_time_total", row_limit=rows, max_name_column_width=60))
     if device.type == "cuda":
         print(events.table(sort_by="self_device_time_total", row_limit=rows, max_name_column_width=60))
@@ -70,7 +80,8 @@ def main() -> None:
     )
 
     holder = {}
-    profiled("rollout (collector batch)", lambda: holder.update(batch=next(batches)), device, args.rows)
+    steps = int(cfg.num_steps_per_env)
+    profiled("rollout (collector batch)", lambda: holder.update(batch=next(batches)), device, args.rows, steps)
     profiled("GAE", lambda: graph.value_estimator(holder["batch"]), device, args.rows)
     flat = holder["batch"].reshape(-1)
     profiled("PPO update", lambda: graph.update(flat), device, args.rows)
