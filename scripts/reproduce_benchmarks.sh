@@ -17,7 +17,9 @@
 #   tf32         A1 flat, FLAT_ITERS iterations, seeds 0 and 1, algo.matmul_precision highest and high: the
 #                four runs side by side on the card (their learning is compared, not their speed)
 #   diagnose     the learning-result diagnosis: DIAG_ROBOT (anymal_c) on rough terrain, DIAG_ITERS (400)
-#                iterations from seed 0, once as it is and once per factor of DIAG_VARIANTS ("NAME=OVERRIDES;...",
+#                iterations from each seed of DIAG_SEEDS (0; a GPU run is not reproducible to the bit, so one
+#                run per factor is a weak comparison), once as it is and once per factor of DIAG_VARIANTS
+#                ("NAME=OVERRIDES;...",
 #                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization,
 #                a heightfield twice as fine, legged_gym's base capsule),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
@@ -165,7 +167,7 @@ run_phase() {
       factors+=";fine_hfield=terrain.horizontal_scale=0.05"
       # the base as legged_gym's capsule instead of the envelope of the real shells (docs/robots.md 4.4)
       factors+=";legged_gym_base=robot.collision=legged_gym"
-      compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" 0 \
+      compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" "${DIAG_SEEDS:-0}" \
         "baseline=;${DIAG_VARIANTS:-$factors}" ;;
     ablate_critic)
       compare ablate_critic a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-6}" "${ABL_SEEDS:-0 1 2}" \
