@@ -30,6 +30,7 @@
 #                set (docs/randomization.md's example ranges), side by side (ABL_PARALLEL 2): level and s/iteration
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
+#                (both trainings then export their policy to $OUT/export_<name>/: policy.onnx, policy.yaml)
 #   pack         everything under $OUT into bench_out.tar.gz
 # EXTRA: Hydra overrides added to every training and benchmark run (e.g. 'algo.matmul_precision=high');
 # TAG: a suffix for the training runs' names, so that a variant does not resume another's run.
@@ -75,6 +76,10 @@ train() {  # train NAME ITERATIONS OVERRIDES...
   # the start-up line (cold start, kernels loaded) scrolls out of the tail above
   [ -n "$run" ] && grep -h "first iteration done" "$run"*.log 2>/dev/null | tail -n 1 | tee -a "$log"
   [ -n "$run" ] && python scripts/summarize_run.py "$run"metrics.jsonl --every 100 2>&1 | tee -a "$log"
+  # the trained policy as a deployment takes it (policy.onnx + policy.yaml, docs/deployment.md), beside the
+  # session log: small enough to come back from a machine that keeps nothing (the checkpoints stay in runs/)
+  [ -n "$run" ] && ls "$run"model_*.pt >/dev/null 2>&1 && box "$(phase_s export)" python -m leggedrl.export \
+    checkpoint="$run" out="$OUT/export_$name" torchscript=false 2>&1 | tail -n 3 | tee -a "$log"
 }
 
 # compare GROUP ROBOT ITERATIONS PARALLEL "SEEDS" "NAME=OVERRIDES;...": one rough-terrain run per variant and

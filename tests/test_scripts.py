@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import subprocess
 import sys
 import tarfile
@@ -148,6 +149,9 @@ def test_runner_trains_resumes_and_packs(tmp_path):
     log = (tmp_path / "out" / "session.log").read_text()
     assert f"resume={runs[0]}/" in log and "whole command:" in log
     assert "first iteration done" in log  # the start-up line, out of the training's own log
+    exported = tmp_path / "out" / "export_a1_flat"  # the policy of the resumed run, at its last iteration
+    assert (exported / "policy.onnx").exists()
+    assert re.search(r"^ +iteration: 2$", (exported / "policy.yaml").read_text(), re.M)
     with tarfile.open(tmp_path / "out" / "bench_out.tar.gz") as tar:
         assert "./session.log" in tar.getnames()
 
