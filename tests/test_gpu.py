@@ -76,8 +76,8 @@ RANDOMIZED_DC_MOTOR = (
 
 @pytest.mark.parametrize(
     "overrides",
-    [(), TINY_ROUGH, ("robot=anymal_c",), RANDOMIZED_DC_MOTOR],
-    ids=["flat", "rough", "actuator_net", "randomized_dc_motor"],
+    [(), TINY_ROUGH, ("robot=anymal_c",), RANDOMIZED_DC_MOTOR, ("env.compile_post_physics=true",)],
+    ids=["flat", "rough", "actuator_net", "randomized_dc_motor", "compiled_post_physics"],
 )
 def test_graphed_rollout_matches_eager(overrides):
     """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run from the

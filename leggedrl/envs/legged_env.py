@@ -67,6 +67,7 @@ class LeggedEnv(EnvBase):
         random_initial_episode_length: bool = True,
         latency: Mapping[str, Any] | None = None,
         critic_observation: Mapping[str, Any] | None = None,
+        compile_post_physics: bool = False,
     ):
         device = torch.device(device)
         if num_envs < 1:
@@ -160,6 +161,12 @@ class LeggedEnv(EnvBase):
         critic = critic_observation or {}
         self.critic_obs = CriticObservation(self, list(critic.get("terms") or [])) if critic.get("enabled") else None
         self._make_specs(obs_dim)
+        if compile_post_physics:
+            # ~200 small operators after the substeps (state, rewards, terminations, observation) as a few fused
+            # kernels, where their launch gaps idle the GPU inside the rollout graph (docs/benchmarks.md). Compiled
+            # on the first step, which the graphed collector runs eagerly before it captures; the random draws
+            # (commands, pushes) stay eager between the compiled parts.
+            self._post_physics = torch.compile(self._post_physics, dynamic=False)
 
     # =========================================================================== TorchRL API
     def _make_specs(self, obs_dim: int) -> None:

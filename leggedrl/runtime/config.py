@@ -140,6 +140,7 @@ class EnvConfig:
     clip_actions: float = 100.0
     clip_observations: float = 100.0
     random_initial_episode_length: bool = True
+    compile_post_physics: bool = False  # torch.compile the step's work after the substeps (fewer kernels)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     buffers: dict[str, Any] = field(default_factory=dict)
     commands: dict[str, Any] = field(default_factory=dict)
