@@ -43,7 +43,7 @@ env:
   clip_actions: 100.0
   clip_observations: 100.0
   random_initial_episode_length: true
-  compile_post_physics: false     # torch.compile the work after the substeps: fewer kernels per step, ~30 s at start
+  compile_post_physics: false     # torch.compile the post-physics work: fewer kernels (~30 s to compile, CPU)
   physics:
     dt: 0.005
     integrator: implicitfast       # euler | implicitfast (checked by the schema)

@@ -165,15 +165,16 @@ def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
         DIAG_ROBOT="a1",
         DIAG_ITERS="1",
         DIAG_PARALLEL="2",
+        DIAG_SEEDS="3",  # not the default 0: the phase takes the seeds it is given
         DIAG_VARIANTS="no_push=env.domain_rand.push_robots=false",
         EXTRA=f"{_TINY} terrain.max_init_level=1 {tiny_rough}",
     )
     assert result.returncode == 0, result.stdout + result.stderr
     runs = tmp_path / "out" / "runs" / "diagnose"
-    assert sorted(p.name for p in runs.iterdir()) == ["baseline_seed0", "no_push_seed0"]
+    assert sorted(p.name for p in runs.iterdir()) == ["baseline_seed3", "no_push_seed3"]
     log = (tmp_path / "out" / "session.log").read_text()
-    assert "== diagnose: baseline_seed0 ()" in log
-    assert "== diagnose: no_push_seed0 (env.domain_rand.push_robots=false)" in log
+    assert "== diagnose: baseline_seed3 ()" in log
+    assert "== diagnose: no_push_seed3 (env.domain_rand.push_robots=false)" in log
     assert log.count("terrain level per type at the end:") == 2
 
 
