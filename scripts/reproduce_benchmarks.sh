@@ -23,7 +23,8 @@
 #                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization,
 #                a heightfield twice as fine, legged_gym's base capsule),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
-#                level per type at the end of each
+#                level per type at the end of each; DIAG_BASELINE= (set, empty) leaves the baseline out, for a
+#                second half of the factors in another command
 #   ablate_critic  issue 20's privileged-critic ablation: A1 rough, ABL_ITERS (1500) iterations, seeds ABL_SEEDS
 #                (0 1 2), with and without env.critic_observation, ABL_PARALLEL (6) runs at a time
 #   ablate_rand  issue 20's wider randomization: A1 rough, ABL_ITERS iterations, the paper's set beside the full
@@ -173,7 +174,7 @@ run_phase() {
       # the base as legged_gym's capsule instead of the envelope of the real shells (docs/robots.md 4.4)
       factors+=";legged_gym_base=robot.collision=legged_gym"
       compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" "${DIAG_SEEDS:-0}" \
-        "baseline=;${DIAG_VARIANTS:-$factors}" ;;
+        "${DIAG_BASELINE-baseline=;}${DIAG_VARIANTS:-$factors}" ;;
     ablate_critic)
       compare ablate_critic a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-6}" "${ABL_SEEDS:-0 1 2}" \
         "paper=;privileged=env.critic_observation.enabled=true" ;;
