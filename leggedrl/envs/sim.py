@@ -42,6 +42,8 @@ BROADPHASES = {
 
 CUDA_OUTPUTS = {"auto": None, "ptx": "ptx", "cubin": "cubin"}  # None: Warp decides by driver and toolkit
 
+_SENSOR_OFF = int(mjw.DisableBit.SENSOR)
+
 _WARMED_UP = object()  # marks a graph slot whose kernels are compiled but not yet captured
 
 
@@ -101,6 +103,7 @@ class Simulation:
                     raise ValueError(f"broadphase {broadphase!r} is not one of {['auto', *BROADPHASES]}")
                 self.model.opt.broadphase = BROADPHASES[broadphase]
             self.data = mjw.make_data(mj_model, nworld=num_envs, nconmax=buffers.nconmax, njmax=buffers.njmax)
+            self._disableflags = int(self.model.opt.disableflags)  # the model's own; substeps add SENSOR
         self._wp_stream = None
         if device.type == "cuda":
             # One stream for Warp and torch: kernels of both stay ordered without syncs, and graph
@@ -157,9 +160,14 @@ class Simulation:
         self.before_substep = hook
 
     def _substeps(self) -> None:
-        for _ in range(self.decimation):
+        for i in range(self.decimation):
             if self.before_substep is not None:
                 self.before_substep()
+            # The env reads the sensors (the contact forces) once per policy step, after the last substep:
+            # the substeps before it skip MJWarp's sensor stages, several kernels each (the flag is read when
+            # a stage launches, so a captured graph keeps the choice per substep).
+            last = i == self.decimation - 1
+            self.model.opt.disableflags = self._disableflags if last else self._disableflags | _SENSOR_OFF
             mjw.step(self.model, self.data)
 
     def _masked_reset(self) -> None:

@@ -421,3 +421,42 @@ def test_contact_parameters_reach_every_robot_geom_and_bad_ones_name_the_field()
         bad_cfg = compose_cfg(f"env.physics.{bad}")
         with pytest.raises(ValueError, match=field):
             build_scene(bad_cfg.robot, bad_cfg.env.physics, plane_ground)
+
+
+def test_sensors_run_in_the_last_substep_only_and_read_the_same_forces(cfg, monkeypatch):
+    """The substeps before the last skip MJWarp's sensor stages; the contact forces the env reads after the
+    step, and the whole trajectory, are those of sensors in every substep."""
+    import mujoco_warp as mjw
+    import warp as wp
+
+    from leggedrl.runtime.build import make_env
+
+    fast = make_env(cfg, torch.device("cpu"), noise=False).base_env
+    every = make_env(cfg, torch.device("cpu"), noise=False).base_env
+
+    def every_substep_with_sensors():  # the plain loop: sensors in every substep
+        for _ in range(every.sim.decimation):
+            mjw.step(every.sim.model, every.sim.data)
+
+    every.sim._substeps = every_substep_with_sensors
+    calls = []  # launches of MJWarp's contact-sensor kernel
+    real_launch = wp.launch
+
+    def counting_launch(kernel, *args, **kwargs):
+        calls.extend(["sensor_contact"] if kernel.key == "_sensor_contact" else [])
+        return real_launch(kernel, *args, **kwargs)
+
+    monkeypatch.setattr(wp, "launch", counting_launch)
+    torch.manual_seed(0)
+    td_fast, td_every = full_reset(fast), full_reset(every)
+    torch.manual_seed(1)
+    actions = torch.randn(20, 4, 12) * 0.5
+    for t in range(20):
+        calls.clear()
+        _, td_fast = step(fast, td_fast, actions[t])
+        assert len(calls) == 1, "sensors should run in one substep of the fast env's step"
+        _, td_every = step(every, td_every, actions[t])
+        assert len(calls) == 1 + fast.sim.decimation
+        assert torch.equal(fast.sim.sensordata, every.sim.sensordata), t
+        assert torch.equal(fast.sim.qpos, every.sim.qpos), t
+    assert float(fast.sim.sensordata.abs().sum()) > 0  # the feet carry the robot: forces were read
