@@ -178,6 +178,26 @@ def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
     assert log.count("terrain level per type at the end:") == 2
 
 
+def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
+    """DIAG_BASELINE= (set, empty) runs the given factors alone, for a second command of the diagnosis; a
+    stand-in `python` records each training's arguments instead of training."""
+    stub = tmp_path / "bin" / "python"
+    stub.parent.mkdir()
+    stub.write_text('#!/bin/sh\necho "$@" >> "$OUT/calls.txt"\n')
+    stub.chmod(0o755)
+    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    variants = "fine=terrain.horizontal_scale=0.05;no_push=env.domain_rand.push_robots=false"
+    for baseline in ({}, {"DIAG_BASELINE": ""}):
+        out = tmp_path / ("without" if baseline else "with")
+        result = _runner(tmp_path, "diagnose", PATH=path, OUT=str(out), DIAG_VARIANTS=variants, **baseline)
+        assert result.returncode == 0, result.stdout + result.stderr
+        trainings = [c for c in (out / "calls.txt").read_text().splitlines() if c.startswith("-m leggedrl.train")]
+        names = sorted(re.search(r"runs/diagnose/(\S+)", c).group(1) for c in trainings)  # run side by side
+        assert names == (
+            ["fine_seed0", "no_push_seed0"] if baseline else ["baseline_seed0", "fine_seed0", "no_push_seed0"]
+        )
+
+
 def test_runner_names_an_unknown_phase(tmp_path):
     result = _runner(tmp_path, "no_such_phase")
     assert result.returncode == 2 and "unknown phase 'no_such_phase'" in result.stdout
