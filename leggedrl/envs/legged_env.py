@@ -135,6 +135,7 @@ class LeggedEnv(EnvBase):
         self._setup_height_scan(height_scan)
         self.obs_layout = obs_lib.observation_layout(self.num_joints, self.num_height_points)
         obs_dim = max(s.stop for s in self.obs_layout.values())
+        self.obs_scale = obs_lib.observation_scale(self.obs_layout, obs_scales).to(device)
 
         # ---- actuation, with the optional per-world latency (leggedrl/envs/latency.py; None where off)
         delays = make_delays(latency, num_envs, self.num_joints, obs_dim, device, self.generator)
@@ -185,7 +186,8 @@ class LeggedEnv(EnvBase):
         self.generator.manual_seed(int(seed) if seed is not None else 0)
 
     def _step(self, tensordict: TensorDict) -> TensorDict:
-        self._action_in.copy_(tensordict.get("action"))
+        # detached: the physics is not differentiable, and an action with its graph would tie the env's buffers to it
+        self._action_in.copy_(tensordict.get("action").detach())
         self._apply_actions()
         self.sim.step()
         self._post_physics()
@@ -310,10 +312,13 @@ class LeggedEnv(EnvBase):
         qpos, qvel, sens = self.sim.qpos, self.sim.qvel, self.sim.sensordata
         base_pos, base_quat = qpos[:, 0:3], qpos[:, 3:7]  # the state's views (it may not exist yet)
         ground_z = self.ground.heights(base_pos[:, :2]) if self.ground.has_heights else 0.0
+        # both world-frame vectors into the base frame in one rotation (half the operators of two); the free
+        # joint's linear velocity is in the world frame
+        world = torch.stack((qvel[:, 0:3], self.gravity_dir), dim=1)
+        base_lin_vel, projected_gravity = quat_rotate_inverse(base_quat.unsqueeze(1), world).unbind(1)
         return {
-            # the free joint's linear velocity is in the world frame
-            "base_lin_vel": quat_rotate_inverse(base_quat, qvel[:, 0:3]),
-            "projected_gravity": quat_rotate_inverse(base_quat, self.gravity_dir),
+            "base_lin_vel": base_lin_vel,
+            "projected_gravity": projected_gravity,
             "joint_pos": self.sim.qpos[:, self._qpos_idx],
             "joint_vel": qvel[:, self._qvel_idx],
             "foot_forces": sens[:, self._foot_idx],

@@ -66,19 +66,45 @@ def command_scale(obs_scales: Mapping[str, Any]) -> torch.Tensor:
     return torch.tensor([obs_scales["lin_vel"], obs_scales["lin_vel"], obs_scales["ang_vel"]])
 
 
+def observation_scale(
+    layout: Mapping[str, slice], obs_scales: Mapping[str, Any], dtype: torch.dtype = torch.float32
+) -> torch.Tensor:
+    """Per-element scale of the observation vector (the table above), over `layout`."""
+    size = max(s.stop for s in layout.values())
+    scale = torch.ones(size, dtype=dtype)  # projected gravity and the last actions are not scaled
+    scale[layout["base_lin_vel"]] = float(obs_scales["lin_vel"])
+    scale[layout["base_ang_vel"]] = float(obs_scales["ang_vel"])
+    commands = layout["commands"].start
+    scale[commands : commands + 2] = float(obs_scales["lin_vel"])  # vx, vy
+    scale[commands + 2] = float(obs_scales["ang_vel"])  # yaw rate
+    scale[layout["joint_pos"]] = float(obs_scales["dof_pos"])
+    scale[layout["joint_vel"]] = float(obs_scales["dof_vel"])
+    if "height_scan" in layout:
+        scale[layout["height_scan"]] = float(obs_scales["height_measurements"])
+    return scale
+
+
 def write_observation(env: LeggedEnv, out: torch.Tensor) -> torch.Tensor:
-    """Fill the preallocated (N, D) buffer `out` from the env state and clip it."""
-    s, lay = env.obs_scales, env.obs_layout
-    out[:, lay["base_lin_vel"]] = env.state.base_lin_vel * s["lin_vel"]
-    out[:, lay["base_ang_vel"]] = env.state.base_ang_vel * s["ang_vel"]
-    out[:, lay["projected_gravity"]] = env.state.projected_gravity
-    out[:, lay["commands"]] = env.commands.velocity * env.command_obs_scale
-    out[:, lay["joint_pos"]] = (env.state.joint_pos - env.default_joint_pos) * s["dof_pos"]
-    out[:, lay["joint_vel"]] = env.state.joint_vel * s["dof_vel"]
-    out[:, lay["actions"]] = env.state.actions
-    if "height_scan" in lay:
-        heights = env.state.base_pos[:, 2:3] - HEIGHT_SCAN_OFFSET - env.state.measured_heights
-        out[:, lay["height_scan"]] = heights.clamp(-HEIGHT_SCAN_CLIP, HEIGHT_SCAN_CLIP) * s["height_measurements"]
+    """Fill the preallocated (N, D) buffer `out` from the env state and clip it.
+
+    One concatenation and one multiplication by the per-element scale (`env.obs_scale`) instead of a
+    scaled copy per component: a dozen fewer operators in each step and reset, the same numbers.
+    """
+    st = env.state
+    parts = [
+        st.base_lin_vel,
+        st.base_ang_vel,
+        st.projected_gravity,
+        env.commands.velocity,
+        st.joint_pos - env.default_joint_pos,
+        st.joint_vel,
+        st.actions,
+    ]  # in observation_layout's order
+    if env.num_height_points:
+        heights = st.base_pos[:, 2:3] - HEIGHT_SCAN_OFFSET - st.measured_heights
+        parts.append(heights.clamp(-HEIGHT_SCAN_CLIP, HEIGHT_SCAN_CLIP))
+    torch.cat(parts, dim=1, out=out)
+    out.mul_(env.obs_scale)
     # A blown-up world must not poison the batch; it is reset and counted by the env.
     torch.nan_to_num_(out, nan=0.0, posinf=0.0, neginf=0.0)
     return out.clamp_(-env.clip_observations, env.clip_observations)

@@ -32,7 +32,7 @@ from leggedrl import CONF_DIR
 from leggedrl.envs.actuators import resolve_drive
 from leggedrl.envs.collision_variants import collision_edits, kept, removed_geoms
 from leggedrl.envs.commands import HEADING_GAIN
-from leggedrl.envs.observations import HEIGHT_SCAN_CLIP, HEIGHT_SCAN_OFFSET, command_scale
+from leggedrl.envs.observations import HEIGHT_SCAN_CLIP, HEIGHT_SCAN_OFFSET, observation_scale
 from leggedrl.envs.scene import GROUND_FRICTION, ROBOT_GEOM_PRIORITY, ROBOTS_DIR, build_scene, plane_ground
 from leggedrl.recurrent import RecurrentActionMean, recurrent_contract
 from leggedrl.tools.policy import (
@@ -281,23 +281,9 @@ def _friction_range(env: DictConfig) -> list[float] | None:
 
 def _observation_scales(config: DictConfig) -> dict[str, list[float]]:
     """Per-element scale of each observation component (what `write_observation` multiplies by)."""
-    s = config.env.obs_scales
     layout = observation_layout_of(config)
-    per_component = {
-        "base_lin_vel": [float(s.lin_vel)] * 3,
-        "base_ang_vel": [float(s.ang_vel)] * 3,
-        "projected_gravity": [1.0] * 3,
-        "commands": command_scale(s).tolist(),
-        "joint_pos": float(s.dof_pos),
-        "joint_vel": float(s.dof_vel),
-        "actions": 1.0,
-        "height_scan": float(s.height_measurements),
-    }
-    scales = {}
-    for name, sl in layout.items():
-        value = per_component[name]
-        scales[name] = value if isinstance(value, list) else [value] * (sl.stop - sl.start)
-    return scales
+    scale = observation_scale(layout, config.env.obs_scales, torch.float64).tolist()
+    return {name: scale[sl] for name, sl in layout.items()}
 
 
 @hydra.main(config_path=CONF_DIR, config_name="export", version_base="1.3")

@@ -65,6 +65,16 @@ def test_observation_layout_and_scales_on_known_state(env):
     ]
 
 
+def test_an_action_with_a_graph_leaves_the_env_outside_autograd(env):
+    """A policy run without no_grad hands the env actions that require grad; the env's buffers and outputs
+    must not join that graph (the observation is written by out= operators that refuse it)."""
+    td = full_reset(env)
+    weight = torch.ones(1, requires_grad=True)
+    td, _ = step(env, td, torch.full((env.num_envs, env.num_joints), 0.1) * weight)
+    assert not td["next", "observation"].requires_grad
+    assert not env.obs_buf.requires_grad and not env.state.actions.requires_grad
+
+
 def test_base_velocities_match_mujoco_local_frame(env):
     """The free joint's angular velocity is already in the body frame; linear is rotated."""
     full_reset(env)
