@@ -24,7 +24,9 @@ def quat_rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
 def yaw_from_quat(q: torch.Tensor) -> torch.Tensor:
     """Heading: the angle of the body x-axis projected on the world xy-plane."""
     w, x, y, z = q.unbind(-1)
-    return torch.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    # atan2(2(wz + xy), 1 - 2(y² + z²)) with both arguments halved (atan2 ignores a positive factor):
+    # six kernels instead of ten, twice per step
+    return torch.atan2(torch.addcmul(x * y, w, z), 0.5 - torch.addcmul(y * y, z, z))
 
 
 def wrap_to_pi(angle: torch.Tensor) -> torch.Tensor:
