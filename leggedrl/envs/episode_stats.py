@@ -20,25 +20,35 @@ class EpisodeStats:
 
     def __init__(self, term_names: list[str], device: torch.device, overflow_bits: dict[str, int], num_envs: int):
         self.term_names = term_names
-        self.terminations = torch.zeros(len(TERMINATIONS), device=device)
-        self.unstable = torch.zeros(num_envs, dtype=torch.bool, device=device)  # this step's worlds (N,)
-        self.term_sums = torch.zeros(len(term_names), device=device)
-        # episodes, return, length, unstable, overflow, heightfield overflows at a fall (not unstable)
-        self.scalars = torch.zeros(6, device=device)
-        # worlds per overflow type (a world can raise several): which buffer to enlarge
         self.overflow_names = list(overflow_bits)
         self._overflow_bits = torch.tensor(list(overflow_bits.values()), dtype=torch.int32, device=device)
-        self.overflow_counts = torch.zeros(len(overflow_bits), device=device)
+        self.unstable = torch.zeros(num_envs, dtype=torch.bool, device=device)  # this step's worlds (N,)
+        # All totals in one buffer, so that each update is one masked sum and one add (a handful of kernels
+        # per step, not one per total), read and cleared once per iteration. Per finished episode: the reward
+        # terms' sums, why it ended (TERMINATIONS), then episodes, return, length; per step: unstable worlds,
+        # overflowed worlds, heightfield overflows at a fall (not unstable), worlds per overflow type (a world
+        # can raise several: which buffer to enlarge).
+        n_terms = len(term_names)
+        self._totals = torch.zeros(n_terms + len(TERMINATIONS) + 6 + len(overflow_bits), device=device)
+        self._per_episode = self._totals[: n_terms + len(TERMINATIONS) + 3]
+        self._per_step = self._totals[n_terms + len(TERMINATIONS) + 3 :]
+        self._ones = torch.ones(num_envs, 1, device=device)
 
     def record(self, mask: torch.Tensor, env: LeggedEnv) -> None:
-        m = mask.float()
-        self.term_sums += (env.reward_fn.episode_sums * m.unsqueeze(1)).sum(0)
-        self.scalars[0] += m.sum()
-        self.scalars[1] += (env.state.episode_return * m).sum()
-        self.scalars[2] += (env.state.episode_length.float() * m).sum()
-        unstable = mask & self.unstable
-        base_contact = mask & env.state.terminated & ~self.unstable
-        self.terminations += torch.stack([base_contact.sum(), (mask & ~env.state.terminated).sum(), unstable.sum()])
+        """Add the episodes of the worlds in `mask` (bool (N,)), which end now."""
+        terminated = env.state.terminated
+        per_world = torch.cat(
+            (
+                env.reward_fn.episode_sums,
+                # unstable beats base contact (both terminate); a time-out ended without terminating
+                torch.stack((terminated & ~self.unstable, ~terminated, self.unstable), 1),
+                self._ones,
+                env.state.episode_return.unsqueeze(1),
+                env.state.episode_length.unsqueeze(1),
+            ),
+            dim=1,
+        ).to(self._totals.dtype)
+        self._per_episode += (per_world * mask.unsqueeze(1)).sum(0)
 
     def count_unstable(
         self,
@@ -50,17 +60,16 @@ class EpisodeStats:
         """unstable, overflowed, hfield_at_fall: bool (N,); overflow_bits: the fatal overflow bits each world
         raised (int (N,))."""
         self.unstable.copy_(unstable)
-        self.scalars[3] += unstable.sum()
-        self.scalars[4] += overflowed.sum()
-        self.scalars[5] += hfield_at_fall.sum()
-        self.overflow_counts += ((overflow_bits.unsqueeze(1) & self._overflow_bits) != 0).sum(0)
+        by_type = (overflow_bits.unsqueeze(1) & self._overflow_bits) != 0
+        per_world = torch.cat((torch.stack((unstable, overflowed, hfield_at_fall), 1), by_type), dim=1)
+        self._per_step += per_world.sum(0)
 
     def pop(self, episode_length_s: float) -> dict[str, float]:
-        values = torch.cat([self.term_sums, self.overflow_counts, self.terminations, self.scalars]).tolist()
-        n_terms, n_types = len(self.term_names), len(self.overflow_names)
-        terms, by_type = values[:n_terms], values[n_terms : n_terms + n_types]
-        ends = values[n_terms + n_types : n_terms + n_types + len(TERMINATIONS)]
-        count, ret, length, unstable, overflow, at_fall = values[-6:]
+        values = self._totals.tolist()
+        n_terms, n_ends = len(self.term_names), len(TERMINATIONS)
+        terms, ends = values[:n_terms], values[n_terms : n_terms + n_ends]
+        count, ret, length, unstable, overflow, at_fall = values[n_terms + n_ends : n_terms + n_ends + 6]
+        by_type = values[n_terms + n_ends + 6 :]
         out = {"unstable_worlds": unstable, "overflow_worlds": overflow, "finished_episodes": count}
         out["hfield_overflow_at_fall"] = at_fall
         out.update({f"termination/{name}": v for name, v in zip(TERMINATIONS, ends)})
@@ -70,8 +79,5 @@ class EpisodeStats:
             out.update({f"rew_{k}": v / count / episode_length_s for k, v in zip(self.term_names, terms)})
             out["mean_return"] = ret / count
             out["mean_episode_length"] = length / count
-        self.term_sums.zero_()
-        self.overflow_counts.zero_()
-        self.terminations.zero_()
-        self.scalars.zero_()
+        self._totals.zero_()
         return out
