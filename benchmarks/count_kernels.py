@@ -10,7 +10,7 @@ rollout eagerly (the code path the graph records; on the CPU too) and prints, pe
   - torch operators that do work (views and other aliasing operators excluded), by operator and by the
     innermost leggedrl function that issued them.
 Counts, not times: it prints figures and asserts nothing. It refuses `env.compile_post_physics=true`: under
-the counting mode torch.compile's code runs as eager operators (the same 390 per A1 step were counted with it),
+the counting mode torch.compile's code runs as eager operators (with it the count is the eager one),
 so the fused kernels are only seen on a GPU, by `benchmarks/profile_iteration.py`'s device work items.
 """
 

@@ -131,6 +131,13 @@ class LeggedEnv(EnvBase):
         self.command_obs_scale = obs_lib.command_scale(obs_scales).to(device)
         self.domain_rand = dict(domain_rand)
         self.init_state = dict(init_state)
+        # the initial state's uniform draws, as low + span * U(0, 1) per column: the spawn offset in [-1, 1]
+        # (times the ground's xy noise), the joints' scale of the default pose, the base's 6-d velocity
+        lo, hi = (float(x) for x in self.init_state["joint_pos_scale_range"])
+        v = float(self.init_state["base_vel_range"])
+        j = self.num_joints
+        self._init_low = torch.tensor([-1.0] * 2 + [lo] * j + [-v] * 6, **f32)
+        self._init_span = torch.tensor([2.0] * 2 + [hi - lo] * j + [2 * v] * 6, **f32)
         self.push_interval = max(1, round(float(domain_rand["push_interval_s"]) / self.dt))
         self._setup_height_scan(height_scan)
         self.obs_layout = obs_lib.observation_layout(self.num_joints, self.num_height_points)
@@ -344,13 +351,14 @@ class LeggedEnv(EnvBase):
         termination reward, and is counted apart (`hfield_overflow_at_fall`).
         """
         qpos, qvel = self.sim.qpos, self.sim.qvel
-        finite = torch.isfinite(qpos).all(dim=1) & torch.isfinite(qvel).all(dim=1)
-        exploding = qvel.abs().amax(dim=1) > 1e3
+        # a row sum is non-finite when any entry is (NaN or inf); torch's max reductions propagate NaN and a
+        # comparison with NaN is False: five kernels for "non-finite or faster than 1e3" instead of nine
+        calm = torch.isfinite(qpos.sum(dim=1)) & (qvel.abs().amax(dim=1) <= 1e3)
         overflow_bits = self.sim.take_fatal_overflow()
         at_fall = base_contact & (overflow_bits == HFIELD_BIT)  # with another overflow too, the world is lost
         overflow_bits = torch.where(at_fall, 0, overflow_bits)
         overflowed = overflow_bits != 0
-        unstable = ~finite | exploding | overflowed
+        unstable = ~calm | overflowed
         self._stats.count_unstable(unstable, overflowed, overflow_bits, at_fall)
         return unstable
 
@@ -360,21 +368,21 @@ class LeggedEnv(EnvBase):
         self.sim.reset_worlds(mask)
         n, dev, g = self.num_envs, self.device, self.generator
         qpos, qvel = self.sim.qpos, self.sim.qvel
-        new_qpos = qpos.clone()
+        draws = torch.rand(n, self._init_low.numel(), device=dev, generator=g)  # one draw for all columns
+        draws = torch.addcmul(self._init_low, self._init_span, draws)
+        j = self.num_joints
         origin = self.ground.origins
-        xy_noise = self.ground.spawn_xy_noise
-        new_qpos[:, 0:2] = origin[:, :2] + xy_noise * (2 * torch.rand(n, 2, device=dev, generator=g) - 1)
+        new_qpos = qpos.clone()
+        new_qpos[:, 0:2] = torch.add(origin[:, :2], draws[:, :2], alpha=self.ground.spawn_xy_noise)
         new_qpos[:, 2] = origin[:, 2] + self.init_height
         new_qpos[:, 3:7] = self.identity_quat
-        lo, hi = self.init_state["joint_pos_scale_range"]
-        scale = lo + (hi - lo) * torch.rand(n, self.num_joints, device=dev, generator=g)
-        new_qpos[:, self._qpos_idx] = self.default_joint_pos * scale  # multiplicative, as legged_gym
+        joints = self.default_joint_pos * draws[:, 2 : 2 + j]  # multiplicative, as legged_gym
+        new_qpos[:, self._qpos_idx] = joints
         new_qvel = torch.zeros_like(qvel)
-        v = float(self.init_state["base_vel_range"])
-        new_qvel[:, 0:6] = v * (2 * torch.rand(n, 6, device=dev, generator=g) - 1)
+        new_qvel[:, 0:6] = draws[:, 2 + j :]
         qpos.copy_(torch.where(mask.unsqueeze(1), new_qpos, qpos))
         qvel.copy_(torch.where(mask.unsqueeze(1), new_qvel, qvel))
-        targets = torch.where(mask.unsqueeze(1), new_qpos[:, self._qpos_idx], self.joint_targets)
+        targets = torch.where(mask.unsqueeze(1), joints, self.joint_targets)
         self.joint_targets.copy_(targets)
         if self.action_delay is not None:
             self.action_delay.reset(mask, targets)

@@ -174,6 +174,21 @@ def test_blow_up_is_detected_reset_and_counted(env):
     assert all(abs(v) < 1.0 for k, v in stats.items() if k.startswith("rew_"))  # no absurd term rates
 
 
+def test_unstable_worlds_are_the_non_finite_and_the_exploding(env):
+    full_reset(env)
+    env.sim.take_fatal_overflow()
+    env.sim.qpos[0, 8] = float("inf")
+    env.sim.qvel[1, 2] = float("nan")
+    env.sim.qvel[2, 6] = -2e3  # finite but exploding
+    env.sim.qvel[3, 6] = 999.0  # fast but not unstable
+    unstable = env._detect_unstable(torch.zeros(4, dtype=torch.bool))
+    assert unstable.tolist() == [True, True, True, False]
+    env.sim.qpos[0, 8] = float("nan")
+    env.sim.qpos[1:, 0] = float("-inf")
+    env.sim.qvel.zero_()
+    assert env._detect_unstable(torch.zeros(4, dtype=torch.bool)).tolist() == [True, True, True, True]
+
+
 def test_friction_is_randomised_per_world(env, cfg):
     lo, hi = cfg.env.domain_rand.friction_range
     geoms = torch.as_tensor(env.info.robot_geom_ids)
@@ -231,7 +246,7 @@ def test_buffer_overflow_is_detected_reset_and_counted_by_type():
     td = full_reset(env)
     env.pop_episode_stats()
     terminated = torch.zeros(2, dtype=torch.bool)
-    for _ in range(10):  # from the spawn height to the ground
+    for _ in range(30):  # from the spawn height to the ground, after a random start of up to 0.5 m/s upwards
         out, td = step(env, td)
         ended = out["next", "terminated"].squeeze(-1)
         assert torch.all(out["next", "reward"].squeeze(-1)[ended] == 0)  # no reward from a wrong state
