@@ -32,7 +32,6 @@ class EpisodeStats:
         self._totals = torch.zeros(n_terms + len(TERMINATIONS) + 6 + len(overflow_bits), device=device)
         self._per_episode = self._totals[: n_terms + len(TERMINATIONS) + 3]
         self._per_step = self._totals[n_terms + len(TERMINATIONS) + 3 :]
-        self._ones = torch.ones(num_envs, 1, device=device)
 
     def record(self, mask: torch.Tensor, env: LeggedEnv) -> None:
         """Add the episodes of the worlds in `mask` (bool (N,)), which end now."""
@@ -42,7 +41,7 @@ class EpisodeStats:
                 env.reward_fn.episode_sums,
                 # unstable beats base contact (both terminate); a time-out ended without terminating
                 torch.stack((terminated & ~self.unstable, ~terminated, self.unstable), 1),
-                self._ones,
+                mask.unsqueeze(1),  # one episode each: times the mask below, their count
                 env.state.episode_return.unsqueeze(1),
                 env.state.episode_length.unsqueeze(1),
             ),

@@ -127,8 +127,6 @@ class LeggedEnv(EnvBase):
         self.reward_cfg = dict(rewards)
         scales = dict(rewards["scales"])
         self.reward_fn = RewardFunction(scales, self.dt, bool(rewards["only_positive_rewards"]), num_envs, device)
-        self.obs_scales = dict(obs_scales)
-        self.command_obs_scale = obs_lib.command_scale(obs_scales).to(device)
         self.domain_rand = dict(domain_rand)
         self.init_state = dict(init_state)
         # the initial state's uniform draws, as low + span * U(0, 1) per column: the spawn offset in [-1, 1]
@@ -143,6 +141,7 @@ class LeggedEnv(EnvBase):
         self.obs_layout = obs_lib.observation_layout(self.num_joints, self.num_height_points)
         obs_dim = max(s.stop for s in self.obs_layout.values())
         self.obs_scale = obs_lib.observation_scale(self.obs_layout, obs_scales).to(device)
+        self.command_obs_scale = self.obs_scale[self.obs_layout["commands"]]  # vx, vy, yaw rate (the viewer)
 
         # ---- actuation, with the optional per-world latency (leggedrl/envs/latency.py; None where off)
         delays = make_delays(latency, num_envs, self.num_joints, obs_dim, device, self.generator)

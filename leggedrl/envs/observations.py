@@ -74,9 +74,7 @@ def observation_scale(
     scale = torch.ones(size, dtype=dtype)  # projected gravity and the last actions are not scaled
     scale[layout["base_lin_vel"]] = float(obs_scales["lin_vel"])
     scale[layout["base_ang_vel"]] = float(obs_scales["ang_vel"])
-    commands = layout["commands"].start
-    scale[commands : commands + 2] = float(obs_scales["lin_vel"])  # vx, vy
-    scale[commands + 2] = float(obs_scales["ang_vel"])  # yaw rate
+    scale[layout["commands"]] = command_scale(obs_scales)
     scale[layout["joint_pos"]] = float(obs_scales["dof_pos"])
     scale[layout["joint_vel"]] = float(obs_scales["dof_vel"])
     if "height_scan" in layout:
@@ -91,18 +89,19 @@ def write_observation(env: LeggedEnv, out: torch.Tensor) -> torch.Tensor:
     scaled copy per component: a dozen fewer operators in each step and reset, the same numbers.
     """
     st = env.state
-    parts = [
-        st.base_lin_vel,
-        st.base_ang_vel,
-        st.projected_gravity,
-        env.commands.velocity,
-        st.joint_pos - env.default_joint_pos,
-        st.joint_vel,
-        st.actions,
-    ]  # in observation_layout's order
-    if env.num_height_points:
+    parts = {
+        "base_lin_vel": st.base_lin_vel,
+        "base_ang_vel": st.base_ang_vel,
+        "projected_gravity": st.projected_gravity,
+        "commands": env.commands.velocity,
+        "joint_pos": st.joint_pos - env.default_joint_pos,
+        "joint_vel": st.joint_vel,
+        "actions": st.actions,
+    }
+    if "height_scan" in env.obs_layout:
         heights = st.base_pos[:, 2:3] - HEIGHT_SCAN_OFFSET - st.measured_heights
-        parts.append(heights.clamp(-HEIGHT_SCAN_CLIP, HEIGHT_SCAN_CLIP))
+        parts["height_scan"] = heights.clamp(-HEIGHT_SCAN_CLIP, HEIGHT_SCAN_CLIP)
+    parts = [parts[name] for name in env.obs_layout]  # in the layout's order, which the scale vector follows
     torch.cat(parts, dim=1, out=out)
     out.mul_(env.obs_scale)
     # A blown-up world must not poison the batch; it is reset and counted by the env.
