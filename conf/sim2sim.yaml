@@ -14,7 +14,8 @@ episodes: 1            # episode 0 starts in the contract's initial state; later
 init_joint_noise: 0.0  # later episodes: joint angles = default x U[1 - this, 1 + this] (training used 0.5)
 seed: 0
 pd: explicit           # explicit: tau = clip(kp e - kd qdot) here, as a robot does | servo: training's servos
-fall_height: null      # [m] base z below this is a fall; null: half the spawn height
+fall_tilt_deg: 60.0    # [deg] the base tipped further than this is a fall (besides a base contact)
+fall_height: null      # [m] base z below this is also a fall; null: no height rule
 compare_training_env: true   # also run LeggedEnv (Warp CPU, 1 world) and compare the actions step by step
 check_mjcf_sha256: true      # refuse a robot model that changed since the export
 out: null              # also write the summary (with the per-step action difference) to this YAML

@@ -80,14 +80,19 @@ RANDOMIZED_DC_MOTOR = (
     ids=["flat", "rough", "actuator_net", "randomized_dc_motor", "compiled_post_physics"],
 )
 def test_graphed_rollout_matches_eager(overrides):
-    """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run from the
-    same seeds (random streams included), with resets and pushes inside the window.
+    assert_graphed_rollout_matches_eager(overrides)
 
-    MJWarp on a GPU is not bit-deterministic where contacts are gathered with atomics (heightfields, many
-    contacts): on an H200 two eager rough runs already differed by 0.66 in an observation within the first,
-    eager, rollout. So a second eager run is the noise floor, and the graph may differ from eager by at most
-    twice as much as eager differs from itself, or 1e-2, whichever is larger (flat ground and the
-    randomized DC-motor A1 met 1e-2 outright on the H200)."""
+
+def assert_graphed_rollout_matches_eager(overrides: tuple[str, ...]) -> None:
+    """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run from the same seeds
+    (random streams included), with resets and pushes inside the window.
+
+    MJWarp on a GPU is not bit-deterministic where contacts are gathered with atomics (heightfields, many contacts):
+    on an H200 two eager rough runs already differed by 0.66 in an observation within the first, eager, rollout; on
+    an H100 the ANYmal C with latency and history differed by 0.099 in the first rollout, eager in both modes, from
+    the graphed collector's. So a second eager run is the noise floor, and the graph may differ from eager by at
+    most twice as much as eager differs from itself, or 1e-2, whichever is larger (flat ground and the randomized
+    DC-motor A1 met 1e-2 outright on the H200)."""
     eager, _ = _collect(False, overrides)
     again, _ = _collect(False, overrides)
     graphed, collector = _collect(True, overrides)

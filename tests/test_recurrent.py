@@ -248,26 +248,38 @@ def test_play_carries_the_state_of_a_recurrent_checkpoint(tmp_path):
 def test_cuda_graphs_hold_the_recurrent_rollout_and_update(cell):
     """On CUDA the rollout (graphed collector) and the minibatch step (cuda_graph update) are captured with the
     recurrent policy: the replayed rollout never waits for the GPU, and its replay of trajectories in the update
-    still gives back the collected log-probabilities."""
+    still gives back the collected log-probabilities.
+
+    In exact fp32: with TF32 (the CUDA default, algo.matmul_precision=high, and cuDNN's RNN kernels) the GRU's
+    sequence replay and its step-by-step rollout are two different roundings, beyond this tolerance on an H100,
+    which would hide the state bookkeeping this test is about."""
     from leggedrl.runtime.build import make_collector
 
     cuda = torch.device("cuda")
-    cfg = compose_cfg("device=cuda", "num_envs=64", "env.episode_length_s=0.3", f"algo.policy.recurrent={cell}")
+    cfg = compose_cfg(
+        "device=cuda",
+        "num_envs=64",
+        "env.episode_length_s=0.3",
+        f"algo.policy.recurrent={cell}",
+        "algo.matmul_precision=highest",
+    )
     env = make_env(cfg, cuda, seed=0)
     graph = make_training_graph(cfg, env, cuda, seed=0)
     collector = make_collector(cfg, env, rollout_policy(graph.actor, graph.critic), cuda)
-    for i in range(3):  # rollout 1 eager, 2 captured and replayed, 3 replayed; the same for the update
-        torch.cuda.synchronize()
-        torch.cuda.set_sync_debug_mode("error" if i else "default")
-        try:
-            batch = collector.rollout()
-        finally:
-            torch.cuda.set_sync_debug_mode("default")
-        graph.value_estimator(batch)
-        with torch.no_grad(), set_recurrent_mode(True):
-            log_prob = graph.actor.get_dist(batch.clone()).log_prob(batch["action"])
-        torch.testing.assert_close(log_prob, batch["action_log_prob"], atol=1e-4, rtol=0)
-        graph.update(ppo_batch(batch, graph.actor))
+    with torch.backends.cudnn.flags(enabled=True, allow_tf32=False):
+        for i in range(3):  # rollout 1 eager, 2 captured and replayed, 3 replayed; the same for the update
+            torch.cuda.synchronize()
+            torch.cuda.set_sync_debug_mode("error" if i else "default")
+            try:
+                batch = collector.rollout()
+            finally:
+                torch.cuda.set_sync_debug_mode("default")
+            graph.value_estimator(batch)
+            with torch.no_grad(), set_recurrent_mode(True):
+                log_prob = graph.actor.get_dist(batch.clone()).log_prob(batch["action"])
+            diff = (log_prob - batch["action_log_prob"]).abs().max().item()
+            assert diff < 1e-4, f"rollout {i}: the replayed log-probabilities differ by up to {diff:.3g}"
+            graph.update(ppo_batch(batch, graph.actor))
     assert batch[EPISODE_START_KEY][:, 1:].any()
     assert isinstance(collector._graph, torch.cuda.CUDAGraph)
     assert isinstance(graph.update._graph, torch.cuda.CUDAGraph)

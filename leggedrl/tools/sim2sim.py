@@ -8,7 +8,8 @@ policy.yaml and the MJCF, so a missing or wrong field in the contract shows up a
 does not track.
 
 It reports, for a fixed command (default 0.5 m/s forward) on flat ground: the velocity tracking error after
-a settling time, falls (a base contact, or the base below `fall_height`), and, against the training env
+a settling time, falls (a base contact, the base tipped past `fall_tilt_deg`, or optionally the base below
+`fall_height`), and, against the training env
 (LeggedEnv on Warp's CPU backend, one world, nominal conditions as leggedrl.tools.policy.nominal_env_config
 sets them) started from the same state with the same command, the per-step difference of the actions the
 policy chose in each. See docs/sim2sim.md.
@@ -252,8 +253,13 @@ def run_mujoco(
     fall_height: float | None = None,
     joint_pos_scale: np.ndarray | None = None,
     check_mjcf_sha256: bool = True,
+    fall_tilt_deg: float = 60.0,
 ) -> Episode:
-    """The exported policy for `steps` control steps in plain MuJoCo, from the contract's initial state."""
+    """The exported policy for `steps` control steps in plain MuJoCo, from the contract's initial state.
+
+    A fall is training's termination (a termination geom on the ground), or the base tipped by more than
+    `fall_tilt_deg`, or, where `fall_height` is given, the base below it. No height rule by default: a policy
+    may walk crouched (the A1 flat one at 0.21 m, half its spawn height) without falling."""
     contract = policy.contract
     robot = MujocoRobot(contract, pd, check_mjcf_sha256)
     observe = ContractObservation(contract)
@@ -262,7 +268,9 @@ def run_mujoco(
     decimation = int(contract["control"]["decimation"])
     joint_pos = robot.default_q * (1.0 if joint_pos_scale is None else joint_pos_scale)
     robot.reset(float(init["base_height"]), joint_pos)
-    fall_height = 0.5 * float(init["base_height"]) if fall_height is None else float(fall_height)
+    fall_height = -math.inf if fall_height is None else float(fall_height)
+    # projected gravity's z is -cos(tilt): upright -1, on its side 0
+    tipped_z = -math.cos(math.radians(float(fall_tilt_deg)))
     last_action = np.asarray(init["last_action"], dtype=np.float64)
     command = np.asarray(command, dtype=np.float64).copy()
     yaw_range = commands["ranges"]["ang_vel_yaw"]
@@ -281,7 +289,7 @@ def run_mujoco(
         episode.actions.append(action)
         v = robot.base_lin_vel()
         episode.velocity.append(np.array([v[0], v[1], robot.base_ang_vel()[2]]))
-        if robot.base_contact() or robot.base_pos[2] < fall_height:
+        if robot.base_contact() or robot.projected_gravity()[2] > tipped_z or robot.base_pos[2] < fall_height:
             episode.fell_at = t
             break
     return episode
@@ -352,7 +360,17 @@ def sim2sim(cfg: DictConfig) -> dict[str, Any]:
         lo, hi = 1.0 - float(cfg.init_joint_noise), 1.0 + float(cfg.init_joint_noise)
         scale = None if k == 0 else rng.uniform(lo, hi, policy.action_dim)
         episodes.append(
-            run_mujoco(policy, command, steps, cfg.pd, heading, cfg.fall_height, scale, bool(cfg.check_mjcf_sha256))
+            run_mujoco(
+                policy,
+                command,
+                steps,
+                cfg.pd,
+                heading,
+                cfg.fall_height,
+                scale,
+                bool(cfg.check_mjcf_sha256),
+                float(cfg.fall_tilt_deg),
+            )
         )
     first = episodes[0]
     summary: dict[str, Any] = {

@@ -167,7 +167,7 @@ def test_one_training_iteration_with_latency(tmp_path):
 @pytest.mark.gpu
 @pytest.mark.parametrize("robot", ["a1", "anymal_c"])  # PD servos set per substep; the actuator net's drive
 def test_the_captured_rollout_with_latency_and_history_matches_eager(robot):
-    from test_gpu import _collect
+    from test_gpu import assert_graphed_rollout_matches_eager
 
     overrides = (
         f"robot={robot}",
@@ -175,11 +175,4 @@ def test_the_captured_rollout_with_latency_and_history_matches_eager(robot):
         "env.latency.observation_delay_steps=[0,2]",
         "obs_history=3",
     )
-    eager, _ = _collect(False, overrides)
-    graphed, collector = _collect(True, overrides)
-    assert isinstance(collector._graph, torch.cuda.CUDAGraph)
-    for i, (e, g) in enumerate(zip(eager, graphed)):
-        assert torch.equal(g["next", "done"], e["next", "done"]), f"rollout {i}: done flags differ"
-        for key in (("next", "reward"), ("next", "observation"), "action"):
-            diff = (g[key] - e[key]).abs().max().item()
-            assert diff < 1e-2, f"rollout {i}: {key} differs by up to {diff:.3g}"
+    assert_graphed_rollout_matches_eager(overrides)

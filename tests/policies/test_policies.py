@@ -12,7 +12,7 @@ from leggedrl.policies import path_of, shipped
 from leggedrl.tools.export import FORMAT, PACKAGE_ROOT
 from leggedrl.tools.policy import load_exported
 
-SHIPPED = ["a1_rough", "anymal_b_rough", "anymal_c_rough", "cassie_rough"]
+SHIPPED = ["a1_flat", "a1_rough", "anymal_b_rough", "anymal_c_rough", "cassie_rough"]
 
 
 def test_shipped_lists_every_policy_folder():

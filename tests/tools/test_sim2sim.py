@@ -40,6 +40,25 @@ def test_the_contract_alone_makes_the_a1_walk_in_plain_mujoco():
     assert summary["mujoco"]["vy_abs_error"] < 0.1 and summary["mujoco"]["yaw_rate_abs_error"] < 0.15
 
 
+def test_the_shipped_a1_flat_policy_tracks_half_a_metre_per_second_for_20_s_in_plain_mujoco():
+    """Issue 20's target, on the 300-iteration A1 flat policy (H100, 2026-12-22): 0.5 m/s within 0.1 m/s and no
+    fall in 20 s. Measured here: mean vx 0.480 m/s, |vx error| 0.047 m/s on average. It walks crouched (base at
+    ~0.21 m), which the old fall rule (half the spawn height) called a fall at step 13."""
+    summary = sim2sim(sim2sim_cfg("policy=a1_flat", "duration_s=20.0", "compare_training_env=false"))
+    assert summary["fall_rate"] == 0.0 and summary["steps"] == 1000
+    assert abs(summary["mujoco"]["mean_vx"] - 0.5) < 0.1
+    assert summary["mujoco"]["vy_abs_error"] < 0.1 and summary["mujoco"]["yaw_rate_abs_error"] < 0.15
+
+
+def test_a_tipped_base_is_a_fall():
+    """Without a height rule a fall is a base contact or a tilt past fall_tilt_deg: a robot that tips over is
+    caught even where its base never touches the ground."""
+    summary = sim2sim(sim2sim_cfg("compare_training_env=false", "duration_s=1.0", "settle_s=0.5", "fall_tilt_deg=0"))
+    assert summary["fall_rate"] == 1.0 and summary["first_fall_step"] == 0  # any tilt at all is past 0 degrees
+    summary = sim2sim(sim2sim_cfg("compare_training_env=false", "duration_s=1.0", "settle_s=0.5", "fall_height=0.5"))
+    assert summary["fall_rate"] == 1.0 and summary["first_fall_step"] == 0  # the A1 stands at ~0.3 m
+
+
 @pytest.mark.slow  # 15-25 s here, most of it building the Warp env
 def test_plain_mujoco_and_the_training_env_choose_the_same_actions():
     summary = sim2sim(sim2sim_cfg("pd=servo", "duration_s=2.0"))
