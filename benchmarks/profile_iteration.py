@@ -2,12 +2,13 @@
 
     python benchmarks/profile_iteration.py [--num-envs 4096] [robot=a1 terrain=flat ...]
 
-For the rollout (one collector batch) and the update (epochs x minibatches) separately it prints the
-wall time, the GPU busy time (sum of kernel times; Warp's graph launches show as one entry), the
-ratio of the two (below 1: the GPU waits for Python, or idles between the kernels of a graph), the
-number of device work items (kernels, copies, memsets; per env step for the rollout) with the mean idle
-time per item, and the top operators by self CPU and by self device time. A script that prints figures;
-it asserts nothing.
+For raw MJWarp (the rollout's `num_steps_per_env` x `decimation` substeps and nothing else, one graph launch per
+env step: the ceiling of the rollout's busy fraction), the rollout (one collector batch) and the update (epochs x
+minibatches) separately it prints the wall time, the GPU busy time (sum of kernel times; Warp's graph launches
+show as one entry), the ratio of the two (below 1: the GPU waits for Python, or idles between the kernels of a
+graph), the number of device work items (kernels, copies, memsets; per env step for the rollout) with the mean
+idle time per item, and the top operators by self CPU and by self device time. A script that prints figures; it
+asserts nothing.
 """
 
 from __future__ import annotations
@@ -81,6 +82,13 @@ def main() -> None:
 
     holder = {}
     steps = int(cfg.num_steps_per_env)
+    sim = env.base_env.sim
+
+    def raw_physics():  # the rollout's substeps alone: the busy fraction MJWarp's own kernel sequence reaches
+        for _ in range(steps):
+            sim.step()
+
+    profiled("raw MJWarp (the rollout's substeps alone)", raw_physics, device, args.rows, steps)
     profiled("rollout (collector batch)", lambda: holder.update(batch=next(batches)), device, args.rows, steps)
     profiled("GAE", lambda: graph.value_estimator(holder["batch"]), device, args.rows)
     flat = holder["batch"].reshape(-1)
