@@ -49,6 +49,7 @@ from leggedrl.runtime import checkpoint as ckpt  # noqa: E402
 from leggedrl.runtime import distributed  # noqa: E402
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph, validate  # noqa: E402
 from leggedrl.runtime.config import apply_robot_overrides  # noqa: E402
+from leggedrl.runtime.curriculum_pictures import CurriculumPictures  # noqa: E402
 from leggedrl.runtime.run_logger import CONFIG_FILE, RunLogger  # noqa: E402
 from leggedrl.runtime.stop_signal import EXIT_PREEMPTED, Preempted, StopSignal  # noqa: E402
 from leggedrl.runtime.utils import seed_everything, synchronized_now  # noqa: E402
@@ -130,6 +131,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     )
 
     videos = TrainingVideos.from_config(cfg, run_dir, device) if main_rank else None
+    pictures = CurriculumPictures(run_dir, logger) if main_rank and cfg.curriculum_image_interval else None
     frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs) * distributed.world_size()
     metrics: dict[str, float] = {}
     stopped_at = None
@@ -138,7 +140,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         try:
             for iteration in range(start_iteration, int(cfg.max_iterations)):
                 metrics = run_iteration(
-                    cfg, env, graph, collector, batches, logger, run_dir, device, frames_per_iteration, iteration
+                    cfg, env, graph, collector, batches, logger, pictures, device, frames_per_iteration, iteration
                 )
                 last = iteration == int(cfg.max_iterations) - 1
                 if iteration == start_iteration:
@@ -166,6 +168,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         finally:
             if videos is not None:
                 videos.close()
+            if pictures is not None:
+                pictures.close()  # the pictures still being drawn, the last iteration's among them
             logger.close()
             collector.shutdown()
             distributed.shutdown()
@@ -187,7 +191,7 @@ def load_resume(cfg: DictConfig, run_dir: Path) -> tuple[DictConfig, Path, dict]
     return ckpt.resume(cfg, run_dir, refuse_a_student)
 
 
-def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, frames, iteration):
+def run_iteration(cfg, env, graph, collector, batches, logger, pictures, device, frames, iteration):
     """Collect a rollout -> advantages -> PPO update -> log; returns the iteration's metrics."""
     t0 = synchronized_now(device)
     batch = next(batches)
@@ -202,12 +206,8 @@ def run_iteration(cfg, env, graph, collector, batches, logger, run_dir, device, 
     if iteration % int(cfg.log_interval) == 0 or last:
         logger.log(iteration, metrics)
     logger.append_jsonl(iteration, metrics)
-    if (
-        distributed.is_main()
-        and cfg.curriculum_image_interval
-        and ((iteration + 1) % int(cfg.curriculum_image_interval) == 0 or last)
-    ):
-        save_curriculum_pictures(env, run_dir, iteration + 1, logger)
+    if pictures is not None and ((iteration + 1) % int(cfg.curriculum_image_interval) == 0 or last):
+        pictures.submit(env, iteration + 1)  # drawn on a worker thread while training goes on
     return metrics
 
 
@@ -328,32 +328,6 @@ def reseed(graph, env, seed: int) -> None:
     seed_everything(seed)
     env.base_env.generator.manual_seed(seed)
     graph.update.generator.manual_seed(seed)
-
-
-def save_curriculum_pictures(env, run_dir: Path, iteration: int, logger: RunLogger) -> None:
-    """Where the robots are on the terrain grid, and robots per (type, level) (the paper's figure)."""
-    ground = env.base_env.ground
-    if not hasattr(ground, "level_histogram"):
-        return  # flat ground: no levels
-    from leggedrl.envs.terrain.render import render_level_distribution, render_terrain
-
-    out = run_dir / "curriculum"
-    out.mkdir(parents=True, exist_ok=True)
-    xy = env.base_env.sim.qpos[:, :2].cpu().numpy()  # the sim's own state (valid in every step mode)
-    positions = render_terrain(
-        ground.grid,
-        out / f"robots_{iteration:05d}.png",
-        robot_xy=xy,
-        title=f"{len(xy)} robots after {iteration} iterations",
-    )
-    levels = render_level_distribution(
-        ground.level_histogram(),
-        ground.grid.type_names,
-        out / f"levels_{iteration:05d}.png",
-        title=f"iteration {iteration}",
-    )
-    logger.log_image(iteration, "curriculum/robots", positions)
-    logger.log_image(iteration, "curriculum/levels", levels)
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")

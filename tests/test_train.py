@@ -273,3 +273,37 @@ def test_training_videos_film_their_own_world_and_leave_training_as_it_was(tmp_p
     for key in ("Loss/surrogate", "Loss/value_function", "Train/mean_reward"):
         if key in plain:
             assert filmed[key] == plain[key], key
+
+
+def test_the_curriculum_pictures_are_drawn_off_the_training_thread_and_none_is_lost(tmp_path, monkeypatch):
+    """Every interval's pair of PNGs is there when train returns (the last iteration's too), drawn by the worker
+    thread; a picture that fails to draw fails the run instead of vanishing."""
+    import threading
+
+    from conftest import TINY_ROUGH
+
+    from leggedrl.runtime import curriculum_pictures
+
+    drawn_on = set()
+    real = curriculum_pictures.render_terrain
+
+    def recording(*args, **kwargs):
+        drawn_on.add(threading.current_thread().name)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(curriculum_pictures, "render_terrain", recording)
+    cfg = compose_cfg(*TINY, *TINY_ROUGH, "max_iterations=3", "logger=none", "curriculum_image_interval=2")
+    train(cfg, tmp_path / "run")
+    pictures = sorted(p.name for p in (tmp_path / "run" / "curriculum").iterdir())
+    assert pictures == ["levels_00002.png", "levels_00003.png", "robots_00002.png", "robots_00003.png"]
+    assert len(drawn_on) == 1 and next(iter(drawn_on)).startswith("curriculum_pictures")
+
+    def failing(*args, **kwargs):
+        raise RuntimeError("no room left on the device")
+
+    monkeypatch.setattr(curriculum_pictures, "render_terrain", failing)
+    with pytest.raises(RuntimeError, match="no room left on the device"):  # drawn only at the end: close raises
+        train(
+            compose_cfg(*TINY, *TINY_ROUGH, "max_iterations=2", "logger=none", "curriculum_image_interval=2"),
+            tmp_path / "x",
+        )

@@ -14,14 +14,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import LightSource, Normalize
+from matplotlib.figure import Figure  # not pyplot: a Figure of its own is safe on a worker thread (train.py's)
 
-matplotlib.use("Agg")  # headless: files only
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import LightSource, Normalize  # noqa: E402
-
-from leggedrl.envs.terrain.generation import TerrainGrid, generate_terrain  # noqa: E402
+from leggedrl.envs.terrain.generation import TerrainGrid, generate_terrain
 
 TERRAIN_PRESET_DIR = Path(__file__).resolve().parents[3] / "conf" / "terrain"
 MARGIN_M = 2.0  # border shown around the tiles
@@ -65,14 +63,15 @@ def render_terrain(
     """
     view, extent = _tiles_view(grid)
     norm = Normalize(vmin=float(view.min()), vmax=max(float(view.max()), float(view.min()) + 1e-3))
-    colormap = plt.get_cmap("terrain")
+    colormap = matplotlib.colormaps["terrain"]
     shade = LightSource(azdeg=315, altdeg=45)
     spacing_m = (extent[1] - extent[0]) / view.shape[1]
     rgb = shade.shade(view, cmap=colormap, norm=norm, blend_mode="overlay", dx=spacing_m, dy=spacing_m, vert_exag=5.0)
 
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     width_in = 16.0
-    fig, ax = plt.subplots(figsize=(width_in, float(np.clip(width_in * aspect + 1.2, 4.0, 20.0))))
+    fig = Figure(figsize=(width_in, float(np.clip(width_in * aspect + 1.2, 4.0, 20.0))))
+    ax = fig.subplots()
     ax.imshow(rgb, origin="lower", extent=extent, interpolation="nearest")
     tile_y = np.arange(grid.num_cols + 1) * grid.tile_length
     tile_x = np.arange(grid.num_rows + 1) * grid.tile_length
@@ -92,12 +91,11 @@ def render_terrain(
     ax.set_xlabel("terrain type (column, world y)")
     ax.set_ylabel("level (row, world x)")
     ax.set_title(title or f"terrain {grid.num_rows} x {grid.num_cols} tiles of {grid.tile_length:g} m")
-    colorbar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=colormap), ax=ax, fraction=0.025, pad=0.01)
+    colorbar = fig.colorbar(ScalarMappable(norm=norm, cmap=colormap), ax=ax, fraction=0.025, pad=0.01)
     colorbar.set_label("height [m]")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
@@ -107,7 +105,8 @@ def render_level_distribution(
     """Heatmap of robot counts per (terrain type, level); ``hist`` is [num_types, num_levels]."""
     counts = np.asarray(hist.cpu() if hasattr(hist, "cpu") else hist)
     num_types, num_levels = counts.shape
-    fig, ax = plt.subplots(figsize=(1.5 + 0.6 * num_levels, 1.2 + 0.45 * num_types))
+    fig = Figure(figsize=(1.5 + 0.6 * num_levels, 1.2 + 0.45 * num_types))
+    ax = fig.subplots()
     image = ax.imshow(counts, cmap="viridis", aspect="auto")
     brightness_threshold = counts.max() / 2.0 if counts.max() > 0 else 1.0
     for t in range(num_types):
@@ -126,7 +125,6 @@ def render_level_distribution(
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
