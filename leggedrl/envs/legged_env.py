@@ -245,8 +245,8 @@ class LeggedEnv(EnvBase):
             self._measure_heights()
 
         base_contact = torch.any(torch.linalg.vector_norm(self.state.termination_forces, dim=-1) > 1.0, dim=1)
-        unstable = self._detect_unstable(base_contact)
-        terminated = base_contact | unstable
+        unstable, fell = self._detect_unstable(base_contact)
+        terminated = fell | unstable
         truncated = (self.state.episode_length >= self.max_episode_length) & ~terminated
         self.state.terminated.copy_(terminated)
 
@@ -341,25 +341,30 @@ class LeggedEnv(EnvBase):
         self.state.first_contact.copy_(((self.state.feet_air_time > 0) & self.state.filtered_contact).float())
         self.state.feet_air_time += self.dt
 
-    def _detect_unstable(self, base_contact: torch.Tensor) -> torch.Tensor:
-        """Worlds whose state is no longer trustworthy: non-finite, exploding or buffer overflow.
+    def _detect_unstable(self, base_contact: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(unstable, fell): worlds whose state is no longer trustworthy (non-finite, exploding or buffer
+        overflow), and worlds that fell (a base contact, or the heightfield overflow of a fall below).
 
         A heightfield overflow (one geom met more terrain prisms than MJWarp keeps: a base lying on the
-        terrain) in a world whose base touches the ground is not one: that world ends this step as a fall
-        (base contact) whatever the contacts MJWarp dropped, so it ends as what it is, a fall with its
-        termination reward, and is counted apart (`hfield_overflow_at_fall`).
+        terrain) at a fall is not instability: that world ends this step as a fall whatever contacts MJWarp
+        dropped, with its termination reward, and is counted apart (`hfield_overflow_at_fall`). It is a fall
+        where the base touches the ground at the step's end, and also where only termination geoms can
+        overflow (scene.hfield_overflow_geoms: ANYmal C's base on 0.1 m cells): then the base met the ground
+        in one of the substeps, even if it has left it by the last, where the contact forces are read.
         """
         qpos, qvel = self.sim.qpos, self.sim.qvel
         # a row sum is non-finite when any entry is (NaN or inf); torch's max reductions propagate NaN and a
         # comparison with NaN is False: five kernels for "non-finite or faster than 1e3" instead of nine
         calm = torch.isfinite(qpos.sum(dim=1)) & (qvel.abs().amax(dim=1) <= 1e3)
         overflow_bits = self.sim.take_fatal_overflow()
-        at_fall = base_contact & (overflow_bits == HFIELD_BIT)  # with another overflow too, the world is lost
+        at_fall = overflow_bits == HFIELD_BIT  # with another overflow too, the world is lost
+        if not self.info.hfield_overflow_is_a_fall:
+            at_fall &= base_contact
         overflow_bits = torch.where(at_fall, 0, overflow_bits)
         overflowed = overflow_bits != 0
         unstable = ~calm | overflowed
         self._stats.count_unstable(unstable, overflowed, overflow_bits, at_fall)
-        return unstable
+        return unstable, base_contact | at_fall
 
     # =========================================================================== resets, randomisation
     def _reset_physics(self, mask: torch.Tensor) -> None:

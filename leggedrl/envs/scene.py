@@ -8,6 +8,7 @@ the rewards and terminations need.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +43,10 @@ class SceneInfo:
     termination_sensor_adr: np.ndarray  # (T,)
     robot_geom_ids: np.ndarray  # geoms whose friction is randomised
     base_body_id: int
+    # robot geoms able to penetrate more heightfield prisms at once than MJWarp keeps (hfield_overflow_geoms)
+    hfield_overflow_geoms: tuple[str, ...] = ()
+    # every one of them is a termination geom: an hfield overflow then means the base met the ground
+    hfield_overflow_is_a_fall: bool = False
 
 
 def available_robots() -> list[str]:
@@ -123,8 +128,41 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         termination_sensor_adr=_sensor_adr(model, sensor_names["termination_geoms"]),
         robot_geom_ids=np.array(robot_geoms, dtype=np.int64),
         base_body_id=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_body),
+        **_hfield_overflow(model, robot_geoms, kept(robot["termination_geoms"], removed)),
     )
     return model, info
+
+
+def hfield_overflow_geoms(model: mujoco.MjModel, geom_ids) -> list[str]:
+    """The geoms of `geom_ids` that can meet more than mjMAXCONPAIR (50) prisms of a heightfield they collide with.
+
+    MuJoCo Warp tests a geom against the two triangular prisms of every heightfield cell under its bounding box
+    and keeps at most mjMAXCONPAIR of those in contact; a geom whose box can never hold more prisms than that
+    never overflows. Its horizontal box is at most 2 (rbound + margin) wide in any pose, so it spans at most
+    ceil(2 (rbound + margin) / spacing) + 1 cells per axis: an upper bound, so a geom left out cannot overflow."""
+    out = []
+    for g in geom_ids:
+        reach = 2.0 * (model.geom_rbound[g] + model.geom_margin[g])
+        for h in np.flatnonzero(model.geom_type == mujoco.mjtGeom.mjGEOM_HFIELD):
+            collide = (model.geom_contype[g] & model.geom_conaffinity[h]) or (
+                model.geom_contype[h] & model.geom_conaffinity[g]
+            )
+            data = model.geom_dataid[h]
+            ncol, nrow = model.hfield_ncol[data], model.hfield_nrow[data]
+            dx, dy = 2.0 * model.hfield_size[data, 0] / (ncol - 1), 2.0 * model.hfield_size[data, 1] / (nrow - 1)
+            prisms = 2 * (math.ceil(reach / dx) + 1) * (math.ceil(reach / dy) + 1)
+            if collide and prisms > mujoco.mjMAXCONPAIR:
+                out.append(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)))
+                break
+    return out
+
+
+def _hfield_overflow(model: mujoco.MjModel, geom_ids, termination_geoms: list[str]) -> dict[str, Any]:
+    names = hfield_overflow_geoms(model, geom_ids)
+    return {
+        "hfield_overflow_geoms": tuple(names),
+        "hfield_overflow_is_a_fall": bool(names) and set(names) <= set(termination_geoms),
+    }
 
 
 def plane_ground(spec: mujoco.MjSpec) -> None:

@@ -181,12 +181,12 @@ def test_unstable_worlds_are_the_non_finite_and_the_exploding(env):
     env.sim.qvel[1, 2] = float("nan")
     env.sim.qvel[2, 6] = -2e3  # finite but exploding
     env.sim.qvel[3, 6] = 999.0  # fast but not unstable
-    unstable = env._detect_unstable(torch.zeros(4, dtype=torch.bool))
+    unstable, _ = env._detect_unstable(torch.zeros(4, dtype=torch.bool))
     assert unstable.tolist() == [True, True, True, False]
     env.sim.qpos[0, 8] = float("nan")
     env.sim.qpos[1:, 0] = float("-inf")
     env.sim.qvel.zero_()
-    assert env._detect_unstable(torch.zeros(4, dtype=torch.bool)).tolist() == [True, True, True, True]
+    assert env._detect_unstable(torch.zeros(4, dtype=torch.bool))[0].tolist() == [True, True, True, True]
 
 
 def test_friction_is_randomised_per_world(env, cfg):
@@ -402,7 +402,10 @@ def test_the_substep_hook_is_refused_once_the_step_graph_is_recorded(env):
 def test_a_heightfield_overflow_in_a_fall_is_a_fall_and_elsewhere_unstable():
     """MJWarp's heightfield overflow (a geom over more terrain prisms than it keeps: a base lying on the
     terrain) in a world whose base touches the ground ends that world as the fall it is, counted apart; the
-    same overflow in a world still standing, or any other overflow, makes the world unstable."""
+    same overflow in a world still standing, or any other overflow, makes the world unstable. Where only
+    termination geoms can overflow (ANYmal C's base), the overflow alone is a fall."""
+    import dataclasses
+
     from conftest import compose_cfg
 
     from leggedrl.envs.legged_env import HFIELD_BIT
@@ -415,11 +418,43 @@ def test_a_heightfield_overflow_in_a_fall_is_a_fall_and_elsewhere_unstable():
     nefc = FATAL_OVERFLOW_BITS["nefc"]
     env.sim.overflow.copy_(torch.tensor([HFIELD_BIT, HFIELD_BIT, HFIELD_BIT | nefc, 0], dtype=torch.int32))
     base_contact = torch.tensor([True, False, True, False])
-    unstable = env._detect_unstable(base_contact)
-    assert unstable.tolist() == [False, True, True, False]
+    unstable, fell = env._detect_unstable(base_contact)
+    assert unstable.tolist() == [False, True, True, False] and fell.tolist() == [True, False, True, False]
     stats = env.pop_episode_stats()
     assert stats["hfield_overflow_at_fall"] == 1
     assert stats["unstable_worlds"] == 2 and stats["overflow_worlds/hfield"] == 2 and stats["overflow_worlds/nefc"] == 1
+
+    assert not env.info.hfield_overflow_is_a_fall  # the A1 on flat ground: no geom can overflow
+    env.info = dataclasses.replace(env.info, hfield_overflow_is_a_fall=True)
+    env.sim.overflow.copy_(torch.tensor([HFIELD_BIT, HFIELD_BIT, HFIELD_BIT | nefc, 0], dtype=torch.int32))
+    unstable, fell = env._detect_unstable(base_contact)
+    assert unstable.tolist() == [False, False, True, False] and fell.tolist() == [True, True, True, False]
+    stats = env.pop_episode_stats()
+    assert stats["hfield_overflow_at_fall"] == 2 and stats["unstable_worlds"] == 1
+
+
+def test_the_geoms_that_can_overflow_a_heightfield_are_found_by_their_reach():
+    """At most 2 (ceil(2 rbound / spacing) + 1)^2 prisms lie under a geom: a sphere of radius 0.2 over 0.1 m
+    cells reaches 50 (MJWarp keeps 50, so it cannot overflow), one of 0.21 m reaches 72; a geom that does not
+    collide with the heightfield is left out whatever its size."""
+    import mujoco
+    import numpy as np
+
+    from leggedrl.envs.scene import hfield_overflow_geoms
+
+    spec = mujoco.MjSpec()
+    spec.add_hfield(name="ground", size=[2.0, 2.0, 0.5, 0.1], nrow=41, ncol=41, userdata=[0.0] * (41 * 41))
+    spec.worldbody.add_geom(name="terrain", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="ground")
+    for name, radius, contype in (("small", 0.2, 1), ("large", 0.21, 1), ("ghost", 0.5, 0)):
+        body = spec.worldbody.add_body(name=name, pos=[0, 0, 1])
+        body.add_freejoint()
+        body.add_geom(
+            name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[radius, 0, 0], contype=contype, conaffinity=contype
+        )
+    model = spec.compile()
+    geoms = [i for i in range(model.ngeom) if model.geom_bodyid[i] != 0]
+    np.testing.assert_allclose(2 * model.hfield_size[0, 0] / (model.hfield_ncol[0] - 1), 0.1)
+    assert hfield_overflow_geoms(model, geoms) == ["large"]
 
 
 def test_contact_parameters_reach_every_robot_geom_and_bad_ones_name_the_field():
