@@ -251,8 +251,8 @@ def test_cuda_graphs_hold_the_recurrent_rollout_and_update(cell):
     still gives back the collected log-probabilities.
 
     In exact fp32: with TF32 (the CUDA default, algo.matmul_precision=high, and cuDNN's RNN kernels) the GRU's
-    sequence replay and its step-by-step rollout are two different roundings, beyond this tolerance on an H100,
-    which would hide the state bookkeeping this test is about."""
+    sequence replay and its step-by-step rollout are two different roundings; the GRU failed this tolerance on an
+    H100 in TF32 (2026-12-22, size not printed), which would hide the state bookkeeping this test is about."""
     from leggedrl.runtime.build import make_collector
 
     cuda = torch.device("cuda")
