@@ -33,10 +33,15 @@
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #                (both trainings then export their policy to $OUT/export_<name>/: policy.onnx, policy.yaml)
 #   pack         everything under $OUT into bench_out.tar.gz
+#   carry_out    every training run's newest checkpoint and its metrics.jsonl into $OUT/carry.tar.partNN (15 MiB
+#                parts): what a machine that keeps nothing needs to go on with the runs in a later session;
+#                CARRY_IN=DIR (a folder holding those parts) unpacks them under $OUT before the first phase, and the
+#                trainings and comparisons then resume their runs from there
 # EXTRA: Hydra overrides added to every training and benchmark run (e.g. 'algo.matmul_precision=high');
 # TAG: a suffix for the training runs' names, so that a variant does not resume another's run.
 # A training run stopped by its box gets SIGTERM, finishes its iteration and writes a checkpoint; run the
-# phase again to resume it (logs/<robot>_<terrain>/ is kept under $OUT/runs).
+# phase again to resume it (logs/<robot>_<terrain>/ is kept under $OUT/runs), on this machine or, through
+# carry_out and CARRY_IN, on another.
 set -uo pipefail
 OUT=${OUT:-bench_out}
 mkdir -p "$OUT"
@@ -45,6 +50,10 @@ log="$OUT/session.log"
 export PYTHONUNBUFFERED=1 WANDB_MODE=${WANDB_MODE:-disabled}
 EXTRA=${EXTRA:-}
 deadline=$((SECONDS + ${SESSION_S:-1000000}))
+if [ -n "${CARRY_IN:-}" ]; then  # runs carried from another machine (phase carry_out): go on with them
+  ls "$CARRY_IN"/carry.tar.part* >/dev/null 2>&1 || { echo "CARRY_IN=$CARRY_IN holds no carry.tar.part*"; exit 2; }
+  cat "$CARRY_IN"/carry.tar.part* | tar -x -C "$OUT" && echo "unpacked $CARRY_IN/carry.tar.part* under $OUT" | tee -a "$log"
+fi
 # the configuration before the CUDA-graph rollout became the default (the baseline of docs/benchmarks.md),
 # with the buffer sizes each terrain file set by hand then
 LEGACY="algo/collector=lean sync_free_reset=false algo/update=eager algo.matmul_precision=highest"
@@ -90,13 +99,18 @@ compare() {
   local group=$1 robot=$2 iters=$3 parallel=$4 seeds=$5 v name seed pids=() runs=()
   local variants
   IFS=';' read -ra variants <<< "$6"
+  local resume
   for v in "${variants[@]}"; do
     for seed in $seeds; do
       name=${v%%=*}_seed$seed
       runs+=("$name=${v#*=}")
+      # a run stopped by its box (or carried from another machine) goes on from its checkpoint
+      resume=""
+      ls "$OUT/runs/$group/$name"/model_*.pt >/dev/null 2>&1 && resume="resume=$OUT/runs/$group/$name"
+      echo "== $group: start $name ${resume:-from scratch}" | tee -a "$log"
       box "$(phase_s "$group")" python -m leggedrl.train robot="$robot" terrain=rough seed="$seed" \
-        max_iterations="$iters" logger=none save_interval=100000 ${v#*=} \
-        "hydra.run.dir=$OUT/runs/$group/$name" $EXTRA > "$OUT/${group}_$name.log" 2>&1 &
+        max_iterations="$iters" logger=none save_interval=100000 ${v#*=} $resume \
+        "hydra.run.dir=$OUT/runs/$group/$name" $EXTRA >> "$OUT/${group}_$name.log" 2>&1 &
       pids+=($!)
       if [ "${#pids[@]}" -ge "$parallel" ]; then wait "${pids[@]}"; pids=(); fi
     done
@@ -186,11 +200,23 @@ run_phase() {
       compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "paper=;full=$full" ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
+    carry_out)
+      local run newest files=()
+      for run in "$OUT"/runs/*/*/; do
+        newest=$(ls "$run"model_*.pt 2>/dev/null | sed 's/.*model_\([0-9]*\)\.pt/\1/' | sort -n | tail -1)
+        [ -z "$newest" ] && continue
+        files+=("${run#"$OUT"/}model_$newest.pt")
+        [ -f "${run}metrics.jsonl" ] && files+=("${run#"$OUT"/}metrics.jsonl")
+      done
+      if [ "${#files[@]}" -eq 0 ]; then echo "carry_out: no checkpoint under $OUT/runs" | tee -a "$log"; return 0; fi
+      rm -f "$OUT"/carry.tar.part*
+      tar -C "$OUT" -cf - "${files[@]}" | split -b 15m -d - "$OUT/carry.tar.part" \
+        && ls -l "$OUT"/carry.tar.part* | tee -a "$log" && printf '  %s\n' "${files[@]}" | tee -a "$log" ;;
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand train_flat train_rough pack" \
+         "ablate_critic ablate_rand train_flat train_rough pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }

@@ -8,6 +8,7 @@ import importlib.util
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -176,6 +177,35 @@ def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
     assert "== diagnose: baseline_seed3 ()" in log
     assert "== diagnose: no_push_seed3 (env.domain_rand.push_robots=false)" in log
     assert log.count("terrain level per type at the end:") == 2
+
+
+@pytest.mark.slow
+def test_runner_carries_a_comparison_to_another_machine_and_goes_on_there(tmp_path):
+    """carry_out packs each run's newest checkpoint and metrics; CARRY_IN unpacks them under a fresh $OUT, where
+    the same phase resumes each run instead of starting it again."""
+    tiny_rough = "terrain.num_rows=2 terrain.num_cols=5 terrain.border_size=2.0 terrain.level_range=[0,1]"
+    common = dict(
+        DIAG_ROBOT="a1",
+        DIAG_BASELINE="",
+        DIAG_VARIANTS="no_push=env.domain_rand.push_robots=false",
+        EXTRA=f"{_TINY} terrain.max_init_level=1 {tiny_rough}",
+    )
+    first = _runner(tmp_path, "diagnose carry_out", DIAG_ITERS="1", **common)
+    assert first.returncode == 0, first.stdout + first.stderr
+    parts = sorted((tmp_path / "out").glob("carry.tar.part*"))
+    assert [p.name for p in parts] == ["carry.tar.part00"]
+
+    carried = tmp_path / "carried"  # what the next session brings along: the parts alone
+    carried.mkdir()
+    shutil.copy(parts[0], carried)
+    second = _runner(
+        tmp_path, "diagnose", DIAG_ITERS="2", OUT=str(tmp_path / "elsewhere"), CARRY_IN=str(carried), **common
+    )
+    assert second.returncode == 0, second.stdout + second.stderr
+    run = tmp_path / "elsewhere" / "runs" / "diagnose" / "no_push_seed0"
+    assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_1.pt", "model_2.pt"]
+    assert [json.loads(line)["iteration"] for line in (run / "metrics.jsonl").read_text().splitlines()] == [0, 1]
+    assert f"start no_push_seed0 resume={run}" in (tmp_path / "elsewhere" / "session.log").read_text()
 
 
 def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
