@@ -63,13 +63,22 @@ def make_env(
     return wrapper(base, Compose(*transforms)).to(device)
 
 
-PROBE_WORLDS = 64
+# Worlds the buffer probe runs (at most num_envs). A world's constraint rows have a long tail, so the peak that
+# njmax doubles grows with the samples: ANYmal C flailing on the rough mix peaked at 73-97 rows in 64 worlds x 100
+# steps (njmax 128-194) and at 97-102 in 512-1024 worlds, and a 4096-robot run at njmax 138 lost a world to it in
+# ~46 M world-steps (docs/training.md, "Contact buffers"). On CUDA 1024 worlds cost about a second; the CPU keeps 64.
+PROBE_WORLDS = {"cuda": 1024, "cpu": 64}
+
+
+def probe_worlds(device: torch.device, num_envs: int) -> int:
+    """How many worlds the buffer probe of a `num_envs` env on `device` runs."""
+    return min(num_envs, PROBE_WORLDS.get(torch.device(device).type, PROBE_WORLDS["cpu"]))
 
 
 def _probed_buffers(cfg: DictConfig, device: torch.device, overrides: dict) -> dict[str, int]:
     """`env.buffers` with each `auto` entry sized by a short probe of this robot on this terrain."""
     num_envs = int(overrides.get("num_envs", cfg.env.num_envs))
-    probe_overrides = {**overrides, "num_envs": min(num_envs, PROBE_WORLDS)}
+    probe_overrides = {**overrides, "num_envs": probe_worlds(device, num_envs)}
 
     def make_probe_env(sizes: BufferSizes) -> LeggedEnv:
         return instantiate(cfg.env, _convert_="all", **probe_overrides, buffers=dataclasses.asdict(sizes))

@@ -520,3 +520,14 @@ def test_sensors_run_in_the_last_substep_only_and_read_the_same_forces(cfg, monk
         assert torch.equal(fast.sim.sensordata, every.sim.sensordata), t
         assert torch.equal(fast.sim.qpos, every.sim.qpos), t
     assert float(fast.sim.sensordata.abs().sum()) > 0  # the feet carry the robot: forces were read
+
+
+def test_the_buffer_probe_runs_many_worlds_on_cuda_and_few_on_the_cpu():
+    """The peak of a world's constraint rows grows with the samples (a long tail): a 64-world probe chose an
+    njmax that a 4096-robot ANYmal C run overflowed, so CUDA probes 1024 worlds; never more than the env has."""
+    from leggedrl.runtime.build import probe_worlds
+
+    assert probe_worlds(torch.device("cuda"), 4096) == 1024
+    assert probe_worlds(torch.device("cuda", 0), 256) == 256
+    assert probe_worlds(torch.device("cpu"), 4096) == 64
+    assert probe_worlds("cpu", 3) == 3
