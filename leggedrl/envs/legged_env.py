@@ -160,6 +160,8 @@ class LeggedEnv(EnvBase):
         flag = lambda: torch.zeros(n, 1, dtype=torch.bool, device=device)  # noqa: E731
         self._terminated_out, self._truncated_out, self._done_out = flag(), flag(), flag()
         self._bind_state()
+        if self.has_height_scan:
+            self._bind_height_scan()
         self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS, num_envs)
         self._overflow_advised: set[str] = set()
         self._randomize_physical_parameters()
@@ -467,11 +469,12 @@ class LeggedEnv(EnvBase):
         self.height_points = torch.as_tensor(pts, dtype=torch.float32, device=self.device)
         self.num_height_points = self.height_points.shape[0]
 
-    def _measure_heights(self) -> None:
-        from leggedrl.envs.terrain.generation import scan_points_world
-
-        world = scan_points_world(self.height_points, self.state.base_pos, self.state.base_quat)
-        self.state.measured_heights.copy_(self.ground.heights(world))
+    def _bind_height_scan(self) -> None:
+        """The ground's scan of the base-frame points into `state.measured_heights` (a heightfield: one kernel,
+        terrain/height_scan.py), bound once to the state's views."""
+        self._measure_heights = self.ground.height_scan(
+            self.height_points, self.state.base_pos, self.state.base_quat, self.state.measured_heights
+        )
 
     # =========================================================================== checkpoints
     def state_dict(self) -> dict[str, Any]:

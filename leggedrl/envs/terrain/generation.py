@@ -381,7 +381,11 @@ class HeightSampler:
         self.heights = torch.as_tensor(np.asarray(heights_m), dtype=torch.float32, device=device).contiguous()
         self.horizontal_scale = float(horizontal_scale)
         self.border_size = float(border_size)
-        self._flat_heights = self.heights.reshape(-1)
+        # the rule's minimum of three neighbours, once for every pixel a lookup can land on ([0, N - 2] per
+        # axis): a lookup is then one gather
+        h = self.heights
+        self.lowest_of_three = torch.minimum(torch.minimum(h[:-1, :-1], h[1:, :-1]), h[:-1, 1:]).contiguous()
+        self._flat_lowest = self.lowest_of_three.reshape(-1)
 
     @classmethod
     def from_grid(cls, grid: TerrainGrid, device: torch.device | str = "cpu") -> HeightSampler:
@@ -390,15 +394,11 @@ class HeightSampler:
 
     def sample(self, points_xy: torch.Tensor) -> torch.Tensor:
         """Heights [...] in metres at world points ``points_xy`` [..., 2]."""
-        n_x, n_y = self.heights.shape
+        n_x, n_y = self.lowest_of_three.shape
         pixels = ((points_xy + self.border_size) / self.horizontal_scale).long()
-        px = pixels[..., 0].clamp(0, n_x - 2)
-        py = pixels[..., 1].clamp(0, n_y - 2)
-        flat_index = px * n_y + py
-        h00 = self._flat_heights[flat_index]
-        h10 = self._flat_heights[flat_index + n_y]
-        h01 = self._flat_heights[flat_index + 1]
-        return torch.minimum(torch.minimum(h00, h10), h01)
+        px = pixels[..., 0].clamp(0, n_x - 1)
+        py = pixels[..., 1].clamp(0, n_y - 1)
+        return self._flat_lowest[px * n_y + py]
 
 
 def height_scan_points(

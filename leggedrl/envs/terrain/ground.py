@@ -8,7 +8,7 @@ collide, so on the plane they can all start at the origin.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import mujoco
@@ -33,6 +33,13 @@ class PlaneGround:
 
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
         return torch.zeros(points_xy.shape[:-1], device=points_xy.device)
+
+    def height_scan(
+        self, local_points: torch.Tensor, base_pos: torch.Tensor, base_quat: torch.Tensor, out: torch.Tensor
+    ) -> Callable[[], None]:
+        """The scan of a plane: `out` holds zeros and keeps them, so a scan does nothing."""
+        out.zero_()
+        return lambda: None
 
     def on_reset(
         self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor, episode_length_s: float

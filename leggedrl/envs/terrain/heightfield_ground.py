@@ -9,7 +9,7 @@ top level loops back to a random level. Everything is batched on the device.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import mujoco
@@ -19,6 +19,7 @@ import torch
 from leggedrl.envs.scene import GROUND_CONAFFINITY, GROUND_CONTYPE, GROUND_FRICTION
 from leggedrl.envs.terrain import curriculum
 from leggedrl.envs.terrain.generation import HFIELD_CHUNK_M, HeightSampler, TerrainGrid, generate_terrain
+from leggedrl.envs.terrain.height_scan import HeightScan
 
 # How the flat border around the tiles is collided: as heightfield chunks like the tiles, or as four boxes
 # (primitive collisions, and far fewer geoms for every robot geom to be paired with in the broadphase).
@@ -88,6 +89,12 @@ class HeightfieldGround:
 
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
         return self.sampler.sample(points_xy)
+
+    def height_scan(
+        self, local_points: torch.Tensor, base_pos: torch.Tensor, base_quat: torch.Tensor, out: torch.Tensor
+    ) -> Callable[[], None]:
+        """A call that writes the heights under each base's yaw-rotated `local_points` into `out` (one kernel)."""
+        return HeightScan(self.sampler, local_points, base_pos, base_quat, out)
 
     def on_reset(
         self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor, episode_length_s: float
