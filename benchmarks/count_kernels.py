@@ -1,6 +1,6 @@
 """How many kernels one rollout step issues: torch operators and MuJoCo Warp launches, on any device.
 
-    python benchmarks/count_kernels.py [--num-envs 4] [--steps 24] [robot=a1 terrain=flat ...]
+    python benchmarks/count_kernels.py [--num-envs 4] [--steps 24] [--update] [robot=a1 terrain=flat ...]
 
 Inside the CUDA-graph rollout the device idles a moment between any two kernels, so the number of kernels
 per step bounds how close the step can come to raw MJWarp (docs/benchmarks.md). This runs one collector
@@ -12,6 +12,8 @@ rollout eagerly (the code path the graph records; on the CPU too) and prints, pe
 Counts, not times: it prints figures and asserts nothing. It refuses `env.compile_post_physics=true`: under
 the counting mode torch.compile's code runs as eager operators (with it the count is the eager one),
 so the fused kernels are only seen on a GPU, by `benchmarks/profile_iteration.py`'s device work items.
+With `--update` it counts the PPO update instead: the torch operators of one minibatch step (loss, KL and
+learning rate, backward, clipping, Adam), the work a graphed update replays 20 times per iteration.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import warp as wp
 from hydra import compose, initialize_config_dir
 from torch.utils._python_dispatch import TorchDispatchMode
 
+from leggedrl.recurrent import ppo_batch
 from leggedrl.runtime.build import make_collector, make_env, make_training_graph
 from leggedrl.runtime.utils import resolve_device, seed_everything
 
@@ -87,6 +90,7 @@ def main() -> None:
     parser.add_argument("--num-envs", type=int, default=4)
     parser.add_argument("--steps", type=int, default=24, help="env steps per rollout (num_steps_per_env)")
     parser.add_argument("--rows", type=int, default=15)
+    parser.add_argument("--update", action="store_true", help="count one PPO minibatch step instead of an env step")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. robot=a1 terrain=flat device=cpu")
     args = parser.parse_args()
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
@@ -106,6 +110,10 @@ def main() -> None:
     collector.cuda_graph = False
     batches = iter(collector)
     next(batches)  # first rollout: kernel compilation, storage allocation
+    if args.update:
+        count_update(cfg, graph, next(batches), args.rows)
+        collector.shutdown()
+        return
     operators, warp_calls = OperatorCounter(), WarpCounter()
     with warp_calls, operators:
         next(batches)
@@ -123,6 +131,25 @@ def main() -> None:
         for key, count in counter.most_common(args.rows):
             print(f"{count / n:7.1f}  {key}")
     collector.shutdown()
+
+
+def count_update(cfg, graph, batch, rows: int) -> None:
+    """Operators of one PPO update, per minibatch step (the update's own set-up, a permutation and the
+    final means, spread over its steps). The first update runs uncounted: Adam creates its state there."""
+    graph.value_estimator(batch)
+    flat = ppo_batch(batch, graph.actor)
+    graph.update(flat.clone())
+    operators = OperatorCounter()
+    with operators:
+        graph.update(flat)
+    steps = graph.update.num_epochs * graph.update.num_minibatches
+    name = type(graph.update).__name__
+    print(f"# robot={cfg.robot.name} terrain={cfg.terrain.name} update={name}, per minibatch step:")
+    print(f"torch operators (views excluded): {sum(operators.by_name.values()) / steps:.1f}")
+    for title, counter in (("torch operators by name", operators.by_name), ("by caller", operators.by_caller)):
+        print(f"\n## {title}")
+        for key, count in counter.most_common(rows):
+            print(f"{count / steps:7.1f}  {key}")
 
 
 if __name__ == "__main__":

@@ -56,6 +56,7 @@ loss:
   critic_coeff: 1.0
   entropy_coeff: 0.01
   normalize_advantage: false    # already normalised over the batch by the value estimator
+  log_explained_variance: false # a diagnostic nothing logs: 6 operators (2 variances) per minibatch step
 
 optimizer:
   _target_: torch.optim.Adam

@@ -281,3 +281,24 @@ def test_value_clipping_threshold_is_a_python_float_and_still_clips():
     clipped = old + (value - old).clamp(-0.2, 0.2)
     expected = torch.maximum((target - value) ** 2, (target - clipped) ** 2).mean()
     torch.testing.assert_close(out["loss_critic"], expected, rtol=1e-5, atol=1e-6)
+
+
+def test_the_configured_loss_computes_what_the_update_reads_and_skips_the_explained_variance():
+    """conf/algo/ppo.yaml turns off TorchRL's explained-variance diagnostic (nothing logs it): the loss terms
+    are those of the loss that computes it, and every output the update reads is there."""
+    from conftest import compose_cfg
+    from hydra.utils import instantiate
+
+    from leggedrl.objectives.update import LOSS_KEYS
+
+    loss_cfg = compose_cfg("device=cpu").algo.loss
+    actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
+    configured = instantiate(loss_cfg, _convert_="all")(actor_network=actor, critic_network=critic)
+    with_diagnostic = instantiate(loss_cfg, _convert_="all", log_explained_variance=True)(
+        actor_network=actor, critic_network=critic
+    )
+    td = _ppo_batch(actor)
+    out, reference = configured(td.clone()), with_diagnostic(td.clone())
+    assert "explained_variance" not in out.keys() and "explained_variance" in reference.keys()
+    for key in (*LOSS_KEYS, "kl_approx", "clip_fraction"):
+        torch.testing.assert_close(out[key], reference[key], rtol=0, atol=0)
