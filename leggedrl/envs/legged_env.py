@@ -33,7 +33,7 @@ from leggedrl.envs.randomization import PhysicsRandomizer, batched_model_fields,
 from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
-from leggedrl.envs.state import RobotState
+from leggedrl.envs.state import RobotState, column_view
 from leggedrl.envs.terrain.ground import make_ground
 
 log = logging.getLogger(__name__)
@@ -115,6 +115,7 @@ class LeggedEnv(EnvBase):
         self._foot_idx = _xyz_index(info.foot_sensor_adr, device)
         self._penalized_idx = _xyz_index(info.penalized_sensor_adr, device)
         self._termination_idx = _xyz_index(info.termination_sensor_adr, device)
+        self._column_views = self._sim_column_views()
         self.joint_targets = torch.zeros(num_envs, self.num_joints, **f32)
         self.clip_actions = float(clip_actions)
         self.clip_observations = float(clip_observations)
@@ -311,27 +312,45 @@ class LeggedEnv(EnvBase):
             "base_quat": qpos[:, 3:7],
             "base_ang_vel": qvel[:, 3:6],  # MuJoCo's free joint: angular velocity in the body frame
             "torques": self.sim.actuator_force,
+            **self._column_views,
         }
         nf = len(self.info.foot_sensor_adr)
         derived = self._derived_state()
         self.state = RobotState.allocate(views, derived, self.num_joints, nf, self.num_height_points)
 
-    def _derived_state(self) -> dict[str, torch.Tensor]:
+    def _sim_columns(self) -> dict[str, tuple[torch.Tensor, torch.Tensor]]:
+        """State fields that are columns of the sim's memory: (source, column index)."""
         qpos, qvel, sens = self.sim.qpos, self.sim.qvel, self.sim.sensordata
+        return {
+            "joint_pos": (qpos, self._qpos_idx),
+            "joint_vel": (qvel, self._qvel_idx),
+            "foot_forces": (sens, self._foot_idx),
+            "penalized_forces": (sens, self._penalized_idx),
+            "termination_forces": (sens, self._termination_idx),
+        }
+
+    def _sim_column_views(self) -> dict[str, torch.Tensor]:
+        """Those of `_sim_columns` that are one run of columns, as views: nothing to gather or copy per step."""
+        views = {name: column_view(source, index) for name, (source, index) in self._sim_columns().items()}
+        return {name: view for name, view in views.items() if view is not None}
+
+    def _derived_state(self) -> dict[str, torch.Tensor]:
+        qpos, qvel = self.sim.qpos, self.sim.qvel
         base_pos, base_quat = qpos[:, 0:3], qpos[:, 3:7]  # the state's views (it may not exist yet)
         ground_z = self.ground.heights(base_pos[:, :2]) if self.ground.has_heights else 0.0
         # both world-frame vectors into the base frame in one rotation (half the operators of two); the free
         # joint's linear velocity is in the world frame
         world = torch.stack((qvel[:, 0:3], self.gravity_dir), dim=1)
         base_lin_vel, projected_gravity = quat_rotate_inverse(base_quat.unsqueeze(1), world).unbind(1)
+        gathered = {
+            name: source[:, index]
+            for name, (source, index) in self._sim_columns().items()
+            if name not in self._column_views
+        }
         return {
             "base_lin_vel": base_lin_vel,
             "projected_gravity": projected_gravity,
-            "joint_pos": self.sim.qpos[:, self._qpos_idx],
-            "joint_vel": qvel[:, self._qvel_idx],
-            "foot_forces": sens[:, self._foot_idx],
-            "penalized_forces": sens[:, self._penalized_idx],
-            "termination_forces": sens[:, self._termination_idx],
+            **gathered,
             "base_height": base_pos[:, 2] - ground_z,
         }
 
@@ -408,11 +427,14 @@ class LeggedEnv(EnvBase):
         net.requires_grad_(False)
         qpos, qvel, ctrl = self.sim.qpos, self.sim.qvel, self.sim.ctrl
         qpos_idx, qvel_idx = self._qpos_idx, self._qvel_idx
+        joint_pos, joint_vel = self._column_views.get("joint_pos"), self._column_views.get("joint_vel")
         targets = self.joint_targets if self.action_delay is None else self.action_delay.applied
 
         def drive() -> None:
+            q = joint_pos if joint_pos is not None else qpos[:, qpos_idx]
+            qd = joint_vel if joint_vel is not None else qvel[:, qvel_idx]
             with torch.no_grad():
-                ctrl.copy_(net.torque(targets - qpos[:, qpos_idx], qvel[:, qvel_idx]))
+                ctrl.copy_(net.torque(targets - q, qd))
 
         self.sim.set_substep_hook(drive)
         return net

@@ -1,9 +1,11 @@
 """The robots' state as the rewards, observations and statistics read it: one declared structure.
 
-Every field is a batched tensor, one row per world. Four are views of the simulation's memory (no copy);
-the others are buffers the env allocates once and writes in place after every step and reset, never
-rebinds: a captured rollout (leggedrl/collectors/graphed.py) replays the addresses it recorded, so a
-rebound buffer would freeze or fork the state without an error (tests/collectors/test_graphed.py checks it).
+Every field is a batched tensor, one row per world. The base pose, its angular velocity and the torques are
+views of the simulation's memory (no copy), and so are the joint positions and velocities and the contact forces
+where the robot's joints and sensors are one run of columns (`column_view`; every shipped robot). The others are
+buffers the env allocates once and writes in place after every step and reset, never rebinds: a captured rollout
+(leggedrl/collectors/graphed.py) replays the addresses it recorded, so a rebound buffer would freeze or fork the
+state without an error (tests/collectors/test_graphed.py checks it).
 """
 
 from __future__ import annotations
@@ -92,3 +94,14 @@ class RobotState:
 
     def tensors(self) -> dict[str, Tensor]:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+def column_view(source: Tensor, index: Tensor) -> Tensor | None:
+    """`source[:, index]` as a view of `source` when `index` (any shape) lists one run of consecutive columns in
+    order, else None. A view is always current and costs nothing per step; a gather is two kernels (index, copy)
+    every time the state is refreshed."""
+    flat = torch.as_tensor(index).flatten().cpu()
+    first = int(flat[0]) if flat.numel() else 0
+    if not torch.equal(flat, torch.arange(first, first + flat.numel())):
+        return None
+    return source[:, first : first + flat.numel()].unflatten(1, tuple(index.shape))

@@ -235,6 +235,43 @@ def test_state_attributes_are_fixed_buffers_updated_in_place(env):
     torch.testing.assert_close(env.state.joint_pos, env.sim.qpos[:, 7:])
 
 
+def test_joint_and_force_fields_are_views_of_the_sim_and_step_as_the_gathered_copies_did(monkeypatch):
+    """The shipped robots' joints and force sensors are one run of columns each, so the state holds views of the
+    sim's memory instead of gathering copies after every step and reset. ANYmal C (its actuator net reads the
+    joints every substep) steps exactly as with the gathers, resets included."""
+    from conftest import compose_cfg
+
+    from leggedrl.envs.legged_env import LeggedEnv
+    from leggedrl.runtime.build import make_env
+
+    cfg = compose_cfg("device=cpu", "num_envs=4", "robot=anymal_c", "seed=3")
+
+    def rollout():
+        env = make_env(cfg, torch.device("cpu"), noise=False).base_env
+        td, g, out = env.reset(), torch.Generator().manual_seed(0), []
+        for i in range(30):
+            action = torch.randn(4, 12, generator=g) * 2.0
+            _, td = step(env, td, action)
+            if i == 10:  # a masked reset inside the window
+                td = env.reset(TensorDict({"_reset": torch.tensor([[True], [False], [True], [False]])}, [4]))
+            out.append(torch.cat([td["observation"], env.state.foot_forces.flatten(1), env.state.torques], 1))
+        return env, torch.stack(out)
+
+    viewed, with_views = rollout()
+
+    def in_sim_memory(env, name):
+        sim = {t.untyped_storage().data_ptr() for t in (env.sim.qpos, env.sim.qvel, env.sim.sensordata)}
+        return getattr(env.state, name).untyped_storage().data_ptr() in sim
+
+    fields = ("joint_pos", "joint_vel", "foot_forces", "penalized_forces", "termination_forces")
+    assert all(in_sim_memory(viewed, name) for name in fields)
+    monkeypatch.setattr(LeggedEnv, "_sim_column_views", lambda self: {})
+    gathered, with_gathers = rollout()
+    assert not any(in_sim_memory(gathered, name) for name in fields)
+    assert torch.equal(with_views, with_gathers)
+    assert with_views[:, :, 12:24].abs().sum() > 0  # the joints moved
+
+
 def test_buffer_overflow_is_detected_reset_and_counted_by_type():
     """Too few constraint rows for a standing A1's foot contacts: MJWarp flags NEFC in every world; the env
     terminates and resets those worlds and counts them, in total and per overflow type."""
