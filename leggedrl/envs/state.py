@@ -27,7 +27,8 @@ class RobotState:
     base_quat: Tensor  # (N, 4) w, x, y, z
     base_ang_vel: Tensor  # (N, 3) [rad/s], base frame
     torques: Tensor  # (N, J) [N m], the last physics substep's actuator forces
-    # derived from the simulation after every step and reset (`DERIVED`)
+    # derived from the simulation after every step and reset (`DERIVED`); the joints and forces are views of its
+    # memory instead where they are one run of columns (`column_view`)
     base_lin_vel: Tensor  # (N, 3) [m/s], base frame
     projected_gravity: Tensor  # (N, 3) gravity's direction in the base frame
     joint_pos: Tensor  # (N, J) [rad], in the robot file's joint order
