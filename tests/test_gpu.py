@@ -110,53 +110,9 @@ def assert_graphed_rollout_matches_eager(overrides: tuple[str, ...]) -> None:
             )
 
 
-def _ppo_update_on_cuda(update_class, batches):
-    from torchrl.objectives import KLAdaptiveLR
-
-    from leggedrl.models import make_actor, make_critic
-    from leggedrl.objectives import RslClipPPOLoss
-
-    torch.manual_seed(0)
-    actor, critic = make_actor(48, 12).cuda(), make_critic(48).cuda()
-    loss = RslClipPPOLoss(
-        actor_network=actor,
-        critic_network=critic,
-        clip_epsilon=0.2,
-        clip_value=0.2,
-        loss_critic_type="l2",
-        critic_coeff=1.0,
-        entropy_coeff=0.01,
-    )
-    opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=True)
-    update = update_class(
-        loss,
-        opt,
-        KLAdaptiveLR(opt, 0.01),
-        num_epochs=5,
-        num_minibatches=4,
-        generator=torch.Generator("cuda").manual_seed(0),
-    )
-    logs = [update(b.clone()) for b in batches]
-    return loss, opt, logs, update
-
-
-@pytest.fixture
-def restores_matmul_precision():
-    saved = torch.get_float32_matmul_precision()
-    yield
-    torch.set_float32_matmul_precision(saved)
-
-
-@pytest.mark.parametrize("precision", ["highest", "high"])
-def test_graph_captured_ppo_update_matches_eager(precision, restores_matmul_precision):
-    """algo/update=cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate, in exact
-    fp32 and in TF32 (the default's algo.matmul_precision=high), set here rather than left to earlier tests."""
+def _ppo_batches_on_cuda():
+    """Three rollouts of 4096 samples of a 48-d observation, 12-d actions, as PPO reads them."""
     from tensordict import TensorDict
-
-    from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
-    from leggedrl.runtime.build import apply_matmul_precision
-
-    apply_matmul_precision(precision, torch.device("cuda"))
 
     g = torch.Generator("cuda").manual_seed(1)
     n = 4096
@@ -181,8 +137,68 @@ def test_graph_captured_ppo_update_matches_eager(precision, restores_matmul_prec
                 [n],
             )
         )
+    return batches
+
+
+def _ppo_update_on_cuda(update_class, batches, **options):
+    from torchrl.objectives import KLAdaptiveLR
+
+    from leggedrl.models import make_actor, make_critic
+    from leggedrl.objectives import RslClipPPOLoss
+
+    torch.manual_seed(0)
+    actor, critic = make_actor(48, 12).cuda(), make_critic(48).cuda()
+    loss = RslClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=0.2,
+        clip_value=0.2,
+        loss_critic_type="l2",
+        critic_coeff=1.0,
+        entropy_coeff=0.01,
+    )
+    opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=True)
+    update = update_class(
+        loss,
+        opt,
+        KLAdaptiveLR(opt, 0.01),
+        num_epochs=5,
+        num_minibatches=4,
+        generator=torch.Generator("cuda").manual_seed(0),
+        **options,
+    )
+    logs = [update(b.clone()) for b in batches]
+    return loss, opt, logs, update
+
+
+@pytest.fixture
+def restores_matmul_precision():
+    saved = torch.get_float32_matmul_precision()
+    yield
+    torch.set_float32_matmul_precision(saved)
+
+
+@pytest.mark.parametrize(
+    "precision, compile_loss",
+    [
+        pytest.param("highest", False, id="highest"),
+        pytest.param("high", False, id="high"),
+        pytest.param("high", True, id="high-compiled_loss"),
+    ],
+)
+def test_graph_captured_ppo_update_matches_eager(precision, compile_loss, restores_matmul_precision):
+    """algo/update=cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate, in exact
+    fp32 and in TF32 (the default's algo.matmul_precision=high), set here rather than left to earlier tests; and
+    with algo.update.compile_loss, torch.compile's fused kernels captured in the graph."""
+    from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
+    from leggedrl.runtime.build import apply_matmul_precision
+
+    apply_matmul_precision(precision, torch.device("cuda"))
+    batches = _ppo_batches_on_cuda()
     eager_loss, eager_opt, eager_logs, _ = _ppo_update_on_cuda(PPOUpdate, batches)
-    graph_loss, graph_opt, graph_logs, graphed = _ppo_update_on_cuda(GraphedPPOUpdate, batches)
+    graph_loss, graph_opt, graph_logs, graphed = _ppo_update_on_cuda(
+        GraphedPPOUpdate, batches, compile_loss=compile_loss
+    )
     assert isinstance(graphed._graph, torch.cuda.CUDAGraph) and graph_opt.param_groups[0]["capturable"]
     for e, c in zip(eager_logs, graph_logs):
         for k in e:

@@ -47,6 +47,7 @@ class PPOUpdate:
         minibatch_keys: tuple = MINIBATCH_KEYS,
         grad_sync: Callable[[list[nn.Parameter]], None] | None = None,
         kl_sync: Callable[[torch.Tensor], torch.Tensor] | None = None,
+        compile_loss: bool = False,
     ):
         if num_epochs < 1 or num_minibatches < 1:
             raise ValueError(f"num_epochs and num_minibatches must be >= 1, got {num_epochs}, {num_minibatches}")
@@ -68,6 +69,9 @@ class PPOUpdate:
             for k in getattr(getattr(loss_module, net, None), "in_keys", [])
         ]
         self.minibatch_keys = tuple(dict.fromkeys([*minibatch_keys, *model_keys]))
+        # The loss's ~90 small operators and their ~90 gradients, fused by torch.compile into a few dozen kernels
+        # (TorchRL's ClipPPOLoss traces as one graph); compiled on the first minibatch, before any capture.
+        self._loss_terms = torch.compile(self._loss_terms, dynamic=False) if compile_loss else self._loss_terms
 
     @property
     def device(self) -> torch.device:
@@ -100,12 +104,10 @@ class PPOUpdate:
 
     def _minibatch_step(self, minibatch: TensorDictBase, totals: torch.Tensor, zero_grad: bool = True) -> None:
         """Loss -> learning rate from this minibatch's KL -> backward -> clip -> step; adds to `totals`."""
-        out = self.loss_module(minibatch)
-        kl = out.get("kl_approx").mean().detach()
+        loss, kl, terms, clip_fraction = self._loss_terms(minibatch)
         if self.kl_sync is not None:
             kl = self.kl_sync(kl)
         self._adapt_lr(kl)
-        loss = sum(out.get(key) for key in LOSS_KEYS)
         if zero_grad:
             self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -113,9 +115,15 @@ class PPOUpdate:
             self.grad_sync(self.params)
         nn.utils.clip_grad_norm_(self.params, self.max_grad_norm)
         self.optimizer.step()
-        totals += torch.stack(
-            [*(out.get(key).detach() for key in LOSS_KEYS), kl, out.get("clip_fraction").detach().mean()]
-        )
+        totals += torch.stack([*terms, kl, clip_fraction])
+
+    def _loss_terms(self, minibatch: TensorDictBase):
+        """The loss to minimise, the minibatch's KL (the learning rate's input), and what the update reports:
+        the `LOSS_KEYS` terms and the clip fraction (TorchRL's loss gives the KL and the fraction as scalars)."""
+        out = self.loss_module(minibatch)
+        objective, critic, entropy = (out.get(key) for key in LOSS_KEYS)
+        terms = (objective.detach(), critic.detach(), entropy.detach())
+        return objective + critic + entropy, out.get("kl_approx").detach(), terms, out.get("clip_fraction").detach()
 
     def _adapt_lr(self, kl: torch.Tensor) -> None:
         if self.lr_scheduler is not None:

@@ -190,7 +190,7 @@ def test_device_kl_adaptive_lr_rule_equals_torchrl_scheduler():
         assert lr.item() == pytest.approx(opt.param_groups[0]["lr"], rel=1e-6)
 
 
-def _update_pair(update_class, seed=0):
+def _update_pair(update_class, seed=0, **update_options):
     torch.manual_seed(seed)
     actor, critic = make_actor(8, 3, (16,)), make_critic(8, (16,))
     loss = RslClipPPOLoss(
@@ -205,7 +205,14 @@ def _update_pair(update_class, seed=0):
     opt = torch.optim.Adam(loss.parameters(), lr=1e-3, fused=True)
     gen = torch.Generator().manual_seed(seed)
     upd = update_class(
-        loss, opt, KLAdaptiveLR(opt, 0.01), num_epochs=2, num_minibatches=4, max_grad_norm=1.0, generator=gen
+        loss,
+        opt,
+        KLAdaptiveLR(opt, 0.01),
+        num_epochs=2,
+        num_minibatches=4,
+        max_grad_norm=1.0,
+        generator=gen,
+        **update_options,
     )
     return actor, loss, opt, upd
 
@@ -224,6 +231,28 @@ def test_graphed_update_is_the_eager_update_on_cpu():
         assert float(opt_b.param_groups[0]["lr"]) == pytest.approx(opt_a.param_groups[0]["lr"], rel=1e-6)
         for (name, pa), pb in zip(loss_a.named_parameters(), loss_b.parameters()):
             torch.testing.assert_close(pb, pa, rtol=1e-5, atol=1e-6, msg=name)
+
+
+@pytest.mark.slow
+def test_the_compiled_loss_updates_as_the_eager_one():
+    """algo.update.compile_loss: torch.compile fuses the loss and its gradient (seconds to compile here); the
+    update's reports, learning rate and parameters stay those of the eager update to float32 rounding."""
+    from leggedrl.objectives import GraphedPPOUpdate
+
+    actor_a, loss_a, opt_a, upd_a = _update_pair(GraphedPPOUpdate)
+    actor_b, loss_b, opt_b, upd_b = _update_pair(GraphedPPOUpdate, compile_loss=True)
+    assert hasattr(upd_b._loss_terms, "_torchdynamo_orig_callable")  # torch.compile's wrapper
+    assert not hasattr(upd_a._loss_terms, "_torchdynamo_orig_callable")
+    initial = [p.clone() for p in loss_a.parameters()]
+    for _ in range(2):
+        batch = _ppo_batch(actor_a, n=64)
+        out_a, out_b = upd_a(batch.clone()), upd_b(batch.clone())
+        for k in out_a:
+            assert out_b[k] == pytest.approx(out_a[k], rel=1e-4, abs=1e-6), k
+        assert float(opt_b.param_groups[0]["lr"]) == pytest.approx(opt_a.param_groups[0]["lr"], rel=1e-6)
+        for (name, pa), pb in zip(loss_a.named_parameters(), loss_b.parameters()):
+            torch.testing.assert_close(pb, pa, rtol=1e-5, atol=1e-6, msg=name)
+    assert all(not torch.equal(p0, p) for p0, p in zip(initial, loss_a.parameters()))  # the updates moved them
 
 
 def test_graphed_update_refuses_another_batch_shape_and_runs_eagerly_under_torchrun():
