@@ -69,8 +69,9 @@ class PPOUpdate:
             for k in getattr(getattr(loss_module, net, None), "in_keys", [])
         ]
         self.minibatch_keys = tuple(dict.fromkeys([*minibatch_keys, *model_keys]))
-        # The loss's ~90 small operators and their ~90 gradients, fused by torch.compile into a few dozen kernels
-        # (TorchRL's ClipPPOLoss traces as one graph); compiled on the first minibatch, before any capture.
+        # compile_loss: the loss's ~90 small operators and their ~90 gradients fused by torch.compile (TorchRL's
+        # ClipPPOLoss traces as one graph: 14 kernels + 22 matmuls on the CPU, docs/benchmarks.md); it compiles
+        # on the first minibatch, which GraphedPPOUpdate runs eagerly before it captures.
         self._loss_terms = torch.compile(self._loss_terms, dynamic=False) if compile_loss else self._loss_terms
 
     @property
