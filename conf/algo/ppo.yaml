@@ -77,4 +77,5 @@ update:                         # the class: algo/update group (eager | cuda_gra
   num_minibatches: 4
   max_grad_norm: 1.0
   reshuffle_each_epoch: false   # rsl_rl reuses one permutation for all epochs
-  compile_loss: false           # torch.compile the loss and its gradient into fewer kernels (not yet timed on a GPU)
+  compile_loss: false           # true | auto (on a GPU) | false: torch.compile the loss and its gradient into fewer
+                                # kernels (docs/benchmarks.md; not yet timed on a GPU)

@@ -19,6 +19,7 @@ from tensordict import TensorDictBase
 from torch import nn
 
 LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
+COMPILE_LOSS_CHOICES = (False, True, "auto")  # auto: on a GPU; on the CPU the compile costs more than it saves
 # What the clipped PPO loss reads from a minibatch (the rest of a rollout, e.g. the next-step
 # observations used by GAE, need not be gathered 20 times per update).
 MINIBATCH_KEYS = (
@@ -47,7 +48,7 @@ class PPOUpdate:
         minibatch_keys: tuple = MINIBATCH_KEYS,
         grad_sync: Callable[[list[nn.Parameter]], None] | None = None,
         kl_sync: Callable[[torch.Tensor], torch.Tensor] | None = None,
-        compile_loss: bool = False,
+        compile_loss: bool | str = False,
     ):
         if num_epochs < 1 or num_minibatches < 1:
             raise ValueError(f"num_epochs and num_minibatches must be >= 1, got {num_epochs}, {num_minibatches}")
@@ -72,7 +73,10 @@ class PPOUpdate:
         # compile_loss: the loss's ~90 small operators and their ~90 gradients fused by torch.compile (TorchRL's
         # ClipPPOLoss traces as one graph: 14 kernels + 22 matmuls on the CPU, docs/benchmarks.md); it compiles
         # on the first minibatch, which GraphedPPOUpdate runs eagerly before it captures.
-        self._loss_terms = torch.compile(self._loss_terms, dynamic=False) if compile_loss else self._loss_terms
+        if compile_loss not in COMPILE_LOSS_CHOICES:
+            raise ValueError(f"algo.update.compile_loss={compile_loss!r} is not one of {COMPILE_LOSS_CHOICES}")
+        if compile_loss is True or (compile_loss == "auto" and self.device.type == "cuda"):  # auto: GPUs only
+            self._loss_terms = torch.compile(self._loss_terms, dynamic=False)
 
     @property
     def device(self) -> torch.device:

@@ -233,6 +233,15 @@ def test_graphed_update_is_the_eager_update_on_cpu():
             torch.testing.assert_close(pb, pa, rtol=1e-5, atol=1e-6, msg=name)
 
 
+def test_compile_loss_auto_stays_eager_on_the_cpu_and_a_bad_value_is_named():
+    from leggedrl.objectives import GraphedPPOUpdate
+
+    _, _, _, update = _update_pair(GraphedPPOUpdate, compile_loss="auto")
+    assert not hasattr(update._loss_terms, "_torchdynamo_orig_callable")  # auto compiles on a GPU only
+    with pytest.raises(ValueError, match=r"compile_loss='yes' is not one of \(False, True, 'auto'\)"):
+        _update_pair(GraphedPPOUpdate, compile_loss="yes")
+
+
 @pytest.mark.slow
 def test_the_compiled_loss_updates_as_the_eager_one():
     """algo.update.compile_loss: torch.compile fuses the loss and its gradient (seconds to compile here); the
