@@ -13,7 +13,8 @@ Counts, not times: it prints figures and asserts nothing. It refuses `env.compil
 the counting mode torch.compile's code runs as eager operators (with it the count is the eager one),
 so the fused kernels are only seen on a GPU, by `benchmarks/profile_iteration.py`'s device work items.
 With `--update` it counts the PPO update instead: the torch operators of one minibatch step (loss, KL and
-learning rate, backward, clipping, Adam), the work a graphed update replays 20 times per iteration.
+learning rate, backward, clipping, Adam), the work a graphed update replays 20 times per iteration (eager
+operators again: it refuses `algo.update.compile_loss`).
 """
 
 from __future__ import annotations
@@ -101,6 +102,8 @@ def main() -> None:
             "count_kernels.py counts eager operators, and torch.compile's code runs as such under its counting "
             "mode: leave env.compile_post_physics=false (benchmarks/profile_iteration.py counts a GPU's work items)"
         )
+    if args.update and cfg.algo["update"].get("compile_loss", False) is not False:
+        raise SystemExit("count_kernels.py --update counts eager operators: leave algo.update.compile_loss=false")
     device = resolve_device(cfg.device)
     seed_everything(int(cfg.seed))
     env = make_env(cfg, device)
