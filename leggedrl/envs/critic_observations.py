@@ -84,4 +84,7 @@ class CriticObservation:
     def write(self, env: LeggedEnv) -> torch.Tensor:
         for fn, where in zip(self.terms, self.slices):
             self.buffer[:, where] = fn(env)
-        return self.buffer
+        # As the policy's observation: a blown-up world (its contact forces NaN or huge) must not poison the
+        # critic's batch; the env resets and counts that world.
+        torch.nan_to_num_(self.buffer, nan=0.0, posinf=0.0, neginf=0.0)
+        return self.buffer.clamp_(-env.clip_observations, env.clip_observations)

@@ -17,8 +17,19 @@ from torchrl.objectives.value import GAE
 TIMEOUT_MODES = ("exact", "rsl_rl", "none")
 
 
+class _GAEOfFiniteObservations(GAE):
+    """TorchRL's GAE for an env whose observations are finite by construction (LeggedEnv zeroes a blown-up world's
+    and resets it). TorchRL (0.15, torchrl/objectives/value/advantages.py) scans every next observation for NaN,
+    the mark of a collector's missing entries, and its `if` on the result is a host read of the GPU per call."""
+
+    @staticmethod
+    def _sanitize_next_obs_nan(data: TensorDictBase, in_keys) -> TensorDictBase:
+        return data
+
+
 class TimeoutAwareGAE(torch.nn.Module):
-    """GAE(gamma, lambda) over a [num_envs, time] batch, advantages normalised over the batch."""
+    """GAE(gamma, lambda) over a [num_envs, time] batch, advantages normalised over the batch, with no host read
+    (set `nan_next_observations` for a collector that marks missing next observations with NaN)."""
 
     def __init__(
         self,
@@ -27,6 +38,7 @@ class TimeoutAwareGAE(torch.nn.Module):
         lmbda: float = 0.95,
         timeout_bootstrap: str = "exact",
         average_gae: bool = True,
+        nan_next_observations: bool = False,
     ):
         super().__init__()
         if timeout_bootstrap not in TIMEOUT_MODES:
@@ -34,7 +46,8 @@ class TimeoutAwareGAE(torch.nn.Module):
         if not (0.0 <= gamma <= 1.0 and 0.0 <= lmbda <= 1.0):
             raise ValueError(f"gamma and lmbda must be in [0, 1], got gamma={gamma}, lmbda={lmbda}")
         self.mode = timeout_bootstrap
-        self.gae = GAE(
+        # nan_next_observations: a collector that marks missing next observations with NaN needs TorchRL's scan
+        self.gae = (GAE if nan_next_observations else _GAEOfFiniteObservations)(
             gamma=gamma,
             lmbda=lmbda,
             value_network=critic,

@@ -61,3 +61,16 @@ def test_off_by_default_and_unknown_terms_are_named():
     with pytest.raises(Exception, match=r"unknown \['wind'\]") as refused:  # Hydra wraps the ValueError
         make_env(compose_cfg(*ON, "env.critic_observation.terms=[policy,wind]"), torch.device("cpu"))
     assert str(sorted(CRITIC_TERMS)) in str(refused.value)
+
+
+def test_a_blown_up_world_leaves_the_critic_observation_finite_and_the_others_untouched():
+    """As the policy's observation: NaN or huge contact forces of an exploded world (which the env then resets and
+    counts) are zeroed or clipped, so they cannot poison the critic's batch through GAE."""
+    base = make_env(compose_cfg(*ON), torch.device("cpu")).base_env
+    base.reset()
+    before = base.critic_obs.write(base).clone()
+    base.sim.sensordata[0] = float("nan")
+    base.sim.sensordata[1] = 1e9
+    after = base.critic_obs.write(base)
+    assert torch.isfinite(after).all() and after.abs().max() <= base.clip_observations
+    torch.testing.assert_close(after[2], before[2])

@@ -87,6 +87,21 @@ def test_exact_mode_bootstraps_time_out_with_final_value():
     torch.testing.assert_close(td["advantage"][0, 2], expected0, atol=1e-5, rtol=1e-5)
 
 
+@pytest.mark.parametrize("mode", ["exact", "none"])
+def test_gae_reads_nothing_back_from_the_device(mode):
+    """No host read (each one waits for the GPU): TorchRL's scan of the next observations for NaN is left out, since
+    the env writes finite ones, and kept on request; with no NaN both give the same advantages. (The rsl_rl mode
+    keeps one: TorchRL's GAE tests `truncated.any()` before its time-out correction.)"""
+    from conftest import count_host_reads
+
+    critic = TensorDictModule(torch.nn.Linear(4, 1), in_keys=["observation"], out_keys=["state_value"])
+    td, scanned = rollout(), rollout()
+    assert count_host_reads(lambda: TimeoutAwareGAE(critic, GAMMA, LAM, mode)(td)) == 0
+    assert count_host_reads(lambda: TimeoutAwareGAE(critic, GAMMA, LAM, mode, nan_next_observations=True)(scanned)) > 0
+    torch.testing.assert_close(td["advantage"], scanned["advantage"], rtol=0, atol=0)
+    torch.testing.assert_close(td["value_target"], scanned["value_target"], rtol=0, atol=0)
+
+
 def test_unknown_timeout_mode_is_rejected():
     with pytest.raises(ValueError, match="exact"):
         TimeoutAwareGAE(make_critic(4), timeout_bootstrap="bootstrap")
