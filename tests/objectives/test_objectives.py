@@ -232,13 +232,11 @@ def _update_pair(update_class, seed=0, **update_options):
     return actor, loss, opt, upd
 
 
-def test_graphed_update_is_the_eager_update_on_cpu():
-    """GraphedPPOUpdate's minibatch step (device-side LR, fixed buffers) equals PPOUpdate + KLAdaptiveLR."""
-    from leggedrl.objectives import GraphedPPOUpdate
-
-    actor_a, loss_a, opt_a, upd_a = _update_pair(PPOUpdate)
-    actor_b, loss_b, opt_b, upd_b = _update_pair(GraphedPPOUpdate)
-    for _ in range(3):
+def _assert_same_updates(pair_a, pair_b, rounds: int) -> None:
+    """Two `_update_pair`s fed the same batches report, adapt the LR and move their parameters alike."""
+    actor_a, loss_a, opt_a, upd_a = pair_a
+    _, loss_b, opt_b, upd_b = pair_b
+    for _ in range(rounds):
         batch = _ppo_batch(actor_a, n=64)
         out_a, out_b = upd_a(batch.clone()), upd_b(batch.clone())
         for k in out_a:
@@ -246,6 +244,13 @@ def test_graphed_update_is_the_eager_update_on_cpu():
         assert float(opt_b.param_groups[0]["lr"]) == pytest.approx(opt_a.param_groups[0]["lr"], rel=1e-6)
         for (name, pa), pb in zip(loss_a.named_parameters(), loss_b.parameters()):
             torch.testing.assert_close(pb, pa, rtol=1e-5, atol=1e-6, msg=name)
+
+
+def test_graphed_update_is_the_eager_update_on_cpu():
+    """GraphedPPOUpdate's minibatch step (device-side LR, fixed buffers) equals PPOUpdate + KLAdaptiveLR."""
+    from leggedrl.objectives import GraphedPPOUpdate
+
+    _assert_same_updates(_update_pair(PPOUpdate), _update_pair(GraphedPPOUpdate), rounds=3)
 
 
 def test_compile_loss_auto_stays_eager_on_the_cpu_and_a_bad_value_is_named():
@@ -263,20 +268,13 @@ def test_the_compiled_loss_updates_as_the_eager_one():
     update's reports, learning rate and parameters stay those of the eager update to float32 rounding."""
     from leggedrl.objectives import GraphedPPOUpdate
 
-    actor_a, loss_a, opt_a, upd_a = _update_pair(GraphedPPOUpdate)
-    actor_b, loss_b, opt_b, upd_b = _update_pair(GraphedPPOUpdate, compile_loss=True)
-    assert hasattr(upd_b._loss_terms, "_torchdynamo_orig_callable")  # torch.compile's wrapper
-    assert not hasattr(upd_a._loss_terms, "_torchdynamo_orig_callable")
-    initial = [p.clone() for p in loss_a.parameters()]
-    for _ in range(2):
-        batch = _ppo_batch(actor_a, n=64)
-        out_a, out_b = upd_a(batch.clone()), upd_b(batch.clone())
-        for k in out_a:
-            assert out_b[k] == pytest.approx(out_a[k], rel=1e-4, abs=1e-6), k
-        assert float(opt_b.param_groups[0]["lr"]) == pytest.approx(opt_a.param_groups[0]["lr"], rel=1e-6)
-        for (name, pa), pb in zip(loss_a.named_parameters(), loss_b.parameters()):
-            torch.testing.assert_close(pb, pa, rtol=1e-5, atol=1e-6, msg=name)
-    assert all(not torch.equal(p0, p) for p0, p in zip(initial, loss_a.parameters()))  # the updates moved them
+    eager, compiled = _update_pair(GraphedPPOUpdate), _update_pair(GraphedPPOUpdate, compile_loss=True)
+    (_, eager_loss, _, eager_update), compiled_update = eager, compiled[3]
+    assert hasattr(compiled_update._loss_terms, "_torchdynamo_orig_callable")  # torch.compile's wrapper
+    assert not hasattr(eager_update._loss_terms, "_torchdynamo_orig_callable")
+    initial = [p.clone() for p in eager_loss.parameters()]
+    _assert_same_updates(eager, compiled, rounds=2)
+    assert all(not torch.equal(p0, p) for p0, p in zip(initial, eager_loss.parameters()))  # the updates moved them
 
 
 def test_graphed_update_refuses_another_batch_shape_and_runs_eagerly_under_torchrun():
