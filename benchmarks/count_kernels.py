@@ -125,15 +125,24 @@ def main() -> None:
     print(f"warp kernels launched: {sum(warp_calls.launched.values()) / n:.1f}")
     print(f"wp.launch calls of size zero (nothing launched): {sum(warp_calls.empty.values()) / n:.1f}")
     print(f"torch operators (views excluded): {sum(operators.by_name.values()) / n:.1f}")
-    for title, counter in (
-        ("torch operators by name", operators.by_name),
-        ("torch operators by caller", operators.by_caller),
-        ("warp kernels", warp_calls.launched),
-    ):
-        print(f"\n## {title}")
-        for key, count in counter.most_common(args.rows):
-            print(f"{count / n:7.1f}  {key}")
+    print_tables(
+        {
+            "torch operators by name": operators.by_name,
+            "torch operators by caller": operators.by_caller,
+            "warp kernels": warp_calls.launched,
+        },
+        n,
+        args.rows,
+    )
     collector.shutdown()
+
+
+def print_tables(counters: dict[str, collections.Counter], per: int, rows: int) -> None:
+    """Each counter's `rows` largest entries, divided by `per` (steps or minibatch steps)."""
+    for title, counter in counters.items():
+        print(f"\n## {title}")
+        for key, count in counter.most_common(rows):
+            print(f"{count / per:7.1f}  {key}")
 
 
 def count_update(cfg, graph, batch, rows: int) -> None:
@@ -149,10 +158,7 @@ def count_update(cfg, graph, batch, rows: int) -> None:
     name = type(graph.update).__name__
     print(f"# robot={cfg.robot.name} terrain={cfg.terrain.name} update={name}, per minibatch step:")
     print(f"torch operators (views excluded): {sum(operators.by_name.values()) / steps:.1f}")
-    for title, counter in (("torch operators by name", operators.by_name), ("by caller", operators.by_caller)):
-        print(f"\n## {title}")
-        for key, count in counter.most_common(rows):
-            print(f"{count / steps:7.1f}  {key}")
+    print_tables({"torch operators by name": operators.by_name, "by caller": operators.by_caller}, steps, rows)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 
 import torch
 
+from leggedrl.envs.observations import finite_and_clipped_
+
 if TYPE_CHECKING:  # pragma: no cover
     from leggedrl.envs.legged_env import LeggedEnv
 
@@ -84,7 +86,5 @@ class CriticObservation:
     def write(self, env: LeggedEnv) -> torch.Tensor:
         for fn, where in zip(self.terms, self.slices):
             self.buffer[:, where] = fn(env)
-        # As the policy's observation: a blown-up world (its contact forces NaN or huge) must not poison the
-        # critic's batch; the env resets and counts that world.
-        torch.nan_to_num_(self.buffer, nan=0.0, posinf=0.0, neginf=0.0)
-        return self.buffer.clamp_(-env.clip_observations, env.clip_observations)
+        # as the policy's observation: a blown-up world's NaN or huge contact forces are zeroed or clipped
+        return finite_and_clipped_(self.buffer, env.clip_observations)

@@ -116,6 +116,8 @@ class LeggedEnv(EnvBase):
         self._penalized_idx = _xyz_index(info.penalized_sensor_adr, device)
         self._termination_idx = _xyz_index(info.termination_sensor_adr, device)
         self._column_views = self._sim_column_views()
+        # the rest are gathered (and copied) on every refresh of the state
+        self._gathered_columns = {k: c for k, c in self._sim_columns().items() if k not in self._column_views}
         self.joint_targets = torch.zeros(num_envs, self.num_joints, **f32)
         self.clip_actions = float(clip_actions)
         self.clip_observations = float(clip_observations)
@@ -342,11 +344,7 @@ class LeggedEnv(EnvBase):
         # joint's linear velocity is in the world frame
         world = torch.stack((qvel[:, 0:3], self.gravity_dir), dim=1)
         base_lin_vel, projected_gravity = quat_rotate_inverse(base_quat.unsqueeze(1), world).unbind(1)
-        gathered = {
-            name: source[:, index]
-            for name, (source, index) in self._sim_columns().items()
-            if name not in self._column_views
-        }
+        gathered = {name: source[:, index] for name, (source, index) in self._gathered_columns.items()}
         return {
             "base_lin_vel": base_lin_vel,
             "projected_gravity": projected_gravity,

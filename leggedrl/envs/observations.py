@@ -104,6 +104,11 @@ def write_observation(env: LeggedEnv, out: torch.Tensor) -> torch.Tensor:
     parts = [parts[name] for name in env.obs_layout]  # in the layout's order, which the scale vector follows
     torch.cat(parts, dim=1, out=out)
     out.mul_(env.obs_scale)
-    # A blown-up world must not poison the batch; it is reset and counted by the env.
+    return finite_and_clipped_(out, env.clip_observations)
+
+
+def finite_and_clipped_(out: torch.Tensor, clip: float) -> torch.Tensor:
+    """`out` in place with non-finite entries 0 and the rest within ±`clip`: a blown-up world must not poison the
+    batch (the env resets and counts it)."""
     torch.nan_to_num_(out, nan=0.0, posinf=0.0, neginf=0.0)
-    return out.clamp_(-env.clip_observations, env.clip_observations)
+    return out.clamp_(-clip, clip)
