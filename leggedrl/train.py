@@ -61,6 +61,11 @@ log = logging.getLogger("leggedrl.train")  # the same name under `python -m` (wh
 PATH_SAFE_MAX_CHARS = 200  # a file system's name limit is 255 bytes; Hydra puts `<job num>_` in front
 
 
+def _since_start() -> float:
+    """Seconds since the process started (the start-up log lines: where a cold start's time goes)."""
+    return time.perf_counter() - PROCESS_START
+
+
 def path_safe(text: str) -> str:
     """`text` as one plain path component: `/` becomes `.`, anything but letters, digits and `._+-` `_`
     (Hydra's sweep subdir, conf/train.yaml: a list value such as [512,256] would bring `,` `[` `]`).
@@ -96,7 +101,9 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     seed = int(cfg.seed) + rank
     seed_everything(seed)
 
+    log.info("start-up: imports and config done %.1f s after the start", _since_start())
     env = make_env(cfg, device, seed=int(cfg.env.seed) + rank)
+    log.info("start-up: env built (with its buffer probe) %.1f s after the start", _since_start())
     # buffer sizes a probe chose (env.buffers.*=auto) go into the run's config: checkpoints replay them
     cfg.env.buffers.nconmax, cfg.env.buffers.njmax = env.base_env.sim.buffers.nconmax, env.base_env.sim.buffers.njmax
     sync = (
@@ -132,6 +139,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
 
     videos = TrainingVideos.from_config(cfg, run_dir, device) if main_rank else None
     pictures = CurriculumPictures(run_dir, logger) if main_rank and cfg.curriculum_image_interval else None
+    log.info("start-up: training graph, collector and logger built %.1f s after the start", _since_start())
     frames_per_iteration = int(cfg.num_steps_per_env) * int(cfg.num_envs) * distributed.world_size()
     metrics: dict[str, float] = {}
     stopped_at = None
@@ -146,7 +154,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 if iteration == start_iteration:
                     log.info(
                         "first iteration done %.1f s after the start (MJWarp kernels: %d modules loaded in %.1f s)",
-                        time.perf_counter() - PROCESS_START,
+                        _since_start(),
                         precompile.TOTALS["modules"],
                         precompile.TOTALS["seconds"],
                     )
