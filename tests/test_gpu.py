@@ -87,12 +87,14 @@ def assert_graphed_rollout_matches_eager(overrides: tuple[str, ...]) -> None:
     """Rollout 1 eager, 2 captured then replayed, 3 replayed: the same trajectories as an eager run from the same seeds
     (random streams included), with resets and pushes inside the window.
 
-    MJWarp on a GPU is not bit-deterministic where contacts are gathered with atomics (heightfields, many contacts):
-    on an H200 two eager rough runs already differed by 0.66 in an observation within the first, eager, rollout; on
-    an H100 the ANYmal C with latency and history differed by 0.099 in the first rollout, eager in both modes, from
-    the graphed collector's. So a second eager run is the noise floor, and the graph may differ from eager by at
-    most twice as much as eager differs from itself, or 1e-2, whichever is larger (flat ground and the randomized
-    DC-motor A1 met 1e-2 outright on the H200)."""
+    MJWarp on a GPU is not bit-deterministic where contacts are gathered with atomics (heightfields, many contacts),
+    and a world that drifts keeps drifting: on an H200 two eager rough runs already differed by 0.66 in an observation
+    within the first, eager, rollout; on an H100 the ANYmal C with latency and history differed by 0.099 in the first
+    rollout, eager in both modes; on an H200 (2026-12-22) the graph's rough actions were 0.0227 from eager's in rollout
+    1 where a second eager run was 0.0057 from it. So a second eager run is the noise floor, and a capture bug, which
+    would move every world, is told from drift, which moves a few, per world: the median world must be as close to
+    eager as eager is to itself (twice, or 1e-3), and no more worlds may be apart by over 1e-2 than twice as many as
+    eager's own, plus one (flat ground and the randomized DC-motor A1 met 1e-2 outright in every world on the H200)."""
     eager, _ = _collect(False, overrides)
     again, _ = _collect(False, overrides)
     graphed, collector = _collect(True, overrides)
@@ -103,11 +105,20 @@ def assert_graphed_rollout_matches_eager(overrides: tuple[str, ...]) -> None:
         done_diff = (g["next", "done"] != e["next", "done"]).sum().item()
         assert done_diff <= 2 * done_noise, f"rollout {i}: {done_diff} done flags differ (eager vs eager: {done_noise})"
         for key in (("next", "reward"), ("next", "observation"), "action"):
-            noise = (a[key] - e[key]).abs().max().item()
-            diff = (g[key] - e[key]).abs().max().item()
-            assert diff <= max(1e-2, 2 * noise), (
-                f"rollout {i}: {key} differs by {diff:.3g} (eager vs eager {noise:.3g})"
+            noise, diff = _per_world_gap(a[key], e[key]), _per_world_gap(g[key], e[key])
+            where = f"rollout {i}: {key}: largest gap {diff.max():.3g} (eager vs eager {noise.max():.3g})"
+            assert diff.median() <= max(1e-3, 2 * noise.median()), (
+                f"{where}; median world {diff.median():.3g} (eager vs eager {noise.median():.3g})"
             )
+            apart, apart_noise = int((diff > 1e-2).sum()), int((noise > 1e-2).sum())
+            assert apart <= 2 * apart_noise + 1, (
+                f"{where}; {apart} worlds apart by > 1e-2 (eager vs eager {apart_noise})"
+            )
+
+
+def _per_world_gap(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """The largest |x - y| of each world over the rollout's steps and entries (x, y: [num_envs, T, ...])."""
+    return (x - y).abs().flatten(1).amax(1)
 
 
 def _ppo_batches_on_cuda():
@@ -205,7 +216,24 @@ def test_graph_captured_ppo_update_matches_eager(precision, compile_loss, restor
             assert c[k] == pytest.approx(e[k], rel=1e-3, abs=1e-5), k
     assert float(graph_opt.param_groups[0]["lr"]) == pytest.approx(eager_opt.param_groups[0]["lr"], rel=1e-5)
     for (name, pe), pc in zip(eager_loss.named_parameters(), graph_loss.parameters()):
-        torch.testing.assert_close(pc, pe, rtol=1e-3, atol=1e-4, msg=name)
+        if not compile_loss:  # the same kernels in the same order: equal elementwise
+            torch.testing.assert_close(
+                pc,
+                pe,
+                rtol=1e-3,
+                atol=1e-4,
+                msg=lambda m, name=name: f"{name}: {m}",  # with the size of the gap
+            )
+            continue
+        # Inductor's fused kernels sum in another order, and over 60 Adam steps that rounding moves a parameter
+        # whose gradient is near zero by up to a step's size (on an H200, 2026-12-22: 5 of 24,576 first-layer
+        # weights by up to 5.4e-4, the rest within 1e-4). A wrong loss moves many: on the CPU, clip_epsilon 0.19
+        # for 0.2 puts a tensor 8e-3 apart (relative norm) with 17 % of its elements outside the tolerance. So each
+        # tensor is compared by its relative gap and by its share of stray elements. (The entropy term reaches only
+        # the action std, which Adam moves by a step either way: the reports above compare it.)
+        gap = (pc - pe).norm() / pe.norm().clamp_min(1e-12)
+        stray = ((pc - pe).abs() > 1e-4 + 1e-3 * pe.abs()).float().mean()
+        assert gap <= 1e-3 and stray <= 1e-3, f"{name}: relative gap {gap:.2e}, {stray:.3%} of elements apart"
 
 
 @pytest.mark.parametrize("fused", [True, False])
