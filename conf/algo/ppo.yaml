@@ -77,5 +77,6 @@ update:                         # the class: algo/update group (eager | cuda_gra
   num_minibatches: 4
   max_grad_norm: 1.0
   reshuffle_each_epoch: false   # rsl_rl reuses one permutation for all epochs
-  compile_loss: false           # true | auto (on a GPU) | false: torch.compile the loss and its gradient into fewer
-                                # kernels (docs/benchmarks.md; not yet timed on a GPU)
+  compile_loss: auto            # auto (on a GPU) | true | false: torch.compile the loss and its gradient into fewer
+                                # kernels; H200: the update 0.69-0.75x, training 1.06-1.07x, ~9 s to compile on a
+                                # cold cache (docs/benchmarks.md)
