@@ -282,16 +282,16 @@ def test_the_curriculum_pictures_are_drawn_off_the_training_thread_and_none_is_l
 
     from conftest import TINY_ROUGH
 
-    from leggedrl.runtime import curriculum_pictures
+    from leggedrl.envs.terrain import render  # the worker imports its drawing functions from here when it draws
 
     drawn_on = set()
-    real = curriculum_pictures.render_terrain
+    real = render.render_terrain
 
     def recording(*args, **kwargs):
         drawn_on.add(threading.current_thread().name)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(curriculum_pictures, "render_terrain", recording)
+    monkeypatch.setattr(render, "render_terrain", recording)
     cfg = compose_cfg(*TINY, *TINY_ROUGH, "max_iterations=3", "logger=none", "curriculum_image_interval=2")
     train(cfg, tmp_path / "run")
     pictures = sorted(p.name for p in (tmp_path / "run" / "curriculum").iterdir())
@@ -301,7 +301,7 @@ def test_the_curriculum_pictures_are_drawn_off_the_training_thread_and_none_is_l
     def failing(*args, **kwargs):
         raise RuntimeError("no room left on the device")
 
-    monkeypatch.setattr(curriculum_pictures, "render_terrain", failing)
+    monkeypatch.setattr(render, "render_terrain", failing)
     with pytest.raises(RuntimeError, match="no room left on the device"):  # drawn only at the end: close raises
         train(
             compose_cfg(*TINY, *TINY_ROUGH, "max_iterations=2", "logger=none", "curriculum_image_interval=2"),

@@ -13,7 +13,6 @@ from __future__ import annotations
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
-from leggedrl.envs.terrain.render import render_level_distribution, render_terrain
 from leggedrl.runtime.run_logger import RunLogger
 
 
@@ -38,6 +37,9 @@ class CurriculumPictures:
         self._pending.append((iteration, self._pool.submit(self._draw, ground.grid, xy, histogram, iteration)))
 
     def _draw(self, grid, xy, histogram, iteration: int) -> tuple[Path, Path]:
+        # imported here, on the worker: matplotlib's import (~0.4 s) stays out of every run's start-up
+        from leggedrl.envs.terrain.render import render_level_distribution, render_terrain
+
         self.out.mkdir(parents=True, exist_ok=True)
         positions = render_terrain(
             grid,
