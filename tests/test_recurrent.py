@@ -283,3 +283,23 @@ def test_cuda_graphs_hold_the_recurrent_rollout_and_update(cell):
     assert batch[EPISODE_START_KEY][:, 1:].any()
     assert isinstance(collector._graph, torch.cuda.CUDAGraph)
     assert isinstance(graph.update._graph, torch.cuda.CUDAGraph)
+
+
+@pytest.mark.parametrize("policy", ["none", "lstm"])
+def test_compile_loss_auto_leaves_a_recurrent_loss_eager(policy, monkeypatch):
+    """algo.update.compile_loss=auto compiles on a GPU what a GPU has timed and tested, the feed-forward policy's
+    loss; a recurrent one stays eager there (the update is built with compile_loss=False). On the CPU `auto`
+    compiles nothing anyway, so the choice is read from what the update is built with."""
+    from leggedrl.objectives import update as update_module
+
+    built = {}
+    real_init = update_module.PPOUpdate.__init__
+
+    def recording(self, *args, compile_loss=False, **kwargs):
+        built["compile_loss"] = compile_loss
+        real_init(self, *args, compile_loss=compile_loss, **kwargs)
+
+    monkeypatch.setattr(update_module.PPOUpdate, "__init__", recording)
+    cfg = compose_cfg(*SHORT, f"algo.policy.recurrent={policy}", "algo.update.compile_loss=auto")
+    make_training_graph(cfg, make_env(cfg, torch.device("cpu")), torch.device("cpu"), seed=0)
+    assert built["compile_loss"] == ("auto" if policy == "none" else False)

@@ -210,6 +210,9 @@ def make_training_graph(
     generator.manual_seed(int(cfg.seed if seed is None else seed))
     if "cuda_graph" in algo["update"]:  # the flag of configs written before the algo/update group
         raise ValueError("algo.update.cuda_graph is gone: choose the update class with algo/update=cuda_graph|eager")
+    compiled = {}
+    if algo["update"].get("compile_loss") == "auto" and policy_recurrence(algo.get("policy"))["recurrent"] != "none":
+        compiled = {"compile_loss": False}  # auto compiles what a GPU has timed and tested: the feed-forward policy
     update = _complete(
         algo["update"],
         loss_module=loss,
@@ -218,6 +221,7 @@ def make_training_graph(
         generator=generator,
         grad_sync=grad_sync,
         kl_sync=kl_sync,
+        **compiled,
     )
     return TrainingGraph(actor, critic, value_estimator, loss, optimizer, lr_scheduler, update)
 
