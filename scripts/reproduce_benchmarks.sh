@@ -11,9 +11,10 @@
 #                (FLAT_VARIANTS="NAME=OVERRIDES;NAME=OVERRIDES": more rows at 4096 beside legacy)
 #   bench_rough  the same on rough terrain at 4096 envs (ROUGH_VARIANTS, same form, in place of legacy)
 #   profile      benchmarks/profile_iteration.py, 4096 envs (PROFILE_TERRAIN, default flat): GPU busy fraction
-#   cold_start   A1 flat, then A1 rough (COLD_TERRAINS), 5 iterations each on empty Warp and CUDA-driver kernel
-#                caches: from the start to the end of the first iteration (COLD_SERIAL=1: flat once more, compiling
-#                serially; COLD_CUBIN=1: flat and rough once more with env.physics.cuda_output=cubin)
+#   cold_start   A1 flat, then A1 rough (COLD_TERRAINS), 5 iterations each on empty Warp, CUDA-driver and
+#                Inductor/Triton kernel caches: from the start to the end of the first iteration (COLD_SERIAL=1:
+#                flat once more, compiling serially; COLD_CUBIN=1: flat and rough once more with
+#                env.physics.cuda_output=cubin)
 #   tf32         A1 flat, FLAT_ITERS iterations, seeds 0 and 1, algo.matmul_precision highest and high: the
 #                four runs side by side on the card (their learning is compared, not their speed)
 #   diagnose     the learning-result diagnosis: DIAG_ROBOT (anymal_c) on rough terrain, DIAG_ITERS (400)
@@ -151,10 +152,12 @@ run_phase() {
           *_serial) option=env.physics.compile_workers=0 ;;
           *_cubin) option=env.physics.cuda_output=cubin ;;
         esac
-        # both caches empty: Warp's (its compiled modules) and the CUDA driver's (the machine code it builds from
-        # PTX when a module loads), as on a machine that has never run the code
-        cache=$(mktemp -d) driver_cache=$(mktemp -d) start=$SECONDS
-        WARP_CACHE_PATH=$cache CUDA_CACHE_PATH=$driver_cache box "$(phase_s cold_start)" python -m leggedrl.train \
+        # every kernel cache empty: Warp's (its compiled modules), the CUDA driver's (the machine code it builds from
+        # PTX when a module loads) and Inductor's and Triton's (the compiled loss), as on a machine that has never
+        # run the code
+        cache=$(mktemp -d) driver_cache=$(mktemp -d) inductor_cache=$(mktemp -d) start=$SECONDS
+        WARP_CACHE_PATH=$cache CUDA_CACHE_PATH=$driver_cache TORCHINDUCTOR_CACHE_DIR=$inductor_cache \
+          TRITON_CACHE_DIR=$inductor_cache/triton box "$(phase_s cold_start)" python -m leggedrl.train \
           robot=a1 terrain="${terrain%%_*}" max_iterations=5 logger=none $option "hydra.run.dir=$OUT/runs/cold_$terrain" \
           $EXTRA 2>&1 | grep -E "first iteration done|Error" | tee -a "$log"
         echo "cold start $terrain: whole command $((SECONDS - start)) s" | tee -a "$log"
