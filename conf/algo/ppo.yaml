@@ -78,5 +78,5 @@ update:                         # the class: algo/update group (eager | cuda_gra
   max_grad_norm: 1.0
   reshuffle_each_epoch: false   # rsl_rl reuses one permutation for all epochs
   compile_loss: auto            # auto (on a GPU) | true | false: torch.compile the loss and its gradient into fewer
-                                # kernels; H200: the update 0.69-0.75x, training 1.06-1.07x, ~9 s to compile on a
-                                # cold cache (docs/benchmarks.md)
+                                # kernels; H200: the update 0.69-0.75x, training 1.06-1.07x, 12.5 s to compile on
+                                # an empty cache (repaid after ~1,300 A1 rough iterations; docs/benchmarks.md)
