@@ -7,18 +7,22 @@ env step: the ceiling of the rollout's busy fraction), the rollout (one collecto
 minibatches) separately it prints the wall time, the GPU busy time (sum of kernel times; Warp's graph launches
 show as one entry), the ratio of the two (below 1: the GPU waits for Python, or idles between the kernels of a
 graph), the number of device work items (kernels, copies, memsets; per env step for the rollout) with the mean
-idle time per item, and the top operators by self CPU and by self device time. A script that prints figures; it
-asserts nothing.
+idle time per item, and the top operators by self CPU and by self device time. On terrain with heightfields it also
+prints the device time of MJWarp's heightfield collision kernels by the geom type each collides with the terrain
+(their profiler names carry only a hash). A script that prints figures; it asserts nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
 from pathlib import Path
 
+import mujoco
 import torch
+import warp as wp
 from hydra import compose, initialize_config_dir
 from torch.profiler import ProfilerActivity, profile
 
@@ -28,8 +32,8 @@ from leggedrl.runtime.utils import resolve_device, seed_everything, synchronize
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 
-def profiled(name: str, fn, device, rows: int, steps: int = 0) -> None:
-    """`steps`: the env steps inside `fn`, to report its device work per step."""
+def profiled(name: str, fn, device, rows: int, steps: int = 0):
+    """`steps`: the env steps inside `fn`, to report its device work per step. Returns the profiler's events."""
     activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device.type == "cuda" else [])
     synchronize(device)
     with profile(activities=activities) as prof:
@@ -53,6 +57,56 @@ def profiled(name: str, fn, device, rows: int, steps: int = 0) -> None:
     print(events.table(sort_by="self_cpu_time_total", row_limit=rows, max_name_column_width=60))
     if device.type == "cuda":
         print(events.table(sort_by="self_device_time_total", row_limit=rows, max_name_column_width=60))
+    return events
+
+
+class HeightfieldKernels:
+    """While active, records which geom type each of MJWarp's heightfield collision kernels collides with the terrain.
+
+    MJWarp builds one such kernel per (heightfield, geom type) pair, and the profiler names them by a hash only
+    (`ccd_hfield_kernel_builder__locals__ccd_hfield_kernel_<hash>`); the geom types are the builder's arguments,
+    which the kernel's function keeps as closure constants. `by_type(events)` then sums each kernel's device time.
+    """
+
+    MARK = "ccd_hfield_kernel"
+
+    def __init__(self):
+        self.kernels: dict[str, object] = {}  # kernel key + closure -> kernel, one per geom type
+
+    def __enter__(self):
+        self._launch = wp.launch
+
+        def launch(kernel, *args, **kwargs):
+            if self.MARK in getattr(kernel, "key", "") and self.geom_type(kernel) is not None:
+                self.kernels.setdefault(self.geom_type(kernel), kernel)
+            return self._launch(kernel, *args, **kwargs)
+
+        wp.launch = launch
+        return self
+
+    def __exit__(self, *exc):
+        wp.launch = self._launch
+
+    @staticmethod
+    def geom_type(kernel) -> str | None:
+        """The non-heightfield geom type of the kernel's pair (`sphere`, `capsule`, `box`, ...), None if unknown."""
+        func = getattr(kernel, "func", None)
+        if func is None or func.__closure__ is None:
+            return None
+        constants = dict(zip(func.__code__.co_freevars, (c.cell_contents for c in func.__closure__)))
+        types = [constants.get(k) for k in ("geomtype1", "geomtype2")]
+        if any(not isinstance(t, int) for t in types):
+            return None
+        other = [t for t in types if t != mujoco.mjtGeom.mjGEOM_HFIELD]
+        return mujoco.mjtGeom(other[0]).name.removeprefix("mjGEOM_").lower() if other else "hfield"
+
+    def by_type(self, events) -> dict[str, float]:
+        """Device time [ms] of each recorded kernel in `events` (a profiler's key_averages), by geom type."""
+        out = {}
+        for kind, kernel in sorted(self.kernels.items()):
+            name = kernel.get_mangled_name()  # the profiler's kernel name starts with it
+            out[kind] = sum(e.self_device_time_total for e in events if e.key.startswith(name)) / 1e3
+        return out
 
 
 def main() -> None:
@@ -70,8 +124,10 @@ def main() -> None:
     graph = make_training_graph(cfg, env, device)
     collector = make_collector(cfg, env, graph.actor, device)
     batches = iter(collector)
-    for _ in range(args.warmup):  # compile kernels, capture graphs, warm the allocator
-        batch = next(batches)
+    heightfield = HeightfieldKernels()
+    for i in range(args.warmup):  # compile kernels, capture graphs, warm the allocator
+        with heightfield if i == 0 else contextlib.nullcontext():  # the first rollout launches from Python
+            batch = next(batches)
         graph.value_estimator(batch)
         graph.update(batch.reshape(-1))
     synchronize(device)
@@ -88,8 +144,14 @@ def main() -> None:
         for _ in range(steps):
             sim.step()
 
-    profiled("raw MJWarp (the rollout's substeps alone)", raw_physics, device, args.rows, steps)
-    profiled("rollout (collector batch)", lambda: holder.update(batch=next(batches)), device, args.rows, steps)
+    for name, fn in (
+        ("raw MJWarp (the rollout's substeps alone)", raw_physics),
+        ("rollout (collector batch)", lambda: holder.update(batch=next(batches))),
+    ):
+        events = profiled(name, fn, device, args.rows, steps)
+        if heightfield.kernels and device.type == "cuda":
+            times = heightfield.by_type(events)
+            print("heightfield collision by geom type: " + ", ".join(f"{k} {v:.1f} ms" for k, v in times.items()))
     profiled("GAE", lambda: graph.value_estimator(holder["batch"]), device, args.rows)
     flat = holder["batch"].reshape(-1)
     profiled("PPO update", lambda: graph.update(flat), device, args.rows)
