@@ -70,16 +70,27 @@ class HeightfieldKernels:
 
     MARK = "ccd_hfield_kernel"
 
-    def __init__(self):
-        self.kernels: dict[str, object] = {}  # kernel key + closure -> kernel, one per geom type
+    def __init__(self, timed: bool = False):
+        self.kernels: dict[str, object] = {}  # geom type -> kernel
+        # timed (the CPU, where the profiler does not see Warp's kernels): each launch waited for and timed,
+        # seconds by geom type, every other kernel under "other"
+        self.timed = timed
+        self.seconds: dict[str, float] = {}
 
     def __enter__(self):
         self._launch = wp.launch
 
         def launch(kernel, *args, **kwargs):
-            if self.MARK in getattr(kernel, "key", "") and self.geom_type(kernel) is not None:
-                self.kernels.setdefault(self.geom_type(kernel), kernel)
-            return self._launch(kernel, *args, **kwargs)
+            kind = self.geom_type(kernel) if self.MARK in getattr(kernel, "key", "") else None
+            if kind is not None:
+                self.kernels.setdefault(kind, kernel)
+            if not self.timed:
+                return self._launch(kernel, *args, **kwargs)
+            start = time.perf_counter()
+            out = self._launch(kernel, *args, **kwargs)
+            wp.synchronize()
+            self.seconds[kind or "other"] = self.seconds.get(kind or "other", 0.0) + time.perf_counter() - start
+            return out
 
         wp.launch = launch
         return self
@@ -152,6 +163,14 @@ def main() -> None:
         if heightfield.kernels and device.type == "cuda":
             times = heightfield.by_type(events)
             print("heightfield collision by geom type: " + ", ".join(f"{k} {v:.1f} ms" for k, v in times.items()))
+    if heightfield.kernels and device.type == "cpu":  # the profiler does not see Warp's CPU kernels: time them
+        with HeightfieldKernels(timed=True) as timed:
+            raw_physics()
+        total = sum(timed.seconds.values())
+        print(
+            "\nWarp kernel time of the rollout's substeps by heightfield geom type (CPU, each launch timed): "
+            + ", ".join(f"{k} {v / total:.1%}" for k, v in sorted(timed.seconds.items(), key=lambda kv: -kv[1]))
+        )
     profiled("GAE", lambda: graph.value_estimator(holder["batch"]), device, args.rows)
     flat = holder["batch"].reshape(-1)
     profiled("PPO update", lambda: graph.update(flat), device, args.rows)

@@ -43,3 +43,13 @@ def test_each_heightfield_kernel_is_named_by_the_geom_type_it_collides_and_timed
         SimpleNamespace(key="_nxn_broadphase__locals__kernel_0123abcd_cuda_kernel_forward", self_device_time_total=9e9),
     ]
     assert heightfield.by_type(events) == {"box": 0.5, "capsule": 0.0, "sphere": 4.0}
+
+
+def test_on_the_cpu_each_launch_is_timed_under_its_geom_type():
+    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, *TEST_BUFFERS)
+    env = make_env(cfg, torch.device("cpu"))
+    env.reset()
+    with _module().HeightfieldKernels(timed=True) as timed:
+        env.base_env.sim.step()
+    assert set(timed.seconds) == {"box", "capsule", "sphere", "other"}
+    assert all(seconds > 0 for seconds in timed.seconds.values())
