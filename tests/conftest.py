@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import importlib.util
 import os
 from pathlib import Path
 
@@ -37,6 +38,14 @@ TINY_STAIRS = ("terrain=stairs_up", "terrain.num_rows=2", "terrain.num_cols=1", 
 # Fixed MJWarp buffers for the tests (the default, auto, probes every env it builds: seconds on the CPU);
 # tests/envs/test_env.py checks the probe itself.
 TEST_BUFFERS = ("env.buffers.nconmax=32", "env.buffers.njmax=192")
+
+
+def load_script(path: Path):
+    """A script of benchmarks/ or scripts/ as a module (neither folder is a package)."""
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def compose_cfg(*overrides: str):

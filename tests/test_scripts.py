@@ -4,7 +4,6 @@ scripts/fall_contacts.py's capsule test."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import re
@@ -16,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import TEST_BUFFERS
+from conftest import TEST_BUFFERS, load_script
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
 RUNNER = SCRIPT.with_name("reproduce_benchmarks.sh")
@@ -91,11 +90,7 @@ def test_summary_pools_the_top_level_counts_over_the_last_iterations(tmp_path):
 
 
 def _fall_contacts_module():
-    """scripts/fall_contacts.py as a module (scripts/ is not a package)."""
-    spec = importlib.util.spec_from_file_location("fall_contacts", SCRIPT.parent / "fall_contacts.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(SCRIPT.parent / "fall_contacts.py")
 
 
 def test_fall_contacts_bins_a_point_by_legged_gym_capsule_as_the_robot_file_has_it():

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 from types import SimpleNamespace
 
 import torch
 import warp as wp
-from conftest import TEST_BUFFERS, TINY_ROUGH, compose_cfg
+from conftest import TEST_BUFFERS, TINY_ROUGH, compose_cfg, load_script
 
 from leggedrl.runtime.build import make_env
 
@@ -16,10 +15,7 @@ SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "profile_iteration
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("profile_iteration", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(SCRIPT)
 
 
 def test_each_heightfield_kernel_is_named_by_the_geom_type_it_collides_and_timed_by_its_name():
