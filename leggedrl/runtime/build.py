@@ -67,7 +67,8 @@ def make_env(
 # njmax doubles grows with the samples: ANYmal C flailing on the rough mix peaked at 73-97 rows in 64 worlds x 100
 # steps (njmax 128-194) and at 97-102 in 512-1024 worlds, and a 4096-robot run at njmax 138 lost a world to it in
 # ~46 M world-steps (docs/training.md, "Contact buffers"). On CUDA the probe's eager steps are bound by their
-# launches, so 1024 worlds should take about as long as 64 (not yet timed); on the CPU time grows with worlds: 64.
+# launches: 1024 A1 on the rough mix took 3.2 s with the probe env's build (H200, docs/benchmarks.md); on the CPU
+# time grows with worlds: 64.
 PROBE_WORLDS = {"cuda": 1024, "cpu": 64}
 
 
