@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import re
 
 import pytest
 import torch
@@ -48,6 +49,18 @@ def test_two_iterations_write_checkpoints_then_resume_continues(tmp_path, monkey
     with caplog.at_level(logging.INFO, logger="leggedrl"):
         train(cfg, resumed)
     assert f"resuming from {run / 'model_2.pt'} (iteration 2)" in caplog.text  # which file was loaded
+    # the start-up's milestones, in order, each with its seconds since the start (where a cold start's time goes)
+    milestones = re.findall(
+        r"start-up: (imports and config done|env built \(with its buffer probe\)|training graph, collector and "
+        r"logger built) ([\d.]+) s after the start",
+        caplog.text,
+    )
+    assert [m[0] for m in milestones] == [
+        "imports and config done",
+        "env built (with its buffer probe)",
+        "training graph, collector and logger built",
+    ]
+    assert [float(m[1]) for m in milestones] == sorted(float(m[1]) for m in milestones)
     assert sorted(p.name for p in resumed.glob("model_*.pt")) == ["model_3.pt"]
     assert ckpt.load(resumed)["iteration"] == 3
 
