@@ -33,6 +33,9 @@
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #                (both trainings then export their policy to $OUT/export_<name>/: policy.onnx, policy.yaml)
+#   train_anymal_c  issue 21's run: ANYmal C (actuator net) rough, 4096 envs, ANYMAL_ITERS (1500) iterations in
+#                a box of TRAIN_ANYMAL_S; once its last iteration is done, the paper's traversability test at
+#                full scale (20 robots a tile, evaluation tables under $OUT/eval_anymal_c_rough)
 #   pack         everything under $OUT into bench_out.tar.gz
 #   carry_out    every training run's newest checkpoint and its metrics.jsonl into $OUT/carry.tar.partNN (15 MiB
 #                parts): what a machine that keeps nothing needs to go on with the runs in a later session;
@@ -203,6 +206,15 @@ run_phase() {
       compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "paper=;full=$full" ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
+    train_anymal_c)
+      local iters=${ANYMAL_ITERS:-1500} run
+      train "anymal_c_rough${TAG:+_$TAG}" "$iters" robot=anymal_c terrain=rough
+      run=$(latest_run "anymal_c_rough${TAG:+_$TAG}")
+      # the test only once the training is whole: a box-stopped run resumes on the next call instead
+      if [ -n "$run" ] && [ -f "${run}model_$iters.pt" ]; then
+        box "$(phase_s eval)" python -m leggedrl.evaluate checkpoint="${run}model_$iters.pt" terrain=rough \
+          traversability.robots_per_tile=20 out="$OUT/eval_anymal_c_rough${TAG:+_$TAG}" 2>&1 | tail -n 60 | tee -a "$log"
+      fi ;;
     carry_out)
       local run newest files=()
       for run in "$OUT"/runs/*/*/; do
@@ -219,7 +231,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand train_flat train_rough pack carry_out" \
+         "ablate_critic ablate_rand train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }
