@@ -34,6 +34,7 @@ from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
 from leggedrl.envs.state import RobotState, column_view
+from leggedrl.envs.terrain.box_contact import BoxGroundContact
 from leggedrl.envs.terrain.ground import make_ground
 
 log = logging.getLogger(__name__)
@@ -98,6 +99,17 @@ class LeggedEnv(EnvBase):
             cuda_output=str(physics.get("cuda_output", "auto")),
         )
         self.info = info
+        self._box_ground_contact = None  # base_contact=geometry: the test that writes _base_touch
+        if info.termination_boxes:
+            self._base_touch = torch.zeros(num_envs, dtype=torch.bool, device=device)
+            self._box_ground_contact = BoxGroundContact(
+                self.sim.data.geom_xpos,
+                self.sim.data.geom_xquat,
+                list(info.termination_boxes),
+                torch.tensor(info.termination_box_half_sizes),
+                self.ground.surface_samples(),
+                self._base_touch,
+            )
         self.max_episode_length = math.ceil(episode_length_s / self.dt)
         self.episode_length_s = float(episode_length_s)
         self.random_initial_episode_length = random_initial_episode_length
@@ -249,7 +261,7 @@ class LeggedEnv(EnvBase):
         if self.has_height_scan:
             self._measure_heights()
 
-        base_contact = torch.any(torch.linalg.vector_norm(self.state.termination_forces, dim=-1) > 1.0, dim=1)
+        base_contact = self._base_contact()
         unstable, fell = self._detect_unstable(base_contact)
         terminated = fell | unstable
         truncated = (self.state.episode_length >= self.max_episode_length) & ~terminated
@@ -296,6 +308,14 @@ class LeggedEnv(EnvBase):
         self._observe(reset=mask)
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
         return self._outputs(done=flags, terminated=flags.clone(), truncated=flags.clone())
+
+    def _base_contact(self) -> torch.Tensor:
+        """(N,) whether a world's base touches the ground: by contact force (legged_gym's rule, the default), or with
+        `env.physics.base_contact=geometry` by its boxes reaching below the terrain surface (one kernel launch)."""
+        if self._box_ground_contact is None:
+            return torch.any(torch.linalg.vector_norm(self.state.termination_forces, dim=-1) > 1.0, dim=1)
+        self._box_ground_contact()
+        return self._base_touch
 
     # =========================================================================== state
     def _refresh_state(self) -> None:

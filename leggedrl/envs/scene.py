@@ -47,6 +47,9 @@ class SceneInfo:
     hfield_overflow_geoms: tuple[str, ...] = ()
     # every one of them is a termination geom: an hfield overflow then means the base met the ground
     hfield_overflow_is_a_fall: bool = False
+    # env.physics.base_contact=geometry: the termination geoms (boxes, not colliding) and their half sizes
+    termination_boxes: tuple[int, ...] = ()
+    termination_box_half_sizes: tuple[tuple[float, float, float], ...] = ()
 
 
 def available_robots() -> list[str]:
@@ -66,6 +69,9 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         raise ValueError(f"robot MJCF {robot['mjcf']!r} not found; available: {available_robots()}")
     spec = mujoco.MjSpec.from_file(str(path))
     removed = apply_geom_edits(spec, collision_edits(robot))
+    by_geometry = _base_contact(physics) == "geometry"
+    if by_geometry:
+        _stop_colliding(spec, robot, kept(robot["termination_geoms"], removed))
     _set_physics_options(spec, physics)
     solref, solimp = _contact_parameters(physics)
     for geom in spec.geoms:
@@ -78,8 +84,8 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         if solimp is not None:
             geom.solimp = solimp
     ground(spec)
-    sensor_names = {}
-    for group in ("foot_geoms", "penalized_geoms", "termination_geoms"):
+    sensor_names = {"termination_geoms": []}  # by geometry the termination geoms need no force sensor
+    for group in ("foot_geoms", "penalized_geoms") + (() if by_geometry else ("termination_geoms",)):
         names = kept(robot[group], removed)
         if robot[group] and not names:
             raise ValueError(f"robot.collision={robot.get('collision')!r} removes every geom of robot.{group}")
@@ -116,6 +122,8 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     ]
     base_body = robot.get("base_body", "base")
     _check_names(model, mujoco.mjtObj.mjOBJ_BODY, [base_body], model.nbody, "body")
+    boxes = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in kept(robot["termination_geoms"], removed)]
+    boxes = boxes if by_geometry else []
     info = SceneInfo(
         joint_names=joints,
         default_joint_pos=np.array([robot["default_joint_angles"][j] for j in joints], dtype=np.float64),
@@ -129,8 +137,35 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         robot_geom_ids=np.array(robot_geoms, dtype=np.int64),
         base_body_id=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_body),
         **_hfield_overflow(model, robot_geoms, kept(robot["termination_geoms"], removed)),
+        termination_boxes=tuple(boxes),
+        termination_box_half_sizes=tuple(tuple(float(v) for v in model.geom_size[g]) for g in boxes),
     )
     return model, info
+
+
+BASE_CONTACTS = ("force", "geometry")
+
+
+def _base_contact(physics: Mapping[str, Any]) -> str:
+    mode = str(physics.get("base_contact", "force"))
+    if mode not in BASE_CONTACTS:
+        raise ValueError(f"env.physics.base_contact={mode!r} is not one of {list(BASE_CONTACTS)}")
+    return mode
+
+
+def _stop_colliding(spec: mujoco.MjSpec, robot: Mapping[str, Any], names: list[str]) -> None:
+    """Take the termination geoms out of the collision (base_contact=geometry): each must be a box, the shape
+    envs/terrain/box_contact.py tests against the ground."""
+    for name in names:
+        geom = spec.geom(name)
+        if geom.type != mujoco.mjtGeom.mjGEOM_BOX:
+            kind = mujoco.mjtGeom(geom.type).name.removeprefix("mjGEOM_").lower()
+            raise ValueError(
+                f"env.physics.base_contact=geometry tests box termination geoms only; robot {robot.get('name')!r} "
+                f"has termination geom {name!r} of type {kind!r}: use env.physics.base_contact=force for it"
+            )
+        geom.contype = 0
+        geom.conaffinity = 0
 
 
 def hfield_overflow_geoms(model: mujoco.MjModel, geom_ids) -> list[str]:

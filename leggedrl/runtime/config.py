@@ -39,6 +39,13 @@ class Cone(_Choice):
     elliptic = "elliptic"
 
 
+class BaseContact(_Choice):
+    """How a termination geom's touch of the ground is found (envs/scene.py, envs/terrain/box_contact.py)."""
+
+    force = "force"  # the geoms collide; a contact force over 1 N ends the episode (legged_gym's rule)
+    geometry = "geometry"  # box geoms that do not collide; reaching below the terrain surface ends it
+
+
 class Broadphase(_Choice):
     auto = "auto"
     nxn = "nxn"
@@ -96,6 +103,9 @@ class PhysicsConfig:
     contact_solref: Optional[list[float]] = None  # noqa: UP045
     contact_solimp: Optional[list[float]] = None  # noqa: UP045
     cuda_graphs: bool = True  # ${cuda_graphs}: the substeps and the masked reset as CUDA graphs
+    # force: the termination geoms collide and a contact force over 1 N ends the episode; geometry: they do not
+    # collide (no heightfield collision for them) and a box of them reaching below the ground ends it
+    base_contact: BaseContact = BaseContact.force
 
 
 @dataclass

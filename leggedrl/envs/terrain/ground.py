@@ -34,6 +34,11 @@ class PlaneGround:
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
         return torch.zeros(points_xy.shape[:-1], device=points_xy.device)
 
+    def surface_samples(self) -> tuple[torch.Tensor, float, float]:
+        """The ground as samples (heights (X, Y) [m], origin, spacing): sample (i, j) lies at (i, j) * spacing -
+        origin. The plane: one flat cell 10 km a side, centred on the world's origin."""
+        return torch.zeros(2, 2, device=self.device), 5000.0, 10000.0
+
     def height_scan(
         self, local_points: torch.Tensor, base_pos: torch.Tensor, base_quat: torch.Tensor, out: torch.Tensor
     ) -> Callable[[], None]:

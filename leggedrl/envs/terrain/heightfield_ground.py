@@ -90,6 +90,11 @@ class HeightfieldGround:
     def heights(self, points_xy: torch.Tensor) -> torch.Tensor:
         return self.sampler.sample(points_xy)
 
+    def surface_samples(self) -> tuple[torch.Tensor, float, float]:
+        """The heightfield's samples (heights (X, Y) [m], origin, spacing): sample (i, j) lies at (i, j) * spacing -
+        origin."""
+        return self.sampler.heights, self.grid.border_size, self.grid.horizontal_scale
+
     def height_scan(
         self, local_points: torch.Tensor, base_pos: torch.Tensor, base_quat: torch.Tensor, out: torch.Tensor
     ) -> Callable[[], None]:
