@@ -76,8 +76,15 @@ RANDOMIZED_DC_MOTOR = (
 
 @pytest.mark.parametrize(
     "overrides",
-    [(), TINY_ROUGH, ("robot=anymal_c",), RANDOMIZED_DC_MOTOR, ("env.compile_post_physics=true",)],
-    ids=["flat", "rough", "actuator_net", "randomized_dc_motor", "compiled_post_physics"],
+    [
+        (),
+        TINY_ROUGH,
+        ("robot=anymal_c",),
+        RANDOMIZED_DC_MOTOR,
+        ("env.compile_post_physics=true",),
+        (*TINY_ROUGH, "env.physics.base_contact=geometry"),  # the box test's kernel inside the captured step
+    ],
+    ids=["flat", "rough", "actuator_net", "randomized_dc_motor", "compiled_post_physics", "rough_geometry_base"],
 )
 def test_graphed_rollout_matches_eager(overrides):
     assert_graphed_rollout_matches_eager(overrides)
