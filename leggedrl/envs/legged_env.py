@@ -34,8 +34,8 @@ from leggedrl.envs.rewards import RewardFunction
 from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
 from leggedrl.envs.state import RobotState, column_view
-from leggedrl.envs.terrain.box_contact import BoxGroundContact
 from leggedrl.envs.terrain.ground import make_ground
+from leggedrl.envs.terrain.ground_touch import GroundTouch
 
 log = logging.getLogger(__name__)
 
@@ -99,14 +99,15 @@ class LeggedEnv(EnvBase):
             cuda_output=str(physics.get("cuda_output", "auto")),
         )
         self.info = info
-        self._box_ground_contact = None  # base_contact=geometry: the test that writes _base_touch
-        if info.termination_boxes:
+        self._ground_touch = None  # base_contact=geometry: the test that writes _base_touch
+        if info.touch_geoms:
             self._base_touch = torch.zeros(num_envs, dtype=torch.bool, device=device)
-            self._box_ground_contact = BoxGroundContact(
+            self._ground_touch = GroundTouch(
                 self.sim.data.geom_xpos,
                 self.sim.data.geom_xquat,
-                list(info.termination_boxes),
-                torch.tensor(info.termination_box_half_sizes),
+                list(info.touch_geoms),
+                list(info.touch_shapes),
+                torch.tensor(info.touch_sizes),
                 self.ground.surface_samples(),
                 self._base_touch,
             )
@@ -311,10 +312,10 @@ class LeggedEnv(EnvBase):
 
     def _base_contact(self) -> torch.Tensor:
         """(N,) whether a world's base touches the ground: by contact force (legged_gym's rule, the default), or with
-        `env.physics.base_contact=geometry` by its boxes reaching below the terrain surface (one kernel launch)."""
-        if self._box_ground_contact is None:
+        `env.physics.base_contact=geometry` by its geoms reaching below the terrain surface (one kernel launch)."""
+        if self._ground_touch is None:
             return torch.any(torch.linalg.vector_norm(self.state.termination_forces, dim=-1) > 1.0, dim=1)
-        self._box_ground_contact()
+        self._ground_touch()
         return self._base_touch
 
     # =========================================================================== state

@@ -47,9 +47,11 @@ class SceneInfo:
     hfield_overflow_geoms: tuple[str, ...] = ()
     # every one of them is a termination geom: an hfield overflow then means the base met the ground
     hfield_overflow_is_a_fall: bool = False
-    # env.physics.base_contact=geometry: the termination geoms (boxes, not colliding) and their half sizes
-    termination_boxes: tuple[int, ...] = ()
-    termination_box_half_sizes: tuple[tuple[float, float, float], ...] = ()
+    # env.physics.base_contact=geometry: the termination geoms (boxes and capsules, not colliding), their shapes
+    # and MuJoCo sizes, for envs/terrain/ground_touch.py
+    touch_geoms: tuple[int, ...] = ()
+    touch_shapes: tuple[str, ...] = ()
+    touch_sizes: tuple[tuple[float, float, float], ...] = ()
 
 
 def available_robots() -> list[str]:
@@ -122,8 +124,8 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     ]
     base_body = robot.get("base_body", "base")
     _check_names(model, mujoco.mjtObj.mjOBJ_BODY, [base_body], model.nbody, "body")
-    boxes = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in kept(robot["termination_geoms"], removed)]
-    boxes = boxes if by_geometry else []
+    touch = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in kept(robot["termination_geoms"], removed)]
+    touch = touch if by_geometry else []
     info = SceneInfo(
         joint_names=joints,
         default_joint_pos=np.array([robot["default_joint_angles"][j] for j in joints], dtype=np.float64),
@@ -137,13 +139,16 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         robot_geom_ids=np.array(robot_geoms, dtype=np.int64),
         base_body_id=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_body),
         **_hfield_overflow(model, robot_geoms, kept(robot["termination_geoms"], removed)),
-        termination_boxes=tuple(boxes),
-        termination_box_half_sizes=tuple(tuple(float(v) for v in model.geom_size[g]) for g in boxes),
+        touch_geoms=tuple(touch),
+        touch_shapes=tuple(TOUCH_SHAPES[int(model.geom_type[g])] for g in touch),
+        touch_sizes=tuple(tuple(float(v) for v in model.geom_size[g]) for g in touch),
     )
     return model, info
 
 
 BASE_CONTACTS = ("force", "geometry")
+# the shapes envs/terrain/ground_touch.py tests against the ground, by MuJoCo geom type
+TOUCH_SHAPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule"}
 
 
 def _base_contact(physics: Mapping[str, Any]) -> str:
@@ -154,15 +159,16 @@ def _base_contact(physics: Mapping[str, Any]) -> str:
 
 
 def _stop_colliding(spec: mujoco.MjSpec, robot: Mapping[str, Any], names: list[str]) -> None:
-    """Take the termination geoms out of the collision (base_contact=geometry): each must be a box, the shape
-    envs/terrain/box_contact.py tests against the ground."""
+    """Take the termination geoms out of the collision (base_contact=geometry): each must be a box or a capsule,
+    the shapes envs/terrain/ground_touch.py tests against the ground."""
     for name in names:
         geom = spec.geom(name)
-        if geom.type != mujoco.mjtGeom.mjGEOM_BOX:
+        if int(geom.type) not in TOUCH_SHAPES:
             kind = mujoco.mjtGeom(geom.type).name.removeprefix("mjGEOM_").lower()
             raise ValueError(
-                f"env.physics.base_contact=geometry tests box termination geoms only; robot {robot.get('name')!r} "
-                f"has termination geom {name!r} of type {kind!r}: use env.physics.base_contact=force for it"
+                f"env.physics.base_contact=geometry tests termination geoms of shapes {sorted(TOUCH_SHAPES.values())}; "
+                f"robot {robot.get('name')!r} has termination geom {name!r} of type {kind!r}: use "
+                f"env.physics.base_contact=force for it"
             )
         geom.contype = 0
         geom.conaffinity = 0

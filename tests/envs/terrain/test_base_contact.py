@@ -23,11 +23,12 @@ SMALL = (
 STEPS = 60
 
 
-def _rollout(mode: str, actions: torch.Tensor):
-    """Per step: terminated (T, N) and the base positions (T, N, 3) before any reset, under fixed actions."""
+def _rollout(robot: str, mode: str, actions: torch.Tensor):
+    """Per step: terminated (T, N) and the base positions (T, N, 3), under fixed actions."""
     from leggedrl.runtime.build import make_env
 
-    env = make_env(compose_cfg(*SMALL, f"env.physics.base_contact={mode}"), torch.device("cpu"), noise=False).base_env
+    cfg = compose_cfg(*SMALL, f"robot={robot}", f"env.physics.base_contact={mode}")
+    env = make_env(cfg, torch.device("cpu"), noise=False).base_env
     td = env.reset()
     terminated, base_pos = [], []
     for t in range(len(actions)):
@@ -43,18 +44,22 @@ def _first(terminated: torch.Tensor) -> list[int]:
     return [int(torch.nonzero(col)[0]) if col.any() else steps for col in terminated.T]
 
 
-def test_by_geometry_the_base_does_not_collide_and_ends_an_episode_no_later_than_its_contact_force():
+@pytest.mark.parametrize("robot", ["a1", "anymal_c"])  # a box base; a box and two capsules
+def test_by_geometry_the_base_does_not_collide_and_ends_an_episode_no_later_than_its_contact_force(robot):
     """Until a world's base first touches the ground the two modes run the same physics (the base has no contact in
     either); from there the geometric test ends the episode at the same step as the 1 N force rule, or earlier where
     the base is inside the ground but its contact carries no force (a base moving out of a step's edge)."""
     actions = torch.randn(STEPS, 16, 12, generator=torch.Generator().manual_seed(0)) * 2.0
-    force_env, force_done, force_pos = _rollout("force", actions)
-    geometry_env, geometry_done, geometry_pos = _rollout("geometry", actions)
+    force_env, force_done, force_pos = _rollout(robot, "force", actions)
+    geometry_env, geometry_done, geometry_pos = _rollout(robot, "geometry", actions)
 
     model = geometry_env.sim.mj_model
-    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "base")
-    assert model.geom_contype[base] == 0 and model.geom_conaffinity[base] == 0
-    assert geometry_env.info.termination_sensor_adr.size == 0 and force_env.info.termination_sensor_adr.size == 1
+    touch = geometry_env.info.touch_geoms
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in touch]
+    assert names == list(compose_cfg(f"robot={robot}").robot.termination_geoms), names
+    assert all(model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0 for g in touch)
+    assert geometry_env.info.termination_sensor_adr.size == 0
+    assert force_env.info.termination_sensor_adr.size == len(touch)
 
     by_force, by_geometry = _first(force_done), _first(geometry_done)
     ended = [w for w in range(16) if by_force[w] < STEPS]
@@ -66,10 +71,10 @@ def test_by_geometry_the_base_does_not_collide_and_ends_an_episode_no_later_than
     assert sum(by_geometry[w] == by_force[w] for w in ended) >= 0.7 * len(ended), (by_force, by_geometry)
 
 
-def test_geometry_refuses_a_termination_geom_that_is_not_a_box():
-    cfg = compose_cfg("device=cpu", "robot=anymal_c", "env.physics.base_contact=geometry")
+def test_geometry_refuses_a_termination_geom_that_is_neither_a_box_nor_a_capsule():
+    cfg = compose_cfg("device=cpu", "robot=cassie", "env.physics.base_contact=geometry")
     robot, physics = OmegaConf.to_container(cfg.robot), OmegaConf.to_container(cfg.env.physics)
-    with pytest.raises(ValueError, match=r"termination geom 'base_left' of type 'capsule'.*base_contact=force"):
+    with pytest.raises(ValueError, match=r"shapes \['box', 'capsule'\].*geom 'pelvis' of type 'sphere'.*=force for it"):
         build_scene(robot, physics, plane_ground)
 
 

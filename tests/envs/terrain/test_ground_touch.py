@@ -1,4 +1,5 @@
-"""The geometric box-ground test (envs/terrain/box_contact.py) against MuJoCo's own box-heightfield contacts."""
+"""The geometric ground-touch test (envs/terrain/ground_touch.py) against MuJoCo's own box- and capsule-heightfield
+contacts."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ import pytest
 import torch
 import warp as wp
 
-from leggedrl.envs.terrain.box_contact import BoxGroundContact
 from leggedrl.envs.terrain.generation import HeightSampler, generate_terrain
+from leggedrl.envs.terrain.ground_touch import GroundTouch
 
 ROUGH = {
     "stairs": {"fn": "stairs", "proportion": 0.5, "sign": -1, "step_width_m": 0.3, "step_height_base_m": 0.05,
@@ -18,10 +19,14 @@ ROUGH = {
                   "height_per_difficulty": 0.2},
 }  # fmt: skip
 HALF = (0.1335, 0.097, 0.057)  # the A1's base
+SHAPES = {  # MuJoCo type and size: the A1's base box, one of ANYmal C's base capsules
+    "box": (mujoco.mjtGeom.mjGEOM_BOX, HALF),
+    "capsule": (mujoco.mjtGeom.mjGEOM_CAPSULE, (0.09, 0.4345, 0.0)),
+}
 
 
-def _scene(grid, boxes: bool) -> mujoco.MjModel:
-    """The grid's heightfield pieces (as training builds them) and one free box, colliding with them."""
+def _scene(grid, boxes: bool, shape: str = "box") -> mujoco.MjModel:
+    """The grid's heightfield pieces (as training builds them) and one free geom of `shape`, colliding with them."""
     spec = mujoco.MjSpec()
     for i, (centre, half) in enumerate(grid.flat_border_boxes() if boxes else []):
         spec.worldbody.add_geom(name=f"border_{i}", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=list(centre))
@@ -31,7 +36,8 @@ def _scene(grid, boxes: bool) -> mujoco.MjModel:
         spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"t{i}", pos=list(hf.pos))
     body = spec.worldbody.add_body(name="base")
     body.add_freejoint()
-    body.add_geom(name="box", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(HALF), mass=1.0)
+    kind, size = SHAPES[shape]
+    body.add_geom(name="geom", type=kind, size=list(size), mass=1.0)
     return spec.compile()
 
 
@@ -69,14 +75,14 @@ def _either_side_of_the_first_touch(model: mujoco.MjModel, qpos: np.ndarray, gap
     MuJoCo says touching below and not above; which feature of the box and the surface meets first (a corner, an
     edge across a step's ramp, a grid sample under the box) is what the kernel has to get right."""
     data = mujoco.MjData(model)
-    box = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "box")
+    box = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "geom")
     poses = {"below": ([], []), "above": ([], [])}
     for q in qpos:
         q = q.copy()
-        lo, hi = q[2] - 0.5, q[2] + 0.6
+        lo, hi = q[2] - 1.0, q[2] + 1.2  # deep in, and clear even of a tilted capsule's end
         assert _touches(model, data, box, np.r_[q[:2], lo, q[3:]])
         assert not _touches(model, data, box, np.r_[q[:2], hi, q[3:]])
-        for _ in range(22):
+        for _ in range(24):
             mid = 0.5 * (lo + hi)
             lo, hi = (lo, mid) if not _touches(model, data, box, np.r_[q[:2], mid, q[3:]]) else (mid, hi)
         for side, z, expected in (("below", lo - gap, True), ("above", hi + gap, False)):
@@ -94,24 +100,28 @@ def _quats(xmat: np.ndarray) -> np.ndarray:
     return out
 
 
-def _kernel_says(grid, model, xpos: np.ndarray, xquat: np.ndarray) -> np.ndarray:
-    box = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "box")
+def _kernel_says(grid, model, shape: str, xpos: np.ndarray, xquat: np.ndarray) -> np.ndarray:
+    geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "geom")
     out = torch.zeros(len(xpos), dtype=torch.bool)
     poses = (wp.array(xpos.astype(np.float32), dtype=wp.vec3), wp.array(xquat.astype(np.float32), dtype=wp.quat))
-    heights = torch.as_tensor(grid.heights, dtype=torch.float32)
-    BoxGroundContact(*poses, [box], torch.tensor([HALF]), (heights, grid.border_size, grid.horizontal_scale), out)()
+    surface = (torch.as_tensor(grid.heights, dtype=torch.float32), grid.border_size, grid.horizontal_scale)
+    GroundTouch(*poses, [geom], [shape], torch.tensor([SHAPES[shape][1]]), surface, out)()
     return out.numpy()
 
 
-@pytest.mark.parametrize("border_boxes", [True, False], ids=["border_boxes", "border_hfield"])
-def test_the_box_touches_the_ground_exactly_where_mujoco_finds_the_first_contact(border_boxes):
+@pytest.mark.parametrize(
+    "border_boxes, shape",
+    [(True, "box"), (False, "box"), (True, "capsule")],
+    ids=["box-border_boxes", "box-border_hfield", "capsule-border_boxes"],
+)
+def test_the_geom_touches_the_ground_exactly_where_mujoco_finds_the_first_contact(border_boxes, shape):
     grid = generate_terrain({"types": ROUGH, "border_size": 1.0, "num_rows": 3, "num_cols": 2}, seed=0)
-    model = _scene(grid, border_boxes)
+    model = _scene(grid, border_boxes, shape)
     qpos = _poses_near_the_ground(grid, 400, np.random.default_rng(0))
 
     sides = _either_side_of_the_first_touch(model, qpos, gap=5e-4)
-    below = _kernel_says(grid, model, *sides["below"])
-    above = _kernel_says(grid, model, *sides["above"])
+    below = _kernel_says(grid, model, shape, *sides["below"])
+    above = _kernel_says(grid, model, shape, *sides["above"])
 
     missed, phantom = np.flatnonzero(~below), np.flatnonzero(above)
     assert missed.size == 0 and phantom.size == 0, (
@@ -137,9 +147,8 @@ def test_a_box_over_flat_ground_touches_only_below_its_lowest_corner():
     xpos[:, 0, :2] = rng.uniform(-3.0, 3.0, (n, 2))
     out = torch.zeros(n, dtype=torch.bool)
     flat = (torch.zeros(2, 2), 5000.0, 10000.0)
-    BoxGroundContact(
-        wp.array(xpos, dtype=wp.vec3), wp.array(xquat[:, None].astype(np.float32), dtype=wp.quat), [0], half, flat, out
-    )()
+    poses = (wp.array(xpos, dtype=wp.vec3), wp.array(xquat[:, None].astype(np.float32), dtype=wp.quat))
+    GroundTouch(*poses, [0], ["box"], half, flat, out)()
     assert np.array_equal(out.numpy(), centre_z < -lowest)
 
 
@@ -153,6 +162,25 @@ def test_bad_surface_and_sizes_are_named():
     poses = (wp.zeros((1, 1), dtype=wp.vec3), wp.zeros((1, 1), dtype=wp.quat))
     out = torch.zeros(1, dtype=torch.bool)
     with pytest.raises(ValueError, match=r"surface samples of shape \(1, 5\)"):
-        BoxGroundContact(*poses, [0], torch.tensor([HALF]), (torch.zeros(1, 5), 0.0, 0.1), out)
-    with pytest.raises(ValueError, match=r"half sizes of shape \(1, 2\)"):
-        BoxGroundContact(*poses, [0], torch.tensor([[0.1, 0.1]]), (torch.zeros(2, 2), 0.0, 0.1), out)
+        GroundTouch(*poses, [0], ["box"], torch.tensor([HALF]), (torch.zeros(1, 5), 0.0, 0.1), out)
+    with pytest.raises(ValueError, match=r"geom sizes of shape \(1, 2\)"):
+        GroundTouch(*poses, [0], ["box"], torch.tensor([[0.1, 0.1]]), (torch.zeros(2, 2), 0.0, 0.1), out)
+    with pytest.raises(ValueError, match=r"geom shapes \['sphere'\]: one per geom, each of \['box', 'capsule'\]"):
+        GroundTouch(*poses, [0], ["sphere"], torch.tensor([HALF]), (torch.zeros(2, 2), 0.0, 0.1), out)
+
+
+def test_a_thin_capsule_through_a_block_touches_though_both_its_ends_are_clear():
+    """Both ends above the ground and no triangle edge within the radius: only the walk along the axis, across the
+    triangles' walls, finds the part of the axis inside the block."""
+    heights = torch.zeros(6, 6)
+    heights[2:4, 2:4] = 1.0  # a 1 m block on samples 2-3 (the grid's spacing is 1 m)
+    xpos = np.array([[[2.5, 2.37, 0.5]]], dtype=np.float32)  # centre in the block, off its cells' diagonals
+    xquat = np.array([[[np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0]]], dtype=np.float32)  # axis along x
+    out = torch.zeros(1, dtype=torch.bool)
+    poses = (wp.array(xpos, dtype=wp.vec3), wp.array(xquat, dtype=wp.quat))
+    GroundTouch(*poses, [0], ["capsule"], torch.tensor([[0.001, 2.0, 0.0]]), (heights, 0.0, 1.0), out)()
+    assert out.item()
+    xpos[0, 0, 2] = 1.01  # the same capsule 1 cm over the block
+    GroundTouch(wp.array(xpos, dtype=wp.vec3), poses[1], [0], ["capsule"], torch.tensor([[0.001, 2.0, 0.0]]),
+                (heights, 0.0, 1.0), out)()  # fmt: skip
+    assert not out.item()
