@@ -10,6 +10,7 @@ import torch
 import warp as wp
 
 from leggedrl.envs.terrain.generation import HeightSampler, generate_terrain
+from leggedrl.envs.terrain.ground import PlaneGround
 from leggedrl.envs.terrain.ground_touch import GroundTouch
 
 ROUGH = {
@@ -131,24 +132,29 @@ def test_the_geom_touches_the_ground_exactly_where_mujoco_finds_the_first_contac
     )
 
 
-def test_a_box_over_flat_ground_touches_only_below_its_lowest_corner():
-    """A plane as a constant grid: the box touches once its lowest corner is below zero, at any yaw and tilt."""
-    half = torch.tensor([HALF])
+@pytest.mark.parametrize("shape", ["box", "capsule"])
+def test_over_the_plane_a_geom_touches_only_below_its_lowest_point(shape):
+    """The plane as the flat ground gives it (one 10 km cell): the geom touches once its lowest point (a box's
+    lowest corner, a capsule's lower end less its radius) is below zero, at any yaw and tilt."""
+    size = SHAPES[shape][1]
     n = 64
     rng = np.random.default_rng(1)
     xquat = rng.normal(size=(n, 4))
     xquat /= np.linalg.norm(xquat, axis=1, keepdims=True)
     xmat = np.stack([_rotation(q) for q in xquat])
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * np.array(HALF)
-    lowest = np.min(np.einsum("nij,kj->nki", xmat, corners)[..., 2], axis=1)  # lowest corner below the centre
-    centre_z = -lowest + rng.choice([-1e-3, 1e-3], n)  # the lowest corner 1 mm below or above the plane
+    if shape == "box":
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * np.array(size)
+        lowest = np.min(np.einsum("nij,kj->nki", xmat, corners)[..., 2], axis=1)  # below the centre
+    else:
+        lowest = -np.abs(xmat[:, 2, 2]) * size[1] - size[0]  # the lower end of the axis, less the radius
+    centre_z = -lowest + rng.choice([-1e-3, 1e-3], n)  # the lowest point 1 mm below or above the plane
     xpos = np.zeros((n, 1, 3), dtype=np.float32)
     xpos[:, 0, 2] = centre_z
     xpos[:, 0, :2] = rng.uniform(-3.0, 3.0, (n, 2))
     out = torch.zeros(n, dtype=torch.bool)
-    flat = (torch.zeros(2, 2), 5000.0, 10000.0)
     poses = (wp.array(xpos, dtype=wp.vec3), wp.array(xquat[:, None].astype(np.float32), dtype=wp.quat))
-    GroundTouch(*poses, [0], ["box"], half, flat, out)()
+    plane = PlaneGround({}, n, torch.device("cpu"), torch.Generator()).surface_samples()
+    GroundTouch(*poses, [0], [shape], torch.tensor([size]), plane, out)()
     assert np.array_equal(out.numpy(), centre_z < -lowest)
 
 
