@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from conftest import TEST_BUFFERS, load_script
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
@@ -226,3 +227,18 @@ def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
 def test_runner_names_an_unknown_phase(tmp_path):
     result = _runner(tmp_path, "no_such_phase")
     assert result.returncode == 2 and "unknown phase 'no_such_phase'" in result.stdout
+
+
+def test_torque_saturation_counts_requests_beyond_the_limit_per_level_and_joint_group():
+    saturation = load_script(SCRIPT.with_name("torque_saturation.py"))
+    groups = saturation.joint_groups(["LF_HAA", "LF_HFE", "RF_HAA", "RF_HFE"], ["HAA", "HFE", "KFE"])
+    assert groups == {"HAA": [0, 2], "HFE": [1, 3]}  # a key no joint matches is left out
+    levels = torch.tensor([0, 0, 1])  # two robots on level 0, one on level 1
+    counter = saturation.SaturationCounter(levels, 2, torch.full((4,), 80.0))
+    every, first_only = torch.tensor([True, True, True]), torch.tensor([True, False, False])
+    counter.add(torch.tensor([[90.0, 10.0, -85.0, 0.0], [0.0] * 4, [0.0, -120.0, 0.0, 79.0]]), every)
+    counter.add(torch.tensor([[95.0, 0.0, 0.0, 0.0], [0.0] * 4, [0.0, 100.0, 0.0, 0.0]]), first_only)
+    rows = counter.table(groups)
+    # level 0: 3 samples; HAA over its 2 joints: (2 + 1 beyond of 3 samples) / 2 joints -> (2/3 + 1/3) / 2 = 0.5
+    assert rows[2] == "| 0 | 3 | 0.500 | 95 | 0.000 | 10 |"
+    assert rows[3] == "| 1 | 1 | 0.000 | 0 | 0.500 | 120 |"  # the fallen robot's 100 N m is not counted
