@@ -22,7 +22,7 @@
 #                run per factor is a weak comparison), once as it is and once per factor of DIAG_VARIANTS
 #                ("NAME=OVERRIDES;...",
 #                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization,
-#                a heightfield twice as fine, legged_gym's base capsule),
+#                a heightfield twice as fine, legged_gym's base capsule, the net's torque unbounded),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
 #                level per type at the end of each; DIAG_BASELINE= (set, empty) leaves the baseline out, for a
 #                second half of the factors in another command
@@ -193,6 +193,9 @@ run_phase() {
       factors+=";fine_hfield=terrain.horizontal_scale=0.05"
       # the base as legged_gym's capsule instead of the envelope of the real shells (docs/robots.md 4.4)
       factors+=";legged_gym_base=robot.collision=legged_gym"
+      # the actuator net's torque unbounded, as legged_gym's code leaves it (MuJoCo bounds it at the MJCF's 80 N m;
+      # scripts/torque_saturation.py: how often that acts)
+      factors+=";unclipped_net=robot.torque_limits=1.0e6"
       compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" "${DIAG_SEEDS:-0}" \
         "${DIAG_BASELINE-baseline=;}${DIAG_VARIANTS:-$factors}" ;;
     ablate_critic)

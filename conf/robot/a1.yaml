@@ -21,6 +21,8 @@ default_joint_angles:
 # PD gains matched by substring of the joint name (legged_gym rule); every joint must match one key
 stiffness: {joint: 20.0}     # [N m / rad]
 damping: {joint: 0.5}        # [N m s / rad]
+torque_limits: null          # [N m] null: each joint's MJCF actuatorfrcrange; or a number, or a mapping by
+                             # substring like the gains: every drive's torque bound (legged_gym clips PD only)
 action_scale: 0.25
 actuator:                    # PD servos | leggedrl.envs.actuators.LSTMNet {file: ...}
   _target_: leggedrl.envs.actuators.PDServos

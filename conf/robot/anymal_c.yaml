@@ -23,6 +23,8 @@ default_joint_angles:
 # With the actuator network these are unused (legged_gym: use_actuator_network=True ignores kp/kd).
 stiffness: {HAA: 80.0, HFE: 80.0, KFE: 80.0}   # [N m / rad]
 damping: {HAA: 2.0, HFE: 2.0, KFE: 2.0}        # [N m s / rad]
+torque_limits: null          # [N m] null: each joint's MJCF actuatorfrcrange; or a number, or a mapping by
+                             # substring like the gains: every drive's torque bound (legged_gym clips PD only)
 action_scale: 0.5
 actuator:                    # actuator network of the series-elastic ANYdrive
   _target_: leggedrl.envs.actuators.LSTMNet

@@ -26,6 +26,8 @@ stiffness: {hip_abduction: 100.0, hip_rotation: 100.0, hip_flexion: 200.0, thigh
             ankle_joint: 200.0, toe_joint: 40.0}   # [N m / rad]
 damping: {hip_abduction: 3.0, hip_rotation: 3.0, hip_flexion: 6.0, thigh_joint: 6.0,
           ankle_joint: 6.0, toe_joint: 1.0}        # [N m s / rad]
+torque_limits: null          # [N m] null: each joint's MJCF actuatorfrcrange; or a number, or a mapping by
+                             # substring like the gains: every drive's torque bound (legged_gym clips PD only)
 action_scale: 0.5
 actuator:                    # PD servos | leggedrl.envs.actuators.LSTMNet {file: ...}
   _target_: leggedrl.envs.actuators.PDServos

@@ -71,6 +71,7 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         raise ValueError(f"robot MJCF {robot['mjcf']!r} not found; available: {available_robots()}")
     spec = mujoco.MjSpec.from_file(str(path))
     removed = apply_geom_edits(spec, collision_edits(robot))
+    _override_torque_limits(spec, robot)
     by_geometry = _base_contact(physics) == "geometry"
     if by_geometry:
         _stop_colliding(spec, robot, kept(robot["termination_geoms"], removed))
@@ -144,6 +145,25 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         touch_sizes=tuple(tuple(float(v) for v in model.geom_size[g]) for g in touch),
     )
     return model, info
+
+
+def _override_torque_limits(spec: mujoco.MjSpec, robot: Mapping[str, Any]) -> None:
+    """`robot.torque_limits` (null: the MJCF's actuatorfrcrange): a number, or a mapping matched by substring of the
+    joint name as the gains are, that becomes each joint's symmetric actuatorfrcrange, which bounds the torque of
+    every drive (the PD servos and the actuator net's motors alike)."""
+    limits = robot.get("torque_limits")
+    if limits is None:
+        return
+    joints = list(robot["default_joint_angles"])
+    mapping = limits if isinstance(limits, Mapping) else {"": limits}  # "" is in every name
+    for name, limit in zip(joints, _match_gains(joints, mapping, "torque_limits"), strict=True):
+        if limit <= 0:
+            raise ValueError(f"robot.torque_limits: joint {name!r} gets {limit}; a limit must be > 0 [N m]")
+        joint = spec.joint(name)
+        if joint is None:
+            raise ValueError(f"robot.torque_limits: the MJCF has no joint {name!r}")
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint.actfrcrange = [-limit, limit]
 
 
 BASE_CONTACTS = ("force", "geometry")

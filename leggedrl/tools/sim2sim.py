@@ -117,6 +117,9 @@ class MujocoRobot:
         self.act_idx = np.array([act_of_joint[int(j)] for j in jnt])
         self.kp, self.kd = np.asarray(joints["stiffness"]), np.asarray(joints["damping"])
         self.torque_limits = np.asarray(joints["torque_limits"])
+        # the contract's limits bound the joints as training's did (robot.torque_limits may differ from the MJCF's)
+        model.jnt_actfrclimited[jnt] = 1
+        model.jnt_actfrcrange[jnt] = np.stack([-self.torque_limits, self.torque_limits], axis=1)
         self.default_q = np.asarray(joints["default_joint_angles"])
         self.pd = pd
         a = self.act_idx
