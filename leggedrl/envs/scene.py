@@ -72,9 +72,10 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     spec = mujoco.MjSpec.from_file(str(path))
     removed = apply_geom_edits(spec, collision_edits(robot))
     _override_torque_limits(spec, robot)
-    by_geometry = _base_contact(physics) == "geometry"
+    termination = kept(robot["termination_geoms"], removed)
+    by_geometry = _choose(BASE_CONTACTS, str(physics.get("base_contact", "force")), "env.physics.base_contact")
     if by_geometry:
-        _stop_colliding(spec, robot, kept(robot["termination_geoms"], removed))
+        _stop_colliding(spec, robot, termination)
     _set_physics_options(spec, physics)
     solref, solimp = _contact_parameters(physics)
     for geom in spec.geoms:
@@ -125,8 +126,7 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     ]
     base_body = robot.get("base_body", "base")
     _check_names(model, mujoco.mjtObj.mjOBJ_BODY, [base_body], model.nbody, "body")
-    touch = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in kept(robot["termination_geoms"], removed)]
-    touch = touch if by_geometry else []
+    touch = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in termination] if by_geometry else []
     info = SceneInfo(
         joint_names=joints,
         default_joint_pos=np.array([robot["default_joint_angles"][j] for j in joints], dtype=np.float64),
@@ -139,7 +139,7 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
         termination_sensor_adr=_sensor_adr(model, sensor_names["termination_geoms"]),
         robot_geom_ids=np.array(robot_geoms, dtype=np.int64),
         base_body_id=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base_body),
-        **_hfield_overflow(model, robot_geoms, kept(robot["termination_geoms"], removed)),
+        **_hfield_overflow(model, robot_geoms, termination),
         touch_geoms=tuple(touch),
         touch_shapes=tuple(TOUCH_SHAPES[int(model.geom_type[g])] for g in touch),
         touch_sizes=tuple(tuple(float(v) for v in model.geom_size[g]) for g in touch),
@@ -166,16 +166,9 @@ def _override_torque_limits(spec: mujoco.MjSpec, robot: Mapping[str, Any]) -> No
         joint.actfrcrange = [-limit, limit]
 
 
-BASE_CONTACTS = ("force", "geometry")
+BASE_CONTACTS = {"force": False, "geometry": True}  # env.physics.base_contact -> by geometry
 # the shapes envs/terrain/ground_touch.py tests against the ground, by MuJoCo geom type
 TOUCH_SHAPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule"}
-
-
-def _base_contact(physics: Mapping[str, Any]) -> str:
-    mode = str(physics.get("base_contact", "force"))
-    if mode not in BASE_CONTACTS:
-        raise ValueError(f"env.physics.base_contact={mode!r} is not one of {list(BASE_CONTACTS)}")
-    return mode
 
 
 def _stop_colliding(spec: mujoco.MjSpec, robot: Mapping[str, Any], names: list[str]) -> None:

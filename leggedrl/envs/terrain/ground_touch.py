@@ -188,6 +188,7 @@ def _segment_triangle_distance_sq(p: wp.vec3, q: wp.vec3, a: wp.vec3, b: wp.vec3
         d00 = wp.dot(v0, v0)
         d01 = wp.dot(v0, v1)
         d11 = wp.dot(v1, v1)
+        denom = d00 * d11 - d01 * d01
         for k in range(2):
             end = p
             if k == 1:
@@ -195,8 +196,8 @@ def _segment_triangle_distance_sq(p: wp.vec3, q: wp.vec3, a: wp.vec3, b: wp.vec3
             v2 = end - a
             d20 = wp.dot(v2, v0)
             d21 = wp.dot(v2, v1)
-            u = (d11 * d20 - d01 * d21) / (d00 * d11 - d01 * d01)
-            w = (d00 * d21 - d01 * d20) / (d00 * d11 - d01 * d01)
+            u = (d11 * d20 - d01 * d21) / denom
+            w = (d00 * d21 - d01 * d20) / denom
             if u >= 0.0 and w >= 0.0 and u + w <= 1.0:
                 height = wp.dot(v2, normal)
                 best = wp.min(best, height * height / area2)
