@@ -35,6 +35,15 @@ TINY_ROUGH = (
 )
 TINY_STAIRS = ("terrain=stairs_up", "terrain.num_rows=2", "terrain.num_cols=1", *TINY_ROUGH[3:])
 
+# The two step types of the rough mix (legged_gym's stairs and discrete obstacles), half the columns each: terrain
+# generation's arguments for tests that need step edges rather than a whole env
+STAIRS_AND_OBSTACLES = {
+    "stairs": {"fn": "stairs", "proportion": 0.5, "sign": -1, "step_width_m": 0.3, "step_height_base_m": 0.05,
+               "step_height_per_difficulty": 0.18},
+    "obstacles": {"fn": "discrete_obstacles", "proportion": 0.5, "num_rects": 20, "height_base_m": 0.05,
+                  "height_per_difficulty": 0.2},
+}  # fmt: skip
+
 # Fixed MJWarp buffers for the tests (the default, auto, probes every env it builds: seconds on the CPU);
 # tests/envs/test_env.py checks the probe itself.
 TEST_BUFFERS = ("env.buffers.nconmax=32", "env.buffers.njmax=192")

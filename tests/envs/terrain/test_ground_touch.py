@@ -8,17 +8,12 @@ import numpy as np
 import pytest
 import torch
 import warp as wp
+from conftest import STAIRS_AND_OBSTACLES
 
 from leggedrl.envs.terrain.generation import HeightSampler, generate_terrain
 from leggedrl.envs.terrain.ground import PlaneGround
 from leggedrl.envs.terrain.ground_touch import GroundTouch
 
-ROUGH = {
-    "stairs": {"fn": "stairs", "proportion": 0.5, "sign": -1, "step_width_m": 0.3, "step_height_base_m": 0.05,
-               "step_height_per_difficulty": 0.18},
-    "obstacles": {"fn": "discrete_obstacles", "proportion": 0.5, "num_rects": 20, "height_base_m": 0.05,
-                  "height_per_difficulty": 0.2},
-}  # fmt: skip
 HALF = (0.1335, 0.097, 0.057)  # the A1's base
 SHAPES = {  # MuJoCo type and size: the A1's base box, one of ANYmal C's base capsules
     "box": (mujoco.mjtGeom.mjGEOM_BOX, HALF),
@@ -116,7 +111,7 @@ def _kernel_says(grid, model, shape: str, xpos: np.ndarray, xquat: np.ndarray) -
     ids=["box-border_boxes", "box-border_hfield", "capsule-border_boxes"],
 )
 def test_the_geom_touches_the_ground_exactly_where_mujoco_finds_the_first_contact(border_boxes, shape):
-    grid = generate_terrain({"types": ROUGH, "border_size": 1.0, "num_rows": 3, "num_cols": 2}, seed=0)
+    grid = generate_terrain({"types": STAIRS_AND_OBSTACLES, "border_size": 1.0, "num_rows": 3, "num_cols": 2}, seed=0)
     model = _scene(grid, border_boxes, shape)
     qpos = _poses_near_the_ground(grid, 400, np.random.default_rng(0))
 

@@ -5,16 +5,10 @@ from __future__ import annotations
 import math
 
 import torch
+from conftest import STAIRS_AND_OBSTACLES
 
 from leggedrl.envs.terrain.generation import HeightSampler, generate_terrain, height_scan_points, scan_points_world
 from leggedrl.envs.terrain.height_scan import HeightScan
-
-ROUGH = {
-    "stairs": {"fn": "stairs", "proportion": 0.5, "sign": -1, "step_width_m": 0.3, "step_height_base_m": 0.05,
-               "step_height_per_difficulty": 0.18},
-    "obstacles": {"fn": "discrete_obstacles", "proportion": 0.5, "num_rects": 20, "height_base_m": 0.05,
-                  "height_per_difficulty": 0.2},
-}  # fmt: skip
 
 
 def random_bases(n: int, extent: tuple[float, float], generator: torch.Generator):
@@ -28,7 +22,7 @@ def random_bases(n: int, extent: tuple[float, float], generator: torch.Generator
 
 
 def test_the_kernel_scans_what_the_torch_reference_scans_except_on_pixel_edges():
-    grid = generate_terrain({"types": ROUGH, "border_size": 1.0, "num_rows": 3, "num_cols": 2}, seed=0)
+    grid = generate_terrain({"types": STAIRS_AND_OBSTACLES, "border_size": 1.0, "num_rows": 3, "num_cols": 2}, seed=0)
     sampler = HeightSampler.from_grid(grid)
     extent = (grid.heights.shape[0] * grid.horizontal_scale, grid.heights.shape[1] * grid.horizontal_scale)
     base_pos, base_quat = random_bases(256, extent, torch.Generator().manual_seed(0))
