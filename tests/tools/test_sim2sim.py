@@ -100,3 +100,16 @@ def test_the_command_line_prints_the_summary(tmp_path):
     )
     assert "mean_vx" in run.stdout and "fall_rate: 0.0" in run.stdout
     assert out.stat().st_size > 0
+
+
+def test_the_contract_s_torque_limits_bound_the_joints_of_plain_mujoco():
+    """A policy trained with robot.torque_limits carries them in its contract: plain MuJoCo bounds each joint there,
+    not at the MJCF's actuatorfrcrange (the A1's 20 / 55 N m)."""
+    from leggedrl.tools.sim2sim import MujocoRobot
+
+    contract = OmegaConf.to_container(OmegaConf.load(path_of("a1_rough") / "policy.yaml"), resolve=True)
+    contract["joints"]["torque_limits"] = [1000.0 + j for j in range(12)]
+    robot = MujocoRobot(contract)
+    limited = robot.model.jnt_actfrcrange[robot.model.jnt_actfrclimited == 1]
+    assert limited[:, 1].tolist() == [1000.0 + j for j in range(12)]
+    assert limited[:, 0].tolist() == [-1000.0 - j for j in range(12)]
