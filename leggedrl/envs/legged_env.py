@@ -35,7 +35,7 @@ from leggedrl.envs.scene import build_scene
 from leggedrl.envs.sim import FATAL_OVERFLOW_BITS, BufferSizes, Simulation
 from leggedrl.envs.state import RobotState, column_view
 from leggedrl.envs.terrain.ground import make_ground
-from leggedrl.envs.terrain.ground_touch import GroundTouch
+from leggedrl.envs.terrain.ground_touch import GroundTouch, geom_orientations
 
 log = logging.getLogger(__name__)
 
@@ -104,7 +104,7 @@ class LeggedEnv(EnvBase):
             self._base_touch = torch.zeros(num_envs, dtype=torch.bool, device=device)
             self._ground_touch = GroundTouch(
                 self.sim.data.geom_xpos,
-                self.sim.data.geom_xquat,
+                geom_orientations(self.sim.data),
                 list(info.touch_geoms),
                 list(info.touch_shapes),
                 torch.tensor(info.touch_sizes),

@@ -19,6 +19,8 @@ MuJoCo's own contacts.
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 import warp as wp
 
@@ -82,6 +84,12 @@ def _rotation(q: wp.quat) -> wp.mat33:
         2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x),
         2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z,
     )  # fmt: skip
+
+
+@wp.func
+def _rotation(m: wp.mat33) -> wp.mat33:
+    """A rotation matrix as it is (older MJWarp, 4.0 among them, keeps geom_xmat; newer, 4.2, geom_xquat)."""
+    return m
 
 
 @wp.func
@@ -248,7 +256,7 @@ CAPSULE = wp.constant(1)
 @wp.kernel
 def _geoms_touch_ground(
     geom_xpos: wp.array2d(dtype=wp.vec3),  # (N, ngeom) MJWarp data, world frame
-    geom_xquat: wp.array2d(dtype=wp.quat),  # (N, ngeom) w, x, y, z
+    geom_xrot: wp.array2d(dtype=Any),  # (N, ngeom) orientations: wp.quat (w, x, y, z) or wp.mat33
     geoms: wp.array(dtype=int),  # (G,) geom ids
     kinds: wp.array(dtype=int),  # (G,) BOX or CAPSULE
     sizes: wp.array(dtype=wp.vec3),  # (G,) MuJoCo's geom_size: half sizes; radius and half length
@@ -262,7 +270,7 @@ def _geoms_touch_ground(
     for k in range(geoms.shape[0]):
         g = geoms[k]
         centre = geom_xpos[world, g]
-        rot = _rotation(geom_xquat[world, g])
+        rot = _rotation(geom_xrot[world, g])
         if kinds[k] == BOX:
             hit = hit or _box_touches(heights, centre, rot, sizes[k], origin, spacing)
         else:
@@ -270,7 +278,19 @@ def _geoms_touch_ground(
     touch[world] = hit
 
 
+for _orientation in (wp.quat, wp.mat33):
+    wp.overload(_geoms_touch_ground, {"geom_xrot": wp.array2d(dtype=_orientation)})
+
 SHAPES = {"box": BOX, "capsule": CAPSULE}
+
+
+def geom_orientations(data) -> wp.array:
+    """The geoms' world orientations of MJWarp `data`, in the form the installed MJWarp keeps: geom_xquat (4.2)
+    or geom_xmat (4.0); the kernel takes either."""
+    for name in ("geom_xquat", "geom_xmat"):
+        if hasattr(data, name):
+            return getattr(data, name)
+    raise AttributeError(f"MJWarp data of type {type(data).__name__} has neither geom_xquat nor geom_xmat")
 
 
 class GroundTouch:
@@ -285,7 +305,7 @@ class GroundTouch:
     def __init__(
         self,
         geom_xpos: wp.array,
-        geom_xquat: wp.array,
+        geom_xrot: wp.array,
         geoms: list[int],
         shapes: list[str],
         sizes: torch.Tensor,
@@ -308,7 +328,7 @@ class GroundTouch:
         self._heights = heights.to(device=device, dtype=torch.float32).contiguous()
         self._inputs = [
             geom_xpos,
-            geom_xquat,
+            geom_xrot,
             wp.from_torch(self._ids),
             wp.from_torch(self._kinds),
             wp.from_torch(self._sizes, dtype=wp.vec3),

@@ -127,10 +127,12 @@ def test_the_geom_touches_the_ground_exactly_where_mujoco_finds_the_first_contac
     )
 
 
+@pytest.mark.parametrize("orientation", ["quat", "mat33"])
 @pytest.mark.parametrize("shape", ["box", "capsule"])
-def test_over_the_plane_a_geom_touches_only_below_its_lowest_point(shape):
+def test_over_the_plane_a_geom_touches_only_below_its_lowest_point(shape, orientation):
     """The plane as the flat ground gives it (one 10 km cell): the geom touches once its lowest point (a box's
-    lowest corner, a capsule's lower end less its radius) is below zero, at any yaw and tilt."""
+    lowest corner, a capsule's lower end less its radius) is below zero, at any yaw and tilt; with the orientations
+    as quaternions (MJWarp 4.2's geom_xquat) or as matrices (4.0's geom_xmat)."""
     size = SHAPES[shape][1]
     n = 64
     rng = np.random.default_rng(1)
@@ -147,7 +149,11 @@ def test_over_the_plane_a_geom_touches_only_below_its_lowest_point(shape):
     xpos[:, 0, 2] = centre_z
     xpos[:, 0, :2] = rng.uniform(-3.0, 3.0, (n, 2))
     out = torch.zeros(n, dtype=torch.bool)
-    poses = (wp.array(xpos, dtype=wp.vec3), wp.array(xquat[:, None].astype(np.float32), dtype=wp.quat))
+    if orientation == "quat":
+        rotations = wp.array(xquat[:, None].astype(np.float32), dtype=wp.quat)
+    else:
+        rotations = wp.array(xmat[:, None].astype(np.float32), dtype=wp.mat33)
+    poses = (wp.array(xpos, dtype=wp.vec3), rotations)
     plane = PlaneGround({}, n, torch.device("cpu"), torch.Generator()).surface_samples()
     GroundTouch(*poses, [0], [shape], torch.tensor([size]), plane, out)()
     assert np.array_equal(out.numpy(), centre_z < -lowest)
