@@ -56,8 +56,9 @@ env:
     contact_solref: null           # [time constant s, damping ratio] for the robot's contacts (null: the MJCF's)
     contact_solimp: null           # [dmin, dmax, width m, midpoint, power] for the robot's contacts (null: the MJCF's)
     cuda_graphs: ${cuda_graphs}    # capture the substeps (and masked reset) in CUDA graphs on GPU
-    base_contact: force            # force: the base collides, contact force > 1 N ends the episode (legged_gym) |
-                                   # geometry: a box or capsule base does not collide, ends it on reaching into the ground
+    base_contact: auto             # force: the base collides, contact force > 1 N ends the episode (legged_gym) |
+                                   # geometry: a box or capsule base does not collide, ends it on reaching into the ground |
+                                   # auto: geometry on heightfields for box/capsule bases (1.1x rough rollout), else force
   buffers:                         # MJWarp per-world capacity; overflow is detected, reset and counted
     nconmax: auto                  # contacts and broadphase pairs per world (pooled over worlds); auto: probed
     njmax: auto                    # constraint rows per world (hard cap); auto: from a short probe

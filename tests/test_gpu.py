@@ -82,9 +82,9 @@ RANDOMIZED_DC_MOTOR = (
         ("robot=anymal_c",),
         RANDOMIZED_DC_MOTOR,
         ("env.compile_post_physics=true",),
-        (*TINY_ROUGH, "env.physics.base_contact=geometry"),  # the box test's kernel inside the captured step
+        (*TINY_ROUGH, "env.physics.base_contact=force"),  # the base colliding, as legged_gym (rough: geometry)
     ],
-    ids=["flat", "rough", "actuator_net", "randomized_dc_motor", "compiled_post_physics", "rough_geometry_base"],
+    ids=["flat", "rough", "actuator_net", "randomized_dc_motor", "compiled_post_physics", "rough_force_base"],
 )
 def test_graphed_rollout_matches_eager(overrides):
     assert_graphed_rollout_matches_eager(overrides)

@@ -73,12 +73,14 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
     removed = apply_geom_edits(spec, collision_edits(robot))
     _override_torque_limits(spec, robot)
     termination = kept(robot["termination_geoms"], removed)
-    by_geometry = _choose(BASE_CONTACTS, str(physics.get("base_contact", "force")), "env.physics.base_contact")
-    if by_geometry:
-        _stop_colliding(spec, robot, termination)
     _set_physics_options(spec, physics)
     solref, solimp = _contact_parameters(physics)
-    for geom in spec.geoms:
+    robot_geom_specs = list(spec.geoms)  # before the ground joins them
+    ground(spec)
+    by_geometry = _base_contact_by_geometry(spec, physics, termination)
+    if by_geometry:
+        _stop_colliding(spec, robot, termination)
+    for geom in robot_geom_specs:
         # The robot's friction wins over the ground's, so the per-world randomised value is the
         # contact's coefficient (MuJoCo would otherwise take the max of the two geoms). The same
         # priority makes the robot geom's solref / solimp the contact's.
@@ -87,7 +89,6 @@ def build_scene(robot: Mapping[str, Any], physics: Mapping[str, Any], ground) ->
             geom.solref = solref
         if solimp is not None:
             geom.solimp = solimp
-    ground(spec)
     sensor_names = {"termination_geoms": []}  # by geometry the termination geoms need no force sensor
     for group in ("foot_geoms", "penalized_geoms") + (() if by_geometry else ("termination_geoms",)):
         names = kept(robot[group], removed)
@@ -166,9 +167,22 @@ def _override_torque_limits(spec: mujoco.MjSpec, robot: Mapping[str, Any]) -> No
         joint.actfrcrange = [-limit, limit]
 
 
-BASE_CONTACTS = {"force": False, "geometry": True}  # env.physics.base_contact -> by geometry
+BASE_CONTACTS = ("auto", "force", "geometry")  # env.physics.base_contact
 # the shapes envs/terrain/ground_touch.py tests against the ground, by MuJoCo geom type
 TOUCH_SHAPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule"}
+
+
+def _base_contact_by_geometry(spec: mujoco.MjSpec, physics: Mapping[str, Any], termination: list[str]) -> bool:
+    """Whether the termination geoms' touch of the ground is found by geometry (env.physics.base_contact).
+
+    auto: by geometry on a heightfield when every termination geom is a box or a capsule (there MuJoCo's
+    collision of the base with each prism under it costs ~10 % of the rollout: docs/benchmarks.md), by force on a
+    plane (one primitive test, nothing to save) or for other shapes (Cassie's pelvis)."""
+    mode = _choose({m: m for m in BASE_CONTACTS}, str(physics.get("base_contact", "auto")), "env.physics.base_contact")
+    if mode != "auto":
+        return mode == "geometry"
+    on_heightfield = any(g.type == mujoco.mjtGeom.mjGEOM_HFIELD for g in spec.geoms)
+    return on_heightfield and all(int(spec.geom(name).type) in TOUCH_SHAPES for name in termination)
 
 
 def _stop_colliding(spec: mujoco.MjSpec, robot: Mapping[str, Any], names: list[str]) -> None:

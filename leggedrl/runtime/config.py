@@ -42,6 +42,7 @@ class Cone(_Choice):
 class BaseContact(_Choice):
     """How a termination geom's touch of the ground is found (envs/scene.py, envs/terrain/ground_touch.py)."""
 
+    auto = "auto"  # geometry on a heightfield for box and capsule termination geoms, force otherwise
     force = "force"  # the geoms collide; a contact force over 1 N ends the episode (legged_gym's rule)
     geometry = "geometry"  # box and capsule geoms that do not collide; reaching below the terrain surface ends it
 
@@ -104,8 +105,9 @@ class PhysicsConfig:
     contact_solimp: Optional[list[float]] = None  # noqa: UP045
     cuda_graphs: bool = True  # ${cuda_graphs}: the substeps and the masked reset as CUDA graphs
     # force: the termination geoms collide and a contact force over 1 N ends the episode; geometry: they do not
-    # collide (no heightfield collision for them) and one of them (boxes, capsules) reaching below the ground ends it
-    base_contact: BaseContact = BaseContact.force
+    # collide (no heightfield collision for them) and one of them (boxes, capsules) reaching below the ground ends it;
+    # auto: geometry on a heightfield where every termination geom is a box or a capsule, force otherwise
+    base_contact: BaseContact = BaseContact.auto
 
 
 @dataclass

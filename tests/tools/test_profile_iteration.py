@@ -14,14 +14,19 @@ from leggedrl.runtime.build import make_env
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "profile_iteration.py"
 
 
+# the base box in the collision (on heightfields the default finds its touch by geometry instead)
+BASE_COLLIDES = ("env.physics.base_contact=force",)
+
+
 def _module():
     return load_script(SCRIPT)
 
 
 def test_each_heightfield_kernel_is_named_by_the_geom_type_it_collides_and_timed_by_its_name():
-    """The A1 meets the terrain with its base box, its thigh and calf capsules and its foot spheres: one MJWarp
-    kernel each, which the profiler knows only by a hash; each kernel's time is summed under its geom type."""
-    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, *TEST_BUFFERS)
+    """The A1 meets the terrain with its base box (when it collides: base_contact=force), its thigh and calf
+    capsules and its foot spheres: one MJWarp kernel each, which the profiler knows only by a hash; each kernel's
+    time is summed under its geom type."""
+    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, *TEST_BUFFERS, *BASE_COLLIDES)
     env = make_env(cfg, torch.device("cpu"))
     td = env.reset()
     original = wp.launch
@@ -42,10 +47,19 @@ def test_each_heightfield_kernel_is_named_by_the_geom_type_it_collides_and_timed
 
 
 def test_on_the_cpu_each_launch_is_timed_under_its_geom_type():
-    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, *TEST_BUFFERS)
+    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, *TEST_BUFFERS, *BASE_COLLIDES)
     env = make_env(cfg, torch.device("cpu"))
     env.reset()
     with _module().HeightfieldKernels(timed=True) as timed:
         env.base_env.sim.step()
     assert set(timed.seconds) == {"box", "capsule", "sphere", "other"}
     assert all(seconds > 0 for seconds in timed.seconds.values())
+
+
+def test_with_the_base_found_by_geometry_no_heightfield_kernel_collides_the_box():
+    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, *TEST_BUFFERS)  # base_contact=auto: geometry here
+    env = make_env(cfg, torch.device("cpu"))
+    env.reset()
+    with _module().HeightfieldKernels(timed=True) as timed:
+        env.base_env.sim.step()
+    assert set(timed.seconds) == {"capsule", "sphere", "other"}

@@ -1,4 +1,5 @@
-"""`env.physics.base_contact=geometry`: the base out of the collision, its touch of the ground found by geometry."""
+"""`env.physics.base_contact`: geometry takes the base out of the collision and finds its touch of the ground by
+geometry; auto (the default) chooses it on heightfields for box and capsule bases."""
 
 from __future__ import annotations
 
@@ -82,5 +83,31 @@ def test_an_unknown_base_contact_is_named_with_the_accepted_ones():
     cfg = compose_cfg("device=cpu")
     robot, physics = OmegaConf.to_container(cfg.robot), OmegaConf.to_container(cfg.env.physics)
     physics["base_contact"] = "sideways"
-    with pytest.raises(ValueError, match=r"base_contact='sideways' is not one of \['force', 'geometry'\]"):
+    with pytest.raises(ValueError, match=r"base_contact='sideways' is not one of \['auto', 'force', 'geometry'\]"):
         build_scene(robot, physics, plane_ground)
+
+
+def _tiny_heightfield(spec: mujoco.MjSpec) -> None:
+    spec.add_hfield(name="ground", size=[2.0, 2.0, 0.2, 0.1], nrow=3, ncol=3, userdata=[0.0] * 9)
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="ground")
+
+
+@pytest.mark.parametrize(
+    "robot, ground, by_geometry",
+    [
+        ("a1", _tiny_heightfield, True),
+        ("anymal_c", _tiny_heightfield, True),
+        ("a1", plane_ground, False),  # one primitive test against a plane: nothing to save
+        ("cassie", _tiny_heightfield, False),  # a sphere pelvis: the kernel tests boxes and capsules
+    ],
+    ids=["a1_heightfield", "anymal_c_heightfield", "a1_plane", "cassie_heightfield"],
+)
+def test_auto_finds_the_base_contact_by_geometry_on_heightfields_for_box_and_capsule_bases(robot, ground, by_geometry):
+    cfg = compose_cfg("device=cpu", f"robot={robot}")
+    assert cfg.env.physics.base_contact == "auto"  # the default
+    robot_cfg, physics = OmegaConf.to_container(cfg.robot), OmegaConf.to_container(cfg.env.physics)
+    model, info = build_scene(robot_cfg, physics, ground)
+    assert bool(info.touch_geoms) == by_geometry
+    assert (info.termination_sensor_adr.size == 0) == by_geometry
+    termination = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in cfg.robot.termination_geoms]
+    assert all((model.geom_contype[g] == 0) == by_geometry for g in termination)
