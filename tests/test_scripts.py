@@ -5,6 +5,7 @@ scripts/fall_contacts.py's capsule test."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -242,3 +243,21 @@ def test_torque_saturation_counts_requests_beyond_the_limit_per_level_and_joint_
     # level 0: 3 samples; HAA over its 2 joints: (2 + 1 beyond of 3 samples) / 2 joints -> (2/3 + 1/3) / 2 = 0.5
     assert rows[2] == "| 0 | 3 | 0.500 | 95 | 0.000 | 10 |"
     assert rows[3] == "| 1 | 1 | 0.000 | 0 | 0.500 | 120 |"  # the fallen robot's 100 N m is not counted
+
+
+def test_fall_contacts_reads_the_pitch_nose_up_and_finds_a_leg_strike_within_its_window():
+    fall_contacts = _fall_contacts_module()
+    half = math.radians(10.0) / 2  # 10 deg about +y (MuJoCo's right-handed frame: the nose goes down)
+    quats = torch.tensor([[math.cos(half), 0.0, math.sin(half), 0.0], [1.0, 0.0, 0.0, 0.0]])
+    torch.testing.assert_close(fall_contacts.nose_up_pitch(quats), torch.tensor([-10.0, 0.0]))
+
+    strikes = fall_contacts.LegStrikes(num_envs=3, window=3)
+    forces = torch.zeros(3, 2, 3)
+    forces[0, 1, 2] = 5.0  # robot 0's second leg geom carries 5 N
+    forces[2, 0, 0] = 0.5  # robot 2's, 0.5 N: below the 1 N threshold
+    strikes.add(4, forces, walking=torch.tensor([True, True, True]))
+    assert strikes.recent(7).tolist() == [True, False, False]  # 3 steps later: inside the window
+    assert strikes.recent(8).tolist() == [False, False, False]
+    forces[1, 0, 1] = 2.0
+    strikes.add(8, forces, walking=torch.tensor([False, True, True]))  # robot 0 no longer walks: not counted
+    assert strikes.last.tolist() == [4, 8, -(10**9)]
