@@ -3,6 +3,8 @@ contacts."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import mujoco
 import numpy as np
 import pytest
@@ -12,7 +14,7 @@ from conftest import STAIRS_AND_OBSTACLES
 
 from leggedrl.envs.terrain.generation import HeightSampler, generate_terrain
 from leggedrl.envs.terrain.ground import PlaneGround
-from leggedrl.envs.terrain.ground_touch import GroundTouch
+from leggedrl.envs.terrain.ground_touch import GroundTouch, geom_orientations
 
 HALF = (0.1335, 0.097, 0.057)  # the A1's base
 SHAPES = {  # MuJoCo type and size: the A1's base box, one of ANYmal C's base capsules
@@ -191,3 +193,11 @@ def test_a_thin_capsule_through_a_block_touches_though_both_its_ends_are_clear()
     GroundTouch(wp.array(xpos, dtype=wp.vec3), poses[1], [0], ["capsule"], torch.tensor([[0.001, 2.0, 0.0]]),
                 (heights, 0.0, 1.0), out)()  # fmt: skip
     assert not out.item()
+
+
+def test_the_orientations_are_taken_in_the_form_the_installed_mujoco_warp_keeps():
+    quats, mats = wp.zeros((1, 1), dtype=wp.quat), wp.zeros((1, 1), dtype=wp.mat33)
+    assert geom_orientations(SimpleNamespace(geom_xquat=quats, geom_xmat=mats)) is quats  # MJWarp 4.2
+    assert geom_orientations(SimpleNamespace(geom_xmat=mats)) is mats  # MJWarp 4.0, the GPU host's
+    with pytest.raises(AttributeError, match="neither geom_xquat nor geom_xmat"):
+        geom_orientations(SimpleNamespace(geom_xpos=quats))
