@@ -33,6 +33,10 @@
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #                (both trainings then export their policy to $OUT/export_<name>/: policy.onnx, policy.yaml)
+#   distill      issue 20's student: an A1 rough teacher on privileged observations (+preset=teacher, TEACHER_ITERS
+#                1500), then a student distilled from it by DAgger (+distill=student, STUDENT_ITERS 500), each in a
+#                box of TRAIN_ROUGH_S and resumable; once both are done, both on stairs up at full scale (20 robots a
+#                tile) and the student's success against the teacher's up to 0.15 m (scripts/compare_traversability.py)
 #   train_anymal_c  issue 21's run: ANYmal C (actuator net) rough, 4096 envs, ANYMAL_ITERS (1500) iterations in
 #                a box of TRAIN_ANYMAL_S; once its last iteration is done, the paper's traversability test at
 #                full scale (20 robots a tile, evaluation tables under $OUT/eval_anymal_c_rough)
@@ -92,7 +96,8 @@ train() {  # train NAME ITERATIONS OVERRIDES...
   [ -n "$run" ] && python scripts/summarize_run.py "$run"metrics.jsonl --every 100 2>&1 | tee -a "$log"
   # the trained policy as a deployment takes it (policy.onnx + policy.yaml, docs/deployment.md), beside the
   # session log: small enough to come back from a machine that keeps nothing (the checkpoints stay in runs/)
-  [ -n "$run" ] && ls "$run"model_*.pt >/dev/null 2>&1 && box "$(phase_s export)" python -m leggedrl.export \
+  # (a privileged teacher has no deployable observation: the export refuses it)
+  [ -n "$run" ] && [[ $name != *teacher* ]] && ls "$run"model_*.pt >/dev/null 2>&1 && box "$(phase_s export)" python -m leggedrl.export \
     checkpoint="$run" out="$OUT/export_$name" torchscript=false 2>&1 | tail -n 3 | tee -a "$log"
 }
 
@@ -209,6 +214,30 @@ run_phase() {
       compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "paper=;full=$full" ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
+    distill)
+      local t_iters=${TEACHER_ITERS:-1500} s_iters=${STUDENT_ITERS:-500} teacher student who run
+      train "a1_rough_teacher${TAG:+_$TAG}" "$t_iters" +preset=teacher robot=a1 terrain=rough
+      teacher=$(latest_run "a1_rough_teacher${TAG:+_$TAG}")
+      # each stage only once the one before is whole: a box-stopped run resumes on the next call instead
+      if [ -z "$teacher" ] || [ ! -f "${teacher}model_$t_iters.pt" ]; then
+        echo "distill: the teacher has not reached iteration $t_iters yet: run the phase again" | tee -a "$log"
+        return 0
+      fi
+      train "a1_rough_student${TAG:+_$TAG}" "$s_iters" +distill=student \
+        "distill.teacher_checkpoint=${teacher}model_$t_iters.pt" robot=a1 terrain=rough
+      student=$(latest_run "a1_rough_student${TAG:+_$TAG}")
+      if [ -z "$student" ] || [ ! -f "${student}model_$s_iters.pt" ]; then
+        echo "distill: the student has not reached iteration $s_iters yet: run the phase again" | tee -a "$log"
+        return 0
+      fi
+      for who in teacher student; do
+        [ "$who" = teacher ] && run="${teacher}model_$t_iters.pt" || run="${student}model_$s_iters.pt"
+        box "$(phase_s eval)" python -m leggedrl.evaluate checkpoint="$run" terrain=stairs_up \
+          traversability.robots_per_tile=20 tracking.enabled=false out="$OUT/eval_$who${TAG:+_$TAG}" 2>&1 \
+          | tail -n 20 | tee -a "$log"
+      done
+      python scripts/compare_traversability.py "$OUT/eval_teacher${TAG:+_$TAG}/traversability.csv" \
+        "$OUT/eval_student${TAG:+_$TAG}/traversability.csv" --terrain stairs_up --up-to 0.15 2>&1 | tee -a "$log" ;;
     train_anymal_c)
       local iters=${ANYMAL_ITERS:-1500} run
       train "anymal_c_rough${TAG:+_$TAG}" "$iters" robot=anymal_c terrain=rough
@@ -234,7 +263,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand train_flat train_rough train_anymal_c pack carry_out" \
+         "ablate_critic ablate_rand distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }

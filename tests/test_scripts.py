@@ -261,3 +261,88 @@ def test_fall_contacts_reads_the_pitch_nose_up_and_finds_a_leg_strike_within_its
     forces[1, 0, 1] = 2.0
     strikes.add(8, forces, walking=torch.tensor([False, True, True]))  # robot 0 no longer walks: not counted
     assert strikes.last.tolist() == [4, 8, -(10**9)]
+
+
+def test_compare_traversability_pools_the_student_over_the_teacher_on_the_levels_up_to_the_height(tmp_path):
+    compare = load_script(SCRIPT.with_name("compare_traversability.py"))
+    head = "terrain,level,difficulty,parameter,value,unit,robots,success_rate,fall_rate,unstable_rate\n"
+
+    def table(name, stairs):  # (height, success) per level, 20 robots each, plus a slope row that is ignored
+        rows = [f"stairs_up,{k},{k / 10},step height,{h},m,20,{s},0.0,0.0\n" for k, (h, s) in enumerate(stairs)]
+        path = tmp_path / f"{name}.csv"
+        path.write_text(head + "slope_up,0,0.0,slope,0.0,deg,20,0.1,0.0,0.0\n" + "".join(rows))
+        return path
+
+    teacher = table("teacher", [(0.05, 1.0), (0.10, 0.9), (0.15, 0.5), (0.21, 0.4)])
+    student = table("student", [(0.05, 1.0), (0.10, 0.6), (0.15, 0.5), (0.21, 0.0)])
+    kept = compare.read_levels(teacher, "stairs_up", 0.15)
+    assert sorted(kept) == [0, 1, 2]  # 0.21 m is above the height
+    # (1.0 + 0.6 + 0.5) / (1.0 + 0.9 + 0.5) with 20 robots a level
+    assert compare.pooled_ratio(kept, compare.read_levels(student, "stairs_up", 0.15)) == pytest.approx(2.1 / 2.4)
+    out = subprocess.run(
+        [sys.executable, str(SCRIPT.with_name("compare_traversability.py")), str(teacher), str(student)],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    assert "| 1 | 0.1 | 0.900 | 0.600 | 0.67 |" in out and "student / teacher = 0.875" in out
+    with pytest.raises(SystemExit, match="no rows of terrain 'obstacles'"):
+        compare.read_levels(teacher, "obstacles", 0.15)
+
+
+_TRAINING_STUB = """#!/bin/sh
+# a stand-in `python`: records its arguments; a training leaves model_<max_iterations>.pt in its run directory
+# (a teacher model_700.pt when STUB_TEACHER_STOPS is set), an evaluation a traversability table
+echo "$@" >> "$OUT/calls.txt"
+case "$1" in scripts/*) exec {python} "$@";; esac
+for a in "$@"; do
+  case $a in
+    hydra.run.dir=*) dir=${{a#hydra.run.dir=}};;
+    max_iterations=*) iters=${{a#max_iterations=}};;
+    out=*) out=${{a#out=}};;
+    checkpoint=*) checkpoint=${{a#checkpoint=}};;
+  esac
+done
+if [ "$2" = leggedrl.train ]; then
+  mkdir -p "$dir"
+  case $dir in *teacher*) [ -n "$STUB_TEACHER_STOPS" ] && iters=700;; esac  # its box ended it there
+  touch "$dir/model_$iters.pt"
+fi
+if [ "$2" = leggedrl.evaluate ]; then
+  case $checkpoint in *teacher*) s=0.8;; *) s=0.6;; esac
+  mkdir -p "$out" && table="$out/traversability.csv"
+  echo terrain,level,difficulty,parameter,value,unit,robots,success_rate,fall_rate,unstable_rate > "$table"
+  echo "stairs_up,0,0.0,step height,0.05,m,20,1.0,0.0,0.0" >> "$table"
+  echo "stairs_up,1,0.1,step height,0.14,m,20,$s,0.0,0.0" >> "$table"
+  echo "stairs_up,2,0.2,step height,0.21,m,20,0.0,0.0,0.0" >> "$table"
+fi
+"""
+
+
+def test_runner_distill_trains_a_teacher_then_its_student_and_compares_them_on_stairs(tmp_path):
+    stub = tmp_path / "bin" / "python"
+    stub.parent.mkdir()
+    stub.write_text(_TRAINING_STUB.format(python=sys.executable))
+    stub.chmod(0o755)
+    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    out = tmp_path / "out"
+
+    first = _runner(tmp_path, "distill", PATH=path, STUB_TEACHER_STOPS="1")  # the teacher's box ends first
+    assert first.returncode == 0, first.stdout + first.stderr
+    calls = (out / "calls.txt").read_text().splitlines()
+    assert not any("+distill=student" in c or "leggedrl.evaluate" in c for c in calls)
+    assert not any("leggedrl.export" in c for c in calls)  # a privileged teacher is not exported
+    assert "the teacher has not reached iteration 1500 yet" in (out / "session.log").read_text()
+
+    second = _runner(tmp_path, "distill", PATH=path)  # resumes the teacher, then the student and the test
+    assert second.returncode == 0, second.stdout + second.stderr
+    calls = (out / "calls.txt").read_text().splitlines()
+    teacher = next(c for c in calls if "+preset=teacher" in c and "resume=" in c)
+    run = re.search(r"resume=(\S+)", teacher).group(1)
+    student = next(c for c in calls if "+distill=student" in c)
+    assert f"distill.teacher_checkpoint={run}model_1500.pt" in student and "max_iterations=500" in student
+    evaluations = [c for c in calls if c.startswith("-m leggedrl.evaluate")]
+    assert len(evaluations) == 2
+    assert all("terrain=stairs_up traversability.robots_per_tile=20" in c for c in evaluations)
+    # levels up to 0.15 m: (1.0 + 0.6) / (1.0 + 0.8)
+    assert "student / teacher = 0.889" in (out / "session.log").read_text()
