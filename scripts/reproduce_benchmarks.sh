@@ -4,7 +4,8 @@
 # Each phase runs in its own time box (<PHASE>_S seconds, default 600), all within SESSION_S (default
 # unlimited); outputs go under $OUT (default ./bench_out): session.log with every table, one directory per
 # training run, and an archive of it all (phase `pack`). Phases:
-#   tests        the GPU tests (pytest -m gpu: graph vs eager rollouts and updates, latency, ...)
+#   tests        the GPU tests (pytest -m gpu: graph vs eager rollouts and updates, latency, ...); their whole output
+#                in $OUT/gpu_tests.log
 #   bench_flat   benchmarks/throughput.py, A1 flat: at 4096 envs the default config beside the pre-graph
 #                path ('legacy': eager collector, TorchRL's reset, eager update, hand-set buffers), then the
 #                default alone at BENCH_ENVS (8192 16384)
@@ -134,7 +135,9 @@ compare() {
 run_phase() {
   echo "=== $1 ($(date -u +%H:%M:%S))" | tee -a "$log"
   case $1 in
-    tests) box "$(phase_s tests)" python -m pytest -q -m gpu -p no:cacheprovider tests 2>&1 | tail -n 40 | tee -a "$log" ;;
+    tests)  # the whole output beside the log: a failure's message is longer than the tail
+      box "$(phase_s tests)" python -m pytest -q -m gpu -p no:cacheprovider tests 2>&1 | tee "$OUT/gpu_tests.log" \
+        | tail -n 40 | tee -a "$log" ;;
     bench_flat)
       local variants=() v more
       IFS=';' read -ra more <<< "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64${FLAT_VARIANTS:+;$FLAT_VARIANTS}"
