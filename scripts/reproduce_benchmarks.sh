@@ -78,6 +78,9 @@ box() {
 phase_s() { local var="${1^^}_S"; echo "${!var:-600}"; }
 # newest run directory of a robot/terrain, where a resumed phase goes on
 latest_run() { ls -d "$OUT"/runs/"$1"/*/ 2>/dev/null | sort | tail -1; }
+# whole_run NAME ITERATIONS: the newest run of NAME if it has reached ITERATIONS (its model_<ITERATIONS>.pt), else
+# nothing: a box-stopped run resumes on the next call, and what needs it whole waits
+whole_run() { local run; run=$(latest_run "$1"); [ -n "$run" ] && [ -f "${run}model_$2.pt" ] && echo "$run"; }
 
 train() {  # train NAME ITERATIONS OVERRIDES...
   local name=$1 iters=$2 resume="" start=$SECONDS
@@ -219,20 +222,14 @@ run_phase() {
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
     distill)
       local t_iters=${TEACHER_ITERS:-1500} s_iters=${STUDENT_ITERS:-500} teacher student who run
+      # each stage only once the one before is whole
       train "a1_rough_teacher${TAG:+_$TAG}" "$t_iters" +preset=teacher robot=a1 terrain=rough
-      teacher=$(latest_run "a1_rough_teacher${TAG:+_$TAG}")
-      # each stage only once the one before is whole: a box-stopped run resumes on the next call instead
-      if [ -z "$teacher" ] || [ ! -f "${teacher}model_$t_iters.pt" ]; then
-        echo "distill: the teacher has not reached iteration $t_iters yet: run the phase again" | tee -a "$log"
-        return 0
-      fi
+      teacher=$(whole_run "a1_rough_teacher${TAG:+_$TAG}" "$t_iters") \
+        || { echo "distill: the teacher has not reached iteration $t_iters yet: run the phase again" | tee -a "$log"; return 0; }
       train "a1_rough_student${TAG:+_$TAG}" "$s_iters" +distill=student \
         "distill.teacher_checkpoint=${teacher}model_$t_iters.pt" robot=a1 terrain=rough
-      student=$(latest_run "a1_rough_student${TAG:+_$TAG}")
-      if [ -z "$student" ] || [ ! -f "${student}model_$s_iters.pt" ]; then
-        echo "distill: the student has not reached iteration $s_iters yet: run the phase again" | tee -a "$log"
-        return 0
-      fi
+      student=$(whole_run "a1_rough_student${TAG:+_$TAG}" "$s_iters") \
+        || { echo "distill: the student has not reached iteration $s_iters yet: run the phase again" | tee -a "$log"; return 0; }
       for who in teacher student; do
         [ "$who" = teacher ] && run="${teacher}model_$t_iters.pt" || run="${student}model_$s_iters.pt"
         box "$(phase_s eval)" python -m leggedrl.evaluate checkpoint="$run" terrain=stairs_up \
@@ -244,9 +241,8 @@ run_phase() {
     train_anymal_c)
       local iters=${ANYMAL_ITERS:-1500} run
       train "anymal_c_rough${TAG:+_$TAG}" "$iters" robot=anymal_c terrain=rough
-      run=$(latest_run "anymal_c_rough${TAG:+_$TAG}")
-      # the test only once the training is whole: a box-stopped run resumes on the next call instead
-      if [ -n "$run" ] && [ -f "${run}model_$iters.pt" ]; then
+      # the test only once the training is whole
+      if run=$(whole_run "anymal_c_rough${TAG:+_$TAG}" "$iters"); then
         box "$(phase_s eval)" python -m leggedrl.evaluate checkpoint="${run}model_$iters.pt" terrain=rough \
           traversability.robots_per_tile=20 out="$OUT/eval_anymal_c_rough${TAG:+_$TAG}" 2>&1 | tail -n 60 | tee -a "$log"
       fi ;;

@@ -311,8 +311,9 @@ class LeggedEnv(EnvBase):
         return self._outputs(done=flags, terminated=flags.clone(), truncated=flags.clone())
 
     def _base_contact(self) -> torch.Tensor:
-        """(N,) whether a world's base touches the ground: by contact force (legged_gym's rule, the default), or with
-        `env.physics.base_contact=geometry` by its geoms reaching below the terrain surface (one kernel launch)."""
+        """(N,) whether a world's base touches the ground: by contact force (legged_gym's rule), or, where the scene
+        finds it by geometry (`env.physics.base_contact`: geometry, or auto on a heightfield for box and capsule
+        bases), by its geoms reaching below the terrain surface (one kernel launch)."""
         if self._ground_touch is None:
             return torch.any(torch.linalg.vector_norm(self.state.termination_forces, dim=-1) > 1.0, dim=1)
         self._ground_touch()
