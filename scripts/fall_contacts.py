@@ -79,6 +79,19 @@ def within_capsule(point: np.ndarray, tolerance: float = 0.01) -> bool:
     return math.dist((x, y, z), (on_axis, 0.0, 0.0)) <= CAPSULE_RADIUS + tolerance
 
 
+def colliding_env(policy, terrain: dict, robots_per_tile: int, device: torch.device, collision: str | None = None):
+    """The traversability test's env for `policy` with its base colliding (`env.physics.base_contact=force`,
+    whatever the policy was trained with: the base's contact points are what this script reads), optionally with
+    a collision variant of its robot."""
+    OmegaConf.set_struct(policy.config, False)
+    policy.config.env.physics.base_contact = "force"
+    robot = policy.config.env.robot
+    if collision:  # the variants as the robot's YAML has them today (an exported policy may predate them)
+        robot.collision_variants = OmegaConf.load(f"{CONF_DIR}/robot/{robot.name}.yaml").get("collision_variants")
+        robot.collision = collision
+    return traversability_env(policy, terrain, robots_per_tile, 0.75, [-0.1, 0.1], device, 0)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="anymal_c_rough")
@@ -93,13 +106,8 @@ def main() -> None:
     device = torch.device(args.device)
     policy = load_any(args.checkpoint, None if args.checkpoint else args.policy, device, privileged=True)
     name = args.checkpoint or args.policy
-    OmegaConf.set_struct(policy.config, False)
-    policy.config.env.physics.base_contact = "force"  # the base collides: its contact points are what this reads
+    env = colliding_env(policy, load_preset(args.terrain), args.robots_per_tile, device, args.collision)
     robot = policy.config.env.robot
-    if args.collision:  # the variants as the robot's YAML has them today (an exported policy may predate them)
-        robot.collision_variants = OmegaConf.load(f"{CONF_DIR}/robot/{robot.name}.yaml").get("collision_variants")
-        robot.collision = args.collision
-    env = traversability_env(policy, load_preset(args.terrain), args.robots_per_tile, 0.75, [-0.1, 0.1], device, 0)
     model, data = env.sim.mj_model, env.sim.data
     base_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, robot.get("base_body", "base"))
     base_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == base_body]

@@ -346,3 +346,21 @@ def test_runner_distill_trains_a_teacher_then_its_student_and_compares_them_on_s
     assert all("terrain=stairs_up traversability.robots_per_tile=20" in c for c in evaluations)
     # levels up to 0.15 m: (1.0 + 0.6) / (1.0 + 0.8)
     assert "student / teacher = 0.889" in (out / "session.log").read_text()
+
+
+def test_fall_contacts_runs_the_policy_with_its_base_colliding_whatever_the_default():
+    """The script reads the base's contact points; on a heightfield the default (base_contact=auto) would take the
+    A1's base out of the collision, leaving no contact to read."""
+    import mujoco
+
+    from leggedrl.envs.terrain.render import load_preset
+    from leggedrl.tools.policy import load_any
+
+    fall_contacts = _fall_contacts_module()
+    policy = load_any(None, "a1_rough", torch.device("cpu"), privileged=True)
+    tiny = {**load_preset("stairs_up"), "num_rows": 2, "num_cols": 1, "border_size": 2.0}
+    env = fall_contacts.colliding_env(policy, tiny, 1, torch.device("cpu"))
+    model = env.sim.mj_model
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "base")
+    assert env.info.touch_geoms == () and env.info.termination_sensor_adr.size == 1
+    assert model.geom_contype[base] != 0 or model.geom_conaffinity[base] != 0
