@@ -153,10 +153,13 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 last = iteration == int(cfg.max_iterations) - 1
                 if iteration == start_iteration:
                     log.info(
-                        "first iteration done %.1f s after the start (MJWarp kernels: %d modules loaded in %.1f s)",
+                        "first iteration done %.1f s after the start (MJWarp kernels: %d modules loaded in %.1f s,"
+                        " %.1f s of it listing them; slowest %s)",
                         _since_start(),
                         precompile.TOTALS["modules"],
                         precompile.TOTALS["seconds"],
+                        precompile.TOTALS["listing_seconds"],
+                        ", ".join(f"{name} {sec:.1f} s" for sec, name in precompile.TOTALS["slowest"]) or "none",
                     )
                 if videos is not None and (iteration + 1) % int(cfg.video_interval) == 0:
                     videos.record(iteration + 1, graph.actor, logger.metrics_logger)

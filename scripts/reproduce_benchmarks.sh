@@ -11,6 +11,8 @@
 #                default alone at BENCH_ENVS (8192 16384)
 #                (FLAT_VARIANTS="NAME=OVERRIDES;NAME=OVERRIDES": more rows at 4096 beside legacy)
 #   bench_rough  the same on rough terrain at 4096 envs (ROUGH_VARIANTS, same form, in place of legacy)
+#   bench_rand   the same on rough terrain at 4096 envs: the default (the paper's randomization) beside issue 20's
+#                full set (the throughput half of its target)
 #   profile      benchmarks/profile_iteration.py, 4096 envs (PROFILE_TERRAIN, default flat): GPU busy fraction
 #   cold_start   A1 flat, then A1 rough (COLD_TERRAINS), 5 iterations each on empty Warp, CUDA-driver and
 #                Inductor/Triton kernel caches: from the start to the end of the first iteration (COLD_SERIAL=1:
@@ -31,6 +33,7 @@
 #                (0 1 2), with and without env.critic_observation, ABL_PARALLEL (6) runs at a time
 #   ablate_rand  issue 20's wider randomization: A1 rough, ABL_ITERS iterations, the paper's set beside the full
 #                set (docs/randomization.md's example ranges), side by side (ABL_PARALLEL 2): level and s/iteration
+#                (RAND_ARMS="full": the full set alone, against a paper-set run measured before)
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #                (both trainings then export their policy to $OUT/export_<name>/: policy.onnx, policy.yaml)
@@ -66,6 +69,11 @@ fi
 # the configuration before the CUDA-graph rollout became the default (the baseline of docs/benchmarks.md),
 # with the buffer sizes each terrain file set by hand then
 LEGACY="algo/collector=lean sync_free_reset=false algo/update=eager algo.matmul_precision=highest"
+# issue 20's full randomization set (docs/randomization.md's example ranges), beside the paper's in ablate_rand
+FULL_RAND="env.domain_rand.com_offset_range=[0.05,0.05,0.02] env.domain_rand.link_mass_scale_range=[0.8,1.2]"
+FULL_RAND+=" env.domain_rand.kp_scale_range=[0.8,1.2] env.domain_rand.kd_scale_range=[0.5,1.5]"
+FULL_RAND+=" env.domain_rand.motor_strength_range=[0.9,1.1] env.domain_rand.joint_friction_range=[0.0,0.3]"
+FULL_RAND+=" env.domain_rand.armature_range=[0.0,0.01]"
 
 # box SECONDS CMD...: run CMD for at most SECONDS, never past the session's deadline
 box() {
@@ -212,12 +220,19 @@ run_phase() {
     ablate_critic)
       compare ablate_critic a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-6}" "${ABL_SEEDS:-0 1 2}" \
         "paper=;privileged=env.critic_observation.enabled=true" ;;
+    bench_rand)
+      box "$(phase_s bench_rand)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough $EXTRA \
+        --variant "full_rand=$FULL_RAND" 2>&1 | tee -a "$log" ;;
     ablate_rand)
-      local full="env.domain_rand.com_offset_range=[0.05,0.05,0.02] env.domain_rand.link_mass_scale_range=[0.8,1.2]"
-      full+=" env.domain_rand.kp_scale_range=[0.8,1.2] env.domain_rand.kd_scale_range=[0.5,1.5]"
-      full+=" env.domain_rand.motor_strength_range=[0.9,1.1] env.domain_rand.joint_friction_range=[0.0,0.3]"
-      full+=" env.domain_rand.armature_range=[0.0,0.01]"
-      compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "paper=;full=$full" ;;
+      local full=$FULL_RAND arms="" arm
+      for arm in ${RAND_ARMS:-paper full}; do
+        case $arm in
+          paper) arms+="paper=;" ;;
+          full) arms+="full=$full;" ;;
+          *) echo "ablate_rand: RAND_ARMS takes paper and full, got '$arm'" | tee -a "$log"; return 2 ;;
+        esac
+      done
+      compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "${arms%;}" ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
     distill)
@@ -261,7 +276,7 @@ run_phase() {
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
-    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough profile cold_start tf32 diagnose" \
+    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_rand profile cold_start tf32 diagnose" \
          "ablate_critic ablate_rand distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac

@@ -225,6 +225,30 @@ def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
         )
 
 
+def test_runner_ablate_rand_runs_the_arms_it_is_given_and_bench_rand_sets_the_full_set_beside_the_default(tmp_path):
+    """RAND_ARMS="full" trains the full randomization set alone (against a paper-set run measured before); the
+    benchmark phase puts the same overrides beside the default. A stand-in `python` records the calls."""
+    stub = tmp_path / "bin" / "python"
+    stub.parent.mkdir()
+    stub.write_text('#!/bin/sh\necho "$@" >> "$OUT/calls.txt"\n')
+    stub.chmod(0o755)
+    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    for arms, expected in ((None, ["full_seed0", "paper_seed0"]), ("full", ["full_seed0"])):
+        out = tmp_path / (arms or "both")
+        extra = {"RAND_ARMS": arms} if arms else {}
+        result = _runner(tmp_path, "ablate_rand bench_rand", PATH=path, OUT=str(out), **extra)
+        assert result.returncode == 0, result.stdout + result.stderr
+        calls = (out / "calls.txt").read_text().splitlines()
+        trainings = [c for c in calls if c.startswith("-m leggedrl.train")]
+        assert sorted(re.search(r"runs/ablate_rand/(\S+)", c).group(1) for c in trainings) == expected
+        full = next(c for c in trainings if "full_seed0" in c)
+        assert "env.domain_rand.armature_range=[0.0,0.01]" in full and "kp_scale_range=[0.8,1.2]" in full
+        (bench,) = [c for c in calls if c.startswith("benchmarks/throughput.py")]
+        assert "terrain=rough" in bench and "--variant full_rand=env.domain_rand.com_offset_range" in bench
+    wrong = _runner(tmp_path, "ablate_rand", PATH=path, OUT=str(tmp_path / "wrong"), RAND_ARMS="fulll")
+    assert wrong.returncode == 2 and "RAND_ARMS takes paper and full, got 'fulll'" in wrong.stdout
+
+
 def test_runner_names_an_unknown_phase(tmp_path):
     result = _runner(tmp_path, "no_such_phase")
     assert result.returncode == 2 and "unknown phase 'no_such_phase'" in result.stdout

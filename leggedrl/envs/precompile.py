@@ -25,8 +25,10 @@ from warp._src.context import _normalize_launch_dim, _resolve_launch_block_dim
 
 log = logging.getLogger(__name__)
 
-# what every `precompile` call of this process loaded, for the start-up report of a run
-TOTALS = {"modules": 0, "seconds": 0.0}
+# what every `precompile` call of this process loaded, for the start-up report of a run; "slowest": the
+# modules that took longest, as (seconds, name): on a cold cache the longest one bounds the whole pool
+TOTALS = {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
+SLOWEST_KEPT = 3
 
 
 @contextlib.contextmanager
@@ -67,8 +69,8 @@ def precompile(functions: list[Callable[[], None]], device: str, max_workers: in
 
     Returns {"modules": how many (module, block size) pairs, "seconds": wall time of the listing and the
     loading (the listing compiles what `wp.get_suggested_block_size` asks for on CUDA, one at a time),
-    "listing_seconds": of the listing alone}. `max_workers`: None for the number of CPU cores this
-    process may use, 0 for one after another.
+    "listing_seconds": of the listing alone, "slowest": the longest loads as (seconds, module name)}.
+    `max_workers`: None for the number of CPU cores this process may use, 0 for one after another.
     """
     workers = len(os.sched_getaffinity(0)) if max_workers is None else int(max_workers)
     if workers < 0:
@@ -83,19 +85,27 @@ def precompile(functions: list[Callable[[], None]], device: str, max_workers: in
             listed = time.perf_counter()
             pairs = sorted(((m, b) for b, ms in recorded.items() for m in ms), key=lambda p: (p[0].name, p[1]))
             if workers <= 1:
-                for module, block_dim in pairs:
-                    module.load(dev, block_dim=block_dim)
+                durations = [_timed_load(module, dev, block_dim) for module, block_dim in pairs]
             else:
                 with ThreadPoolExecutor(max_workers=workers) as pool:
-                    for future in [pool.submit(m.load, dev, block_dim=b) for m, b in pairs]:
-                        future.result()
+                    durations = [f.result() for f in [pool.submit(_timed_load, m, dev, b) for m, b in pairs]]
         except Exception as err:  # only speed is at stake: the kernels then compile on first use, as without this
             log.warning(
                 "the kernels could not be compiled ahead of the first step (%r): they compile on first use", err
             )
-            return {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0}
+            return {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
     seconds = time.perf_counter() - start
-    stats = {"modules": len(pairs), "seconds": seconds, "listing_seconds": listed - start}
+    slowest = sorted(zip(durations, (m.name for m, _ in pairs)), reverse=True)[:SLOWEST_KEPT]
+    stats = {"modules": len(pairs), "seconds": seconds, "listing_seconds": listed - start, "slowest": slowest}
     TOTALS["modules"] += stats["modules"]
     TOTALS["seconds"] += seconds
+    TOTALS["listing_seconds"] += stats["listing_seconds"]
+    TOTALS["slowest"] = sorted(TOTALS["slowest"] + slowest, reverse=True)[:SLOWEST_KEPT]
     return stats
+
+
+def _timed_load(module, device: wp.context.Device, block_dim: int) -> float:
+    """Load (compile, or read from the cache) one module; its wall time, its compile's on a cold cache."""
+    start = time.perf_counter()
+    module.load(device, block_dim=block_dim)
+    return time.perf_counter() - start

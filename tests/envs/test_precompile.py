@@ -38,7 +38,7 @@ def test_a_module_that_fails_to_load_leaves_the_kernels_to_compile_on_first_use(
     monkeypatch.setattr(type(_fill_ones.module), "load", failing)
     with caplog.at_level(logging.WARNING):
         stats = pc.precompile([lambda: wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")], "cpu", max_workers=2)
-    assert stats == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0}
+    assert stats == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
     assert "compiler gone" in caplog.text and "compile on first use" in caplog.text
     assert wp.launch is launch and np.all(out.numpy() == 0.0)
 
@@ -57,6 +57,9 @@ def test_the_report_times_the_listing_and_the_loading():
     out = wp.zeros(4, dtype=float, device="cpu")
     stats = pc.precompile([lambda: wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")], "cpu", max_workers=0)
     assert 0.0 <= stats["listing_seconds"] <= stats["seconds"]
+    # the one module loaded is the slowest, timed within the whole
+    ((seconds, name),) = stats["slowest"]
+    assert name == _fill_ones.module.name and 0.0 <= seconds <= stats["seconds"]
 
 
 def test_a_function_that_cannot_be_listed_leaves_warp_as_it_was(caplog):
@@ -66,7 +69,7 @@ def test_a_function_that_cannot_be_listed_leaves_warp_as_it_was(caplog):
         raise RuntimeError("not listable")
 
     with caplog.at_level(logging.WARNING):
-        assert pc.precompile([broken], "cpu") == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0}
+        assert pc.precompile([broken], "cpu") == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
     assert "compile on first use" in caplog.text and wp.launch is launch
 
 
