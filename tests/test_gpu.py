@@ -100,17 +100,25 @@ def assert_graphed_rollout_matches_eager(overrides: tuple[str, ...]) -> None:
     rollout, eager in both modes; on an H200 (2026-12-22) the graph's rough actions were 0.0227 from eager's in rollout
     1 where a second eager run was 0.0057 from it. So a second eager run is the noise floor, and a capture bug, which
     would move every world, is told from drift, which moves a few, per world: the median world must be as close to
-    eager as eager is to itself (twice, or 1e-3), and no more worlds may be apart by over 1e-2 than twice as many as
-    eager's own, plus one (flat ground and the randomized DC-motor A1 met 1e-2 outright in every world on the H200)."""
+    eager as eager is to itself (twice, or 1e-3), and no more worlds may be apart by over 1e-2 (or in their done
+    flags) than twice as many as eager's own, plus one (flat ground and the randomized DC-motor A1 met 1e-2 outright
+    in every world on the H200). Until 2026-12-24 the done flags were counted one by one with no world's slack, so one
+    drifting world (two flags: its end a step earlier or later) failed a rough run whose eager pair matched: a possible
+    cause of the rough case's failure on an H100 at 15:14 on 2026-12-22, which passed on the same code a minute later
+    (its message was lost)."""
     eager, _ = _collect(False, overrides)
     again, _ = _collect(False, overrides)
     graphed, collector = _collect(True, overrides)
     assert isinstance(collector._graph, torch.cuda.CUDAGraph)
     for i, (e, a, g) in enumerate(zip(eager, again, graphed)):
         assert e["next", "done"].any(), f"rollout {i}: no reset inside the window"
-        done_noise = (a["next", "done"] != e["next", "done"]).sum().item()
-        done_diff = (g["next", "done"] != e["next", "done"]).sum().item()
-        assert done_diff <= 2 * done_noise, f"rollout {i}: {done_diff} done flags differ (eager vs eager: {done_noise})"
+        # per world, like the entries below: one drifting world moves its end by a step or more (two flags or
+        # more), a reset captured wrong moves every world that resets
+        done_noise = int((a["next", "done"] != e["next", "done"]).flatten(1).any(1).sum())
+        done_diff = int((g["next", "done"] != e["next", "done"]).flatten(1).any(1).sum())
+        assert done_diff <= 2 * done_noise + 1, (
+            f"rollout {i}: the done flags of {done_diff} worlds differ (eager vs eager: {done_noise})"
+        )
         for key in (("next", "reward"), ("next", "observation"), "action"):
             noise, diff = _per_world_gap(a[key], e[key]), _per_world_gap(g[key], e[key])
             where = f"rollout {i}: {key}: largest gap {diff.max():.3g} (eager vs eager {noise.max():.3g})"
