@@ -17,7 +17,8 @@
 #   cold_start   A1 flat, then A1 rough (COLD_TERRAINS), 5 iterations each on empty Warp, CUDA-driver and
 #                Inductor/Triton kernel caches: from the start to the end of the first iteration (COLD_SERIAL=1:
 #                flat once more, compiling serially; COLD_CUBIN=1: flat and rough once more with
-#                env.physics.cuda_output=cubin)
+#                env.physics.cuda_output=cubin); what they compiled then joins the caches the later phases use
+#                (Warp's; the driver's where it has none yet), so that run first on a fresh machine it costs them nothing
 #   tf32         A1 flat, FLAT_ITERS iterations, seeds 0 and 1, algo.matmul_precision highest and high: the
 #                four runs side by side on the card (their learning is compared, not their speed)
 #   diagnose     the learning-result diagnosis: DIAG_ROBOT (anymal_c) on rough terrain, DIAG_ITERS (400)
@@ -89,6 +90,18 @@ latest_run() { ls -d "$OUT"/runs/"$1"/*/ 2>/dev/null | sort | tail -1; }
 # whole_run NAME ITERATIONS: the newest run of NAME if it has reached ITERATIONS (its model_<ITERATIONS>.pt), else
 # nothing: a box-stopped run resumes on the next call, and what needs it whole waits
 whole_run() { local run; run=$(latest_run "$1"); [ -n "$run" ] && [ -f "${run}model_$2.pt" ] && echo "$run"; }
+
+# keep_compiled WARP_CACHE DRIVER_CACHE: what a cold start compiled joins the caches the later phases use, so that a
+# fresh machine does not compile it twice: Warp's modules into WARP_CACHE_PATH or, unset, Warp's own default folder
+# (both hold one subfolder per Warp version); the driver's machine code only where its cache does not exist yet (a
+# fresh machine), as an exact copy: that cache keeps an index, which a merge would not update
+keep_compiled() {
+  local warp_base=${WARP_CACHE_PATH:-} driver=${CUDA_CACHE_PATH:-$HOME/.nv/ComputeCache}
+  [ -z "$warp_base" ] && warp_base=$(python -c "import os, warp as wp; wp.config.quiet = True; wp.init(); \
+print(os.path.dirname(wp.config.kernel_cache_dir))" 2>/dev/null | tail -n 1)
+  if [ -n "$warp_base" ]; then mkdir -p "$warp_base" && cp -rn "$1"/. "$warp_base"/; fi
+  if [ ! -e "$driver" ] && [ -n "$(ls -A "$2" 2>/dev/null)" ]; then mkdir -p "$(dirname "$driver")" && cp -r "$2" "$driver"; fi
+}
 
 train() {  # train NAME ITERATIONS OVERRIDES...
   local name=$1 iters=$2 resume="" start=$SECONDS
@@ -183,8 +196,7 @@ run_phase() {
           robot=a1 terrain="${terrain%%_*}" max_iterations=5 logger=none $option "hydra.run.dir=$OUT/runs/cold_$terrain" \
           $EXTRA 2>&1 | grep -E "first iteration done|Error" | tee -a "$log"
         echo "cold start $terrain: whole command $((SECONDS - start)) s" | tee -a "$log"
-        # the kernels join the cache the later phases use, so that they do not compile them again
-        [ -n "${WARP_CACHE_PATH:-}" ] && mkdir -p "$WARP_CACHE_PATH" && cp -rn "$cache"/. "$WARP_CACHE_PATH"/
+        keep_compiled "$cache" "$driver_cache"
       done ;;
     tf32)
       local precision seed pids=()

@@ -249,6 +249,50 @@ def test_runner_ablate_rand_runs_the_arms_it_is_given_and_bench_rand_sets_the_fu
     assert wrong.returncode == 2 and "RAND_ARMS takes paper and full, got 'fulll'" in wrong.stdout
 
 
+def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_phases(tmp_path):
+    """A stand-in `python` "compiles" into the empty caches the phase gives it; afterwards Warp's modules are in
+    WARP_CACHE_PATH (or, unset, in the folder Warp names as its default) and the driver's cache is copied where none
+    existed, never merged into one that does."""
+    stub = tmp_path / "bin" / "python"
+    stub.parent.mkdir()
+    stub.write_text(
+        "#!/bin/sh\n"
+        'if [ "$1" = "-c" ]; then echo "$DEFAULT_WARP_BASE"; exit 0; fi\n'  # the default-folder query
+        'mkdir -p "$WARP_CACHE_PATH/1.19.0" "$CUDA_CACHE_PATH" && touch "$WARP_CACHE_PATH/1.19.0/wp_sensor"\n'
+        'touch "$CUDA_CACHE_PATH/index"\n'
+        'echo "first iteration done 1.0 s after the start"\n'
+    )
+    stub.chmod(0o755)
+    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    warp, driver = tmp_path / "warp", tmp_path / "nv" / "ComputeCache"
+    result = _runner(
+        tmp_path, "cold_start", PATH=path, COLD_TERRAINS="rough", WARP_CACHE_PATH=str(warp), CUDA_CACHE_PATH=str(driver)
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert (warp / "1.19.0" / "wp_sensor").exists() and (driver / "index").exists()
+    assert "first iteration done" in (tmp_path / "out" / "session.log").read_text()
+
+    default_warp, kept = tmp_path / "default_warp", tmp_path / "kept"  # an existing driver cache stays as it is
+    kept.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "WARP_CACHE_PATH"}
+    result = subprocess.run(
+        ["bash", str(RUNNER), "cold_start"],
+        cwd=RUNNER.parents[1],
+        env={
+            **env,
+            "OUT": str(tmp_path / "out2"),
+            "PATH": path,
+            "COLD_TERRAINS": "flat",
+            "DEFAULT_WARP_BASE": str(default_warp),
+            "CUDA_CACHE_PATH": str(kept),
+        },
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert (default_warp / "1.19.0" / "wp_sensor").exists() and list(kept.iterdir()) == []
+
+
 def test_runner_names_an_unknown_phase(tmp_path):
     result = _runner(tmp_path, "no_such_phase")
     assert result.returncode == 2 and "unknown phase 'no_such_phase'" in result.stdout
