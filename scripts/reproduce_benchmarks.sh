@@ -236,11 +236,11 @@ run_phase() {
       box "$(phase_s bench_rand)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough $EXTRA \
         --variant "full_rand=$FULL_RAND" 2>&1 | tee -a "$log" ;;
     ablate_rand)
-      local full=$FULL_RAND arms="" arm
+      local arms="" arm
       for arm in ${RAND_ARMS:-paper full}; do
         case $arm in
           paper) arms+="paper=;" ;;
-          full) arms+="full=$full;" ;;
+          full) arms+="full=$FULL_RAND;" ;;
           *) echo "ablate_rand: RAND_ARMS takes paper and full, got '$arm'" | tee -a "$log"; return 2 ;;
         esac
       done

@@ -249,7 +249,7 @@ def test_runner_ablate_rand_runs_the_arms_it_is_given_and_bench_rand_sets_the_fu
     assert wrong.returncode == 2 and "RAND_ARMS takes paper and full, got 'fulll'" in wrong.stdout
 
 
-def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_phases(tmp_path):
+def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_phases(tmp_path, monkeypatch):
     """A stand-in `python` "compiles" into the empty caches the phase gives it; afterwards Warp's modules are in
     WARP_CACHE_PATH (or, unset, in the folder Warp names as its default) and the driver's cache is copied where none
     existed, never merged into one that does."""
@@ -274,20 +274,15 @@ def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_pha
 
     default_warp, kept = tmp_path / "default_warp", tmp_path / "kept"  # an existing driver cache stays as it is
     kept.mkdir()
-    env = {k: v for k, v in os.environ.items() if k != "WARP_CACHE_PATH"}
-    result = subprocess.run(
-        ["bash", str(RUNNER), "cold_start"],
-        cwd=RUNNER.parents[1],
-        env={
-            **env,
-            "OUT": str(tmp_path / "out2"),
-            "PATH": path,
-            "COLD_TERRAINS": "flat",
-            "DEFAULT_WARP_BASE": str(default_warp),
-            "CUDA_CACHE_PATH": str(kept),
-        },
-        capture_output=True,
-        text=True,
+    monkeypatch.delenv("WARP_CACHE_PATH", raising=False)
+    result = _runner(
+        tmp_path,
+        "cold_start",
+        PATH=path,
+        OUT=str(tmp_path / "out2"),
+        COLD_TERRAINS="flat",
+        DEFAULT_WARP_BASE=str(default_warp),
+        CUDA_CACHE_PATH=str(kept),
     )
     assert result.returncode == 0, result.stdout + result.stderr
     assert (default_warp / "1.19.0" / "wp_sensor").exists() and list(kept.iterdir()) == []
