@@ -97,6 +97,7 @@ class LeggedEnv(EnvBase):
             broadphase=str(physics.get("broadphase", "auto")),
             compile_workers=physics.get("compile_workers"),
             cuda_output=str(physics.get("cuda_output", "auto")),
+            compile_now=False,  # below, once the env's own kernels are bound: all in one pool
         )
         self.info = info
         self._ground_touch = None  # base_contact=geometry: the test that writes _base_touch
@@ -178,6 +179,10 @@ class LeggedEnv(EnvBase):
         self._bind_state()
         if self.has_height_scan:
             self._bind_height_scan()
+        # the env's own Warp kernels (the height scan, the ground-touch test) compile beside MJWarp's: after them,
+        # one by one on the first step, they added their whole compile time to a cold start
+        own_kernels = [f for f in (self._ground_touch, self._measure_heights) if f is not None]
+        self.sim.compile_kernels(*own_kernels)
         self._stats = EpisodeStats(self.reward_fn.all_names, device, FATAL_OVERFLOW_BITS, num_envs)
         self._overflow_advised: set[str] = set()
         self._randomize_physical_parameters()
@@ -503,6 +508,7 @@ class LeggedEnv(EnvBase):
     def _setup_height_scan(self, cfg: Mapping[str, Any] | None) -> None:
         self.has_height_scan = bool(cfg) and bool(cfg.get("enabled", False))
         self.num_height_points = 0
+        self._measure_heights = None  # bound to the state in _bind_height_scan
         if not self.has_height_scan:
             return
         from leggedrl.envs.terrain.generation import height_scan_points

@@ -41,6 +41,12 @@ def _recorded_launches(device: wp.context.Device) -> Iterator[dict[int, set]]:
         dim = kwargs.get("dim", args[0] if args else None)
         if dim is not None and _normalize_launch_dim(dim)[1] == 0:
             return  # Warp skips an empty launch without loading its module
+        if kernel.is_generic:
+            # Warp adds a generic kernel's overload for these argument types at launch; added only after the
+            # module's load, it would change the module and compile it all again on first use
+            inputs = kwargs.get("inputs", args[1] if len(args) > 1 else [])
+            outputs = kwargs.get("outputs", args[2] if len(args) > 2 else [])
+            kernel.add_overload(kernel.infer_argument_types([*inputs, *outputs]))
         modules.setdefault(_resolve_launch_block_dim(device, block_dim), set()).add(kernel.module)
 
     def launch_tiled(kernel, *args, block_dim=None, **kwargs):

@@ -77,6 +77,7 @@ class Simulation:
         compile_workers: int | None = None,
         broadphase: str = "auto",
         cuda_output: str = "auto",
+        compile_now: bool = True,
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -113,15 +114,27 @@ class Simulation:
             torch.cuda.set_stream(wp.stream_to_torch(self._wp_stream))
         self._bind_views()
         self._reset_mask_wp = wp.from_torch(self.reset_mask)
-        # Every kernel of the step and the reset, compiled side by side now rather than one by one on first use.
-        self.compile_stats = precompile(
-            [lambda: mjw.step(self.model, self.data), self._masked_reset], self.wp_device, compile_workers
-        )
         self._step_graph = None
         self._reset_graph = None
         # Optional torch work before every substep (an actuator network writing `ctrl`); with it the
         # step is captured by torch's graph API, so torch's kernels and Warp's share one graph.
         self.before_substep = None
+        self._compile_workers = compile_workers
+        self.compile_stats = None
+        if compile_now:
+            self.compile_kernels()
+
+    def compile_kernels(self, *others) -> dict:
+        """Compile (or load from the cache) every kernel of the step and the masked reset, and those `others`
+        launch (functions of no arguments: an env's own Warp kernels on this sim's memory), side by side in one
+        pool rather than one by one on first use. Once, before the first step (`compile_now=False` defers it to
+        the caller, who then has its own kernels bound): `precompile` explains what its dry run does and does not.
+        """
+        if self.compile_stats is not None or self._step_graph is not None:
+            raise RuntimeError("the kernels are compiled once, before the first step")
+        functions = [lambda: mjw.step(self.model, self.data), self._masked_reset, *others]
+        self.compile_stats = precompile(functions, self.wp_device, self._compile_workers)
+        return self.compile_stats
 
     # ----------------------------------------------------------------------------- views
     def _bind_views(self) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import numpy as np
 import torch
@@ -27,6 +28,42 @@ def test_the_dry_run_loads_what_would_be_launched_and_runs_none_of_it():
     assert any(exec_ is not None for exec_ in _fill_ones.module.execs.values())  # loaded for the CPU
     wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")
     assert np.all(out.numpy() == 1.0)
+
+
+@wp.kernel
+def _copy_any(src: wp.array(dtype=Any), out: wp.array(dtype=Any)):
+    out[wp.tid()] = src[wp.tid()]
+
+
+def test_a_generic_kernel_gets_its_overload_in_the_dry_run_so_its_first_launch_compiles_nothing():
+    src, out = wp.ones(4, dtype=wp.vec3, device="cpu"), wp.zeros(4, dtype=wp.vec3, device="cpu")
+    stats = pc.precompile([lambda: wp.launch(_copy_any, dim=4, inputs=[src], outputs=[out], device="cpu")], "cpu")
+    assert stats["modules"] == 1 and np.all(out.numpy() == 0.0)
+    loaded = dict(_copy_any.module.execs)
+    assert loaded
+    wp.launch(_copy_any, dim=4, inputs=[src], outputs=[out], device="cpu")
+    assert np.all(out.numpy() == 1.0)
+    # a new overload at launch would have changed the module and loaded it again
+    assert _copy_any.module.execs.keys() == loaded.keys()
+    assert all(_copy_any.module.execs[k] is loaded[k] for k in loaded)
+
+
+def test_the_env_compiles_its_own_kernels_in_the_pool_of_mjwarps(monkeypatch):
+    """The height scan and the ground-touch test are loaded with MJWarp's kernels, not one by one on first use."""
+    from leggedrl.envs.terrain import ground_touch, height_scan
+    from leggedrl.runtime.build import make_env
+
+    timed_load, loaded = pc._timed_load, []
+
+    def recording_load(module, *args):
+        loaded.append(module.name)
+        return timed_load(module, *args)
+
+    monkeypatch.setattr(pc, "_timed_load", recording_load)
+    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, "env.physics.base_contact=geometry")
+    make_env(cfg, torch.device("cpu"))
+    for kernel in (ground_touch._geoms_touch_ground, height_scan._scan_heights):
+        assert kernel.module.name in loaded
 
 
 def test_a_module_that_fails_to_load_leaves_the_kernels_to_compile_on_first_use(caplog, monkeypatch):
