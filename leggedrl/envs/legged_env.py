@@ -97,7 +97,6 @@ class LeggedEnv(EnvBase):
             broadphase=str(physics.get("broadphase", "auto")),
             compile_workers=physics.get("compile_workers"),
             cuda_output=str(physics.get("cuda_output", "auto")),
-            compile_now=False,  # below, once the env's own kernels are bound: all in one pool
         )
         self.info = info
         self._ground_touch = None  # base_contact=geometry: the test that writes _base_touch

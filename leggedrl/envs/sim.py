@@ -77,7 +77,6 @@ class Simulation:
         compile_workers: int | None = None,
         broadphase: str = "auto",
         cuda_output: str = "auto",
-        compile_now: bool = True,
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -120,15 +119,13 @@ class Simulation:
         # step is captured by torch's graph API, so torch's kernels and Warp's share one graph.
         self.before_substep = None
         self._compile_workers = compile_workers
-        self.compile_stats = None
-        if compile_now:
-            self.compile_kernels()
+        self.compile_stats = None  # set by compile_kernels, which the owner calls once its own kernels are bound
 
     def compile_kernels(self, *others) -> dict:
         """Compile (or load from the cache) every kernel of the step and the masked reset, and those `others`
         launch (functions of no arguments: an env's own Warp kernels on this sim's memory), side by side in one
-        pool rather than one by one on first use. Once, before the first step (`compile_now=False` defers it to
-        the caller, who then has its own kernels bound): `precompile` explains what its dry run does and does not.
+        pool rather than one by one on first use. Once, before the first step (a kernel not compiled here compiles
+        on first use): `precompile` explains what its dry run does and does not.
         """
         if self.compile_stats is not None or self._step_graph is not None:
             raise RuntimeError("the kernels are compiled once, before the first step")

@@ -6,6 +6,7 @@ import logging
 from typing import Any
 
 import numpy as np
+import pytest
 import torch
 import warp as wp
 from conftest import TINY_ROUGH, compose_cfg
@@ -64,6 +65,15 @@ def test_the_env_compiles_its_own_kernels_in_the_pool_of_mjwarps(monkeypatch):
     make_env(cfg, torch.device("cpu"))
     for kernel in (ground_touch._geoms_touch_ground, height_scan._scan_heights):
         assert kernel.module.name in loaded
+
+
+def test_the_simulation_compiles_its_kernels_once():
+    from leggedrl.runtime.build import make_env
+
+    env = make_env(compose_cfg("device=cpu", "num_envs=2"), torch.device("cpu")).base_env
+    assert env.sim.compile_stats["modules"] > 10  # the env has compiled them while it was built
+    with pytest.raises(RuntimeError, match="compiled once, before the first step"):
+        env.sim.compile_kernels()
 
 
 def test_a_module_that_fails_to_load_leaves_the_kernels_to_compile_on_first_use(caplog, monkeypatch):
