@@ -24,6 +24,10 @@ from typing import Any
 import torch
 import warp as wp
 
+# Nothing differentiates this test: without the adjoint code Warp would also generate, the module compiles ~12x
+# faster on CUDA (65 s -> 5.5 s for sm_90 with NVRTC), which was the longest part of a rough cold start.
+wp.set_module_options({"enable_backward": False})
+
 
 @wp.func
 def _surface_height(heights: wp.array2d(dtype=float), u: float, v: float) -> float:

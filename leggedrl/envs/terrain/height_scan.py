@@ -18,6 +18,9 @@ import warp as wp
 
 from leggedrl.envs.terrain.generation import HeightSampler
 
+# never differentiated: no adjoint code to generate and compile
+wp.set_module_options({"enable_backward": False})
+
 
 @wp.kernel
 def _scan_heights(

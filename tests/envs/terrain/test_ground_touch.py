@@ -3,6 +3,7 @@ contacts."""
 
 from __future__ import annotations
 
+import importlib
 from types import SimpleNamespace
 
 import mujoco
@@ -201,3 +202,11 @@ def test_the_orientations_are_taken_in_the_form_the_installed_mujoco_warp_keeps(
     assert geom_orientations(SimpleNamespace(geom_xmat=mats)) is mats  # MJWarp 4.0, the GPU host's
     with pytest.raises(AttributeError, match="neither geom_xquat nor geom_xmat"):
         geom_orientations(SimpleNamespace(geom_xpos=quats))
+
+
+@pytest.mark.parametrize("module_name", ["ground_touch", "height_scan"])
+def test_the_envs_own_kernels_compile_without_adjoint_code(module_name):
+    """Nothing differentiates them; with the adjoint, the ground-touch module took 62 s of NVRTC on an H100, the
+    longest part of a rough cold start (docs/benchmarks.md)."""
+    module = importlib.import_module(f"leggedrl.envs.terrain.{module_name}")
+    assert wp.get_module(module.__name__).options["enable_backward"] is False
