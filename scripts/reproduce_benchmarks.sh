@@ -63,6 +63,10 @@ log="$OUT/session.log"
 export PYTHONUNBUFFERED=1 WANDB_MODE=${WANDB_MODE:-disabled}
 EXTRA=${EXTRA:-}
 deadline=$((SECONDS + ${SESSION_S:-1000000}))
+# the signals a command started here inherits blocked or ignored (grep's own): a box's SIGTERM asks a training for
+# its checkpoint, and once (2026-12-24, H100) a run went on to the SIGKILL 10 s later without a word
+[ -r /proc/self/status ] && echo "signal masks a command inherits: $(grep -E '^Sig(Blk|Ign)' /proc/self/status \
+  | tr -s '\t\n' '  ')" >> "$log"
 if [ -n "${CARRY_IN:-}" ]; then  # runs carried from another machine (phase carry_out): go on with them
   ls "$CARRY_IN"/carry.tar.part* >/dev/null 2>&1 || { echo "CARRY_IN=$CARRY_IN holds no carry.tar.part*"; exit 2; }
   cat "$CARRY_IN"/carry.tar.part* | tar -x -C "$OUT" && echo "unpacked $CARRY_IN/carry.tar.part* under $OUT" | tee -a "$log"

@@ -139,6 +139,26 @@ def test_a_first_signal_asks_to_stop_and_a_second_stops_at_once(first, second):
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handlers are put back
 
 
+def test_a_signal_blocked_by_the_parent_still_asks_to_stop():
+    """A process inherits its parent's signal mask: with SIGTERM blocked there, a handler alone would never run
+    and `timeout`'s SIGKILL would follow. The loop's context unblocks it, and blocks it again afterwards."""
+    import os
+    import signal
+
+    from leggedrl.runtime.stop_signal import StopSignal
+
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    try:
+        with StopSignal() as stop:
+            os.kill(os.getpid(), signal.SIGTERM)
+            assert stop.requested(torch.device("cpu"))
+        assert signal.SIGTERM in signal.pthread_sigmask(signal.SIG_BLOCK, set())  # the parent's mask is back
+    finally:  # a SIGTERM still pending (the context failed to unblock it) is dropped, not delivered to pytest
+        previous = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})
+        signal.signal(signal.SIGTERM, previous)
+
+
 @pytest.mark.slow
 def test_cuda_graph_update_trains_and_its_checkpoint_resumes_eagerly(tmp_path):
     """algo/update=cuda_graph (eager on the CPU): the LR is a device tensor while training, a float

@@ -13,6 +13,8 @@ so a job script can tell "stopped early with a checkpoint, resume me" from succe
 from __future__ import annotations
 
 import logging
+import signal
+import threading
 
 import torch
 from torchrl.checkpoint import StopOnSignal
@@ -38,12 +40,24 @@ class StopSignal:
     def __init__(self) -> None:
         self._signals = StopOnSignal(on_request=self._announce)
         self._flag = False  # set by request(): a stop asked from code (tests, one rank of many)
+        self._was_blocked: set[signal.Signals] = set()
 
     def __enter__(self) -> StopSignal:
         self._signals.__enter__()
+        # A process inherits its parent's blocked signals across exec, and a handler never runs for a blocked
+        # signal: `timeout`'s SIGTERM would wait until its SIGKILL and the run lose everything since its last
+        # save. So the handled signals are unblocked for the loop, and blocked again after it.
+        if threading.current_thread() is threading.main_thread():
+            handled = set(self._signals.signals)
+            self._was_blocked = handled & set(signal.pthread_sigmask(signal.SIG_UNBLOCK, handled))
+            if self._was_blocked:
+                log.info("unblocked %s for the stop request", ", ".join(sorted(s.name for s in self._was_blocked)))
         return self
 
     def __exit__(self, *exc) -> None:
+        if self._was_blocked:
+            signal.pthread_sigmask(signal.SIG_BLOCK, self._was_blocked)
+            self._was_blocked = set()
         self._signals.__exit__(*exc)
 
     @staticmethod
