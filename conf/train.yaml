@@ -15,6 +15,8 @@ seed: 1
 max_iterations: 1500
 num_steps_per_env: 24   # rollout length per iteration
 save_interval: 50       # iterations between checkpoints (one is always written at the end)
+time_limit_s: null      # seconds from the start after which the run stops as on SIGTERM: the iteration
+                        # ends, its checkpoint is written, exit status 75 (a job's wall-clock limit)
 resume: null            # continue from: a model_<it>.pt, a run directory (its newest), or `latest`
                         # (the newest run directory of this run_name under log_root); docs/training.md
 resume_config: composed # composed: this command line's config, checked against the checkpoint's |
@@ -189,4 +191,4 @@ hydra:
         kv_sep: "-"
         item_sep: "__"
         exclude_keys: [device, logger, resume, resume_config, log_root, save_interval, log_interval,
-                       curriculum_image_interval]
+                       curriculum_image_interval, time_limit_s]

@@ -183,8 +183,9 @@ class DistillationGraph:
 # ---------------------------------------------------------------------------------------------- the run
 
 
-def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
-    """Run `cfg.max_iterations` DAgger iterations; returns the last iteration's metrics."""
+def distill(cfg: DictConfig, run_dir: Path, since: float | None = None) -> dict[str, float]:
+    """Run `cfg.max_iterations` DAgger iterations; returns the last iteration's metrics. `since`: the process's
+    start (`time.perf_counter()`), where `time_limit_s` counts from (default: this call)."""
     from leggedrl.train import save  # the same checkpoint as PPO's (train.py imports this module lazily)
 
     _refuse_unsupported(cfg)
@@ -239,7 +240,7 @@ def distill(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     metrics: dict[str, float] = {}
     stopped_at = None
     batches = iter(collector)
-    with StopSignal() as stop:
+    with StopSignal(cfg.get("time_limit_s"), since=since) as stop:
         try:
             for iteration in range(start_iteration, int(cfg.max_iterations)):
                 beta = beta_at(dist, iteration)

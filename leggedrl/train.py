@@ -8,9 +8,9 @@ The story of a run, in order:
   4. load the checkpoint's state into it when resuming;
   5. loop: collect a rollout -> advantages -> PPO update -> log -> checkpoint.
 
-Exit status: 0 done; 75 stopped by SIGTERM / a first Ctrl-C after writing a checkpoint (resume it); 1 an
-error (a run that fails before its first iteration leaves no run directory). Everything the run logs
-also goes to <run_dir>/train.log (docs/training.md).
+Exit status: 0 done; 75 stopped by SIGTERM / a first Ctrl-C / `time_limit_s` after writing a checkpoint
+(resume it); 1 an error (a run that fails before its first iteration leaves no run directory). Everything
+the run logs also goes to <run_dir>/train.log (docs/training.md).
 
 Under torchrun (`torchrun --nproc_per_node=N -m leggedrl.train ...`) every rank runs this same story
 on its own device with its own `num_envs` robots and seed `seed + rank`; gradients and the KL are
@@ -85,13 +85,13 @@ OmegaConf.register_new_resolver("path_safe", path_safe, replace=True)
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     """Run `cfg.max_iterations` PPO iterations; returns the last iteration's metrics.
 
-    A stop requested by SIGTERM / a first Ctrl-C ends the iteration, writes its checkpoint and raises
-    Preempted (SystemExit with code 75, runtime/stop_signal.py).
+    A stop requested by SIGTERM / a first Ctrl-C, or by `time_limit_s` seconds after the process started, ends the
+    iteration, writes its checkpoint and raises Preempted (SystemExit with code 75, runtime/stop_signal.py).
     """
     if cfg.get("distill") is not None:  # +distill=student: teacher-student distillation instead of PPO
         from leggedrl.distillation import distill
 
-        return distill(cfg, run_dir)
+        return distill(cfg, run_dir, since=PROCESS_START)
     # the checkpoint is found, read and checked against the config before anything is built
     cfg, resume_path, resume_state = load_resume(cfg, run_dir) if cfg.resume else (cfg, None, None)
     validate(cfg)
@@ -144,7 +144,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     metrics: dict[str, float] = {}
     stopped_at = None
     batches = iter(collector)
-    with StopSignal() as stop, logging_redirect_tqdm():  # log records go around the progress bar
+    stop_signal = StopSignal(cfg.get("time_limit_s"), since=PROCESS_START)  # SIGTERM, Ctrl-C, the time limit
+    with stop_signal as stop, logging_redirect_tqdm():  # log records go around the progress bar
         try:
             for iteration in range(start_iteration, int(cfg.max_iterations)):
                 metrics = run_iteration(

@@ -81,13 +81,17 @@ FULL_RAND+=" env.domain_rand.motor_strength_range=[0.9,1.1] env.domain_rand.join
 FULL_RAND+=" env.domain_rand.armature_range=[0.0,0.01]"
 
 # box SECONDS CMD...: run CMD for at most SECONDS, never past the session's deadline
+box_s() { local s=$1 left=$((deadline - SECONDS - 10)); [ "$left" -lt "$s" ] && s=$left; echo "$s"; }
 box() {
-  local s=$1 left=$((deadline - SECONDS - 10))
+  local s
+  s=$(box_s "$1")
   shift
-  [ "$left" -lt "$s" ] && s=$left
   if [ "$s" -lt 10 ]; then echo "(skipped: no time left) $*" | tee -a "$log"; return 0; fi
   timeout -k 10 "$s" "$@"
 }
+# limit S: a training's own time limit inside a box of S seconds (time_limit_s: it stops at an iteration's end and
+# writes its checkpoint 20 s before the box's SIGTERM, which once went unanswered: docs/benchmarks.md, 2026-12-24)
+limit() { local s; s=$(box_s "$1"); [ "$s" -gt 40 ] && echo "time_limit_s=$((s - 20))"; }
 phase_s() { local var="${1^^}_S"; echo "${!var:-600}"; }
 # newest run directory of a robot/terrain, where a resumed phase goes on
 latest_run() { ls -d "$OUT"/runs/"$1"/*/ 2>/dev/null | sort | tail -1; }
@@ -116,6 +120,7 @@ train() {  # train NAME ITERATIONS OVERRIDES...
   echo "== train $name ($iters iterations) $resume" | tee -a "$log"
   local kind=${name#a1_}
   box "$(phase_s "train_${kind%%_*}")" python -m leggedrl.train "$@" max_iterations="$iters" logger=none $resume \
+    $(limit "$(phase_s "train_${kind%%_*}")") \
     "hydra.run.dir=${previous:-$OUT/runs/$name/$(date +%Y-%m-%d_%H-%M-%S)}" $EXTRA 2>&1 | tail -n 40 | tee -a "$log"
   echo "whole command: $((SECONDS - start)) s" | tee -a "$log"
   local run
@@ -147,7 +152,7 @@ compare() {
       ls "$OUT/runs/$group/$name"/model_*.pt >/dev/null 2>&1 && resume="resume=$OUT/runs/$group/$name"
       echo "== $group: start $name ${resume:-from scratch}" | tee -a "$log"
       box "$(phase_s "$group")" python -m leggedrl.train robot="$robot" terrain=rough seed="$seed" \
-        max_iterations="$iters" logger=none save_interval=100000 ${v#*=} $resume \
+        max_iterations="$iters" logger=none save_interval=100000 ${v#*=} $resume $(limit "$(phase_s "$group")") \
         "hydra.run.dir=$OUT/runs/$group/$name" $EXTRA >> "$OUT/${group}_$name.log" 2>&1 &
       pids+=($!)
       if [ "${#pids[@]}" -ge "$parallel" ]; then wait "${pids[@]}"; pids=(); fi

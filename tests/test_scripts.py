@@ -155,6 +155,19 @@ def test_runner_trains_resumes_and_packs(tmp_path):
 
 
 @pytest.mark.slow
+def test_runner_box_stops_a_training_by_its_own_time_limit_with_a_checkpoint(tmp_path):
+    """The box gives the training time_limit_s 20 s short of its SIGTERM: the run stops itself at an iteration's
+    end and writes that iteration's checkpoint, whether or not the signal would have reached it."""
+    result = _runner(tmp_path, "train_flat", FLAT_ITERS="100000", TRAIN_FLAT_S="45")
+    assert result.returncode == 0, result.stdout + result.stderr
+    (run,) = (tmp_path / "out" / "runs" / "a1_flat").iterdir()
+    log = (run / "train.log").read_text()
+    assert "time_limit_s=25 reached" in log and "SIGTERM" not in log
+    (written,) = re.findall(r"stopped on request: (\S+) written", log)
+    assert Path(written).exists() and Path(written).parent == run
+
+
+@pytest.mark.slow
 def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
     tiny_rough = "terrain.num_rows=2 terrain.num_cols=5 terrain.border_size=2.0 terrain.level_range=[0,1]"
     result = _runner(

@@ -159,6 +159,30 @@ def test_a_signal_blocked_by_the_parent_still_asks_to_stop():
         signal.signal(signal.SIGTERM, previous)
 
 
+def test_a_time_limit_asks_to_stop_without_a_signal():
+    import time
+
+    from leggedrl.runtime.stop_signal import StopSignal
+
+    cpu = torch.device("cpu")
+    with StopSignal(3600.0) as stop:
+        assert not stop.requested(cpu)
+    with StopSignal(10.0, since=time.perf_counter() - 11.0) as stop:  # a run started 11 s ago, limited to 10 s
+        assert stop.requested(cpu) and stop.requested(cpu)  # and it stays requested
+
+
+@pytest.mark.slow
+def test_a_run_past_its_time_limit_stops_with_a_checkpoint(tmp_path, caplog):
+    """time_limit_s counts from the process's start (long past in a test process): the first iteration ends,
+    writes its checkpoint and the run exits 75, as on SIGTERM."""
+    run = tmp_path / "run"
+    with pytest.raises(SystemExit) as stopped:
+        train(compose_cfg(*TINY, "max_iterations=50", "save_interval=100", "logger=none", "time_limit_s=0.001"), run)
+    assert stopped.value.code == EXIT_PREEMPTED
+    assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_1.pt"]
+    assert "time_limit_s=0.001 reached: stopping after this iteration's checkpoint" in caplog.text
+
+
 @pytest.mark.slow
 def test_cuda_graph_update_trains_and_its_checkpoint_resumes_eagerly(tmp_path):
     """algo/update=cuda_graph (eager on the CPU): the LR is a device tensor while training, a float

@@ -280,6 +280,8 @@ def validate(cfg: DictConfig) -> None:
         "env.decimation": (cfg.env.decimation, lambda v: v >= 1, ">= 1"),
         "env.episode_length_s": (cfg.env.episode_length_s, lambda v: v > 0, "> 0"),
     }
+    if cfg.get("time_limit_s") is not None:
+        checks["time_limit_s"] = (cfg.time_limit_s, lambda v: v > 0, "> 0 seconds, or null for no limit")
     for field, (value, ok, rule) in checks.items():
         if not isinstance(value, (int, float)) or not ok(value):
             raise ValueError(f"{field}={value!r} is invalid: it must be {rule}")

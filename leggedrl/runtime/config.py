@@ -189,6 +189,7 @@ class TrainConfig:
     max_iterations: int = 1500
     num_steps_per_env: int = 24
     save_interval: int = 50
+    time_limit_s: float | None = None  # stop as on SIGTERM once the run is this old (a job's wall-clock limit)
     resume: str | None = None  # a checkpoint, a run directory or `latest`
     resume_config: ResumeConfig = ResumeConfig.composed
     init_actor: str | None = None  # a checkpoint whose actor a fresh run starts from (docs/distillation.md)

@@ -1,10 +1,11 @@
-"""Stop a run cleanly on SIGTERM / SIGINT: finish the iteration, write a checkpoint, exit with code 75.
+"""Stop a run cleanly on SIGTERM / SIGINT or at a time limit: finish the iteration, write a checkpoint, exit 75.
 
 Cluster schedulers (and `timeout`) send SIGTERM before killing a job; without this, everything since
 the last periodic checkpoint is lost. The first signal (SIGTERM, or a first Ctrl-C) only raises a flag
 that the training loop reads at the end of an iteration; a second one raises KeyboardInterrupt at once.
 The handlers are TorchRL's `torchrl.checkpoint.StopOnSignal`; what this module adds is the combination
-of the flags of all ranks under torchrun, and the exit status.
+of the flags of all ranks under torchrun, the exit status, and a time limit that asks for the same stop
+without a signal (`time_limit_s`: a job's wall-clock limit, or a box whose SIGTERM may not arrive).
 
 A run stopped this way exits with EXIT_PREEMPTED = 75 (EX_TEMPFAIL of sysexits.h: "try again later"),
 so a job script can tell "stopped early with a checkpoint, resume me" from success (0) and failure (1).
@@ -15,6 +16,7 @@ from __future__ import annotations
 import logging
 import signal
 import threading
+import time
 
 import torch
 from torchrl.checkpoint import StopOnSignal
@@ -37,9 +39,15 @@ class Preempted(SystemExit):
 class StopSignal:
     """Context manager: `with StopSignal() as stop: ... if stop.requested(device): break`."""
 
-    def __init__(self) -> None:
+    def __init__(self, time_limit_s: float | None = None, since: float | None = None) -> None:
+        """`time_limit_s`: a stop is also requested once `time.perf_counter()` passes `since` (default: now) plus
+        this many seconds, without any signal (a job's wall-clock limit, or a time box whose SIGTERM might not
+        arrive)."""
         self._signals = StopOnSignal(on_request=self._announce)
         self._flag = False  # set by request(): a stop asked from code (tests, one rank of many)
+        start = time.perf_counter() if since is None else since
+        self._time_limit_s = time_limit_s
+        self._deadline = None if time_limit_s is None else start + float(time_limit_s)
         self._was_blocked: set[signal.Signals] = set()
 
     def __enter__(self) -> StopSignal:
@@ -73,6 +81,9 @@ class StopSignal:
         Under torchrun every rank must leave the loop at the same iteration, or the next collective
         would hang: the flags are combined by one all-reduce (max) per iteration.
         """
+        if self._deadline is not None and not self._flag and time.perf_counter() >= self._deadline:
+            log.warning("time_limit_s=%g reached: stopping after this iteration's checkpoint", self._time_limit_s)
+            self._flag = True
         local = self._flag or self._signals.requested
         if not (distributed.active() and distributed.world_size() > 1):
             return local

@@ -239,6 +239,16 @@ def test_the_device_is_checked_naming_the_field(device, ok):
             validate(cfg)
 
 
+@pytest.mark.parametrize("limit, ok", [("null", True), ("3600", True), ("0.5", True), ("0", False), ("-10", False)])
+def test_the_time_limit_is_checked_naming_the_field(limit, ok):
+    cfg = compose_cfg(f"time_limit_s={limit}")
+    if ok:
+        validate(cfg)
+    else:
+        with pytest.raises(ValueError, match=r"time_limit_s=-?\d+(\.0)? is invalid: it must be > 0 seconds, or null"):
+            validate(cfg)
+
+
 def test_the_sweep_presets_compose_against_the_schema():
     assert compose_cfg("+sweep=timeout_ablation").study.name == "timeout_ablation"
     cfg = compose_cfg("+sweep=parallelism", "num_envs=2048", "study.batch_size=49152")
