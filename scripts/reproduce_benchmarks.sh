@@ -50,6 +50,8 @@
 #                parts): what a machine that keeps nothing needs to go on with the runs in a later session;
 #                CARRY_IN=DIR (a folder holding those parts) unpacks them under $OUT before the first phase, and the
 #                trainings and comparisons then resume their runs from there
+# On a lent machine that keeps nothing and limits each command, scripts/device_call.sh runs phases within one call
+# (some side by side) and returns the carry parts and logs.
 # EXTRA: Hydra overrides added to every training and benchmark run (e.g. 'algo.matmul_precision=high');
 # TAG: a suffix for the training runs' names, so that a variant does not resume another's run.
 # A training run stopped by its box gets SIGTERM, finishes its iteration and writes a checkpoint; run the

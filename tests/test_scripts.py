@@ -168,6 +168,32 @@ def test_runner_box_stops_a_training_by_its_own_time_limit_with_a_checkpoint(tmp
 
 
 @pytest.mark.slow
+def test_a_device_call_trains_beside_a_side_runner_and_returns_what_the_next_machine_needs(tmp_path):
+    """scripts/device_call.sh: its first phases, then a side runner, then the carry parts, the logs (no
+    checkpoints) and session.log in RETURN_DIR; the carried run goes on from the parts on another "machine"."""
+    back, out = tmp_path / "back", tmp_path / "out"
+    env = {**os.environ, "OUT": str(out), "EXTRA": _TINY, "RETURN_DIR": str(back), "CALL_S": "300", "FLAT_ITERS": "1"}
+    call = [
+        "bash", str(RUNNER.parent / "device_call.sh"), "train_flat", "carry_out",
+    ]  # fmt: skip
+    no_return = {k: v for k, v in env.items() if k != "RETURN_DIR"}
+    refused = subprocess.run(call, cwd=RUNNER.parents[1], env=no_return, capture_output=True, text=True)
+    assert refused.returncode != 0 and "set RETURN_DIR to the folder the results of the call go to" in refused.stderr
+    result = subprocess.run(call, cwd=RUNNER.parents[1], env=env, capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert sorted(p.name for p in back.iterdir()) == ["carry.tar.part00", "logs.tar.gz", "session.log"]
+    with tarfile.open(back / "logs.tar.gz") as tar:
+        names = tar.getnames()
+    assert "./side_carry_out.log" in names and not [n for n in names if n.endswith(".pt")]
+    assert "== train a1_flat (1 iterations)" in (back / "session.log").read_text()
+    # a fresh machine: only the returned parts
+    again = _runner(tmp_path / "next", "train_flat", FLAT_ITERS="2", CARRY_IN=str(back))
+    assert again.returncode == 0, again.stdout + again.stderr
+    (run,) = (tmp_path / "next" / "out" / "runs" / "a1_flat").iterdir()
+    assert (run / "model_2.pt").exists()
+
+
+@pytest.mark.slow
 def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
     tiny_rough = "terrain.num_rows=2 terrain.num_cols=5 terrain.border_size=2.0 terrain.level_range=[0,1]"
     result = _runner(
