@@ -6,7 +6,8 @@
 # not their speed). All of it ends CALL_S - 30 s after the start: the runner's boxes stop the trainings with their
 # checkpoints (time_limit_s), and the last 30 s pack what a later call or session needs into RETURN_DIR: each run's
 # newest checkpoint and metrics as carry.tar.partNN (CARRY_IN= on the next machine), the logs without checkpoints
-# as logs.tar.gz, and session.log. A warm machine's next call goes on from $OUT (kept under /tmp/bench by default).
+# as logs.tar.gz, and session.log. The runner's own output folder is WORK_DIR (default /tmp/bench; an OUT set by the
+# caller, e.g. the folder a device tool returns, is not used for it): a warm machine's next call goes on from there.
 # The runner's variables (EXTRA, TAG, <PHASE>_S, ...) pass through; the time boxes of the long phases default to
 # the whole call, since the call's end bounds them anyway.
 set -u
@@ -14,7 +15,7 @@ set -u
 CALL_S=${CALL_S:-560}
 start=$SECONDS
 cd "$(dirname "$0")/.."
-export OUT=${OUT:-/tmp/bench}
+export OUT=${WORK_DIR:-/tmp/bench}
 for phase in TRAIN_ROUGH TRAIN_FLAT TRAIN_ANYMAL ABLATE_CRITIC ABLATE_RAND DIAGNOSE; do
   var=${phase}_S
   export "$var"="${!var:-$CALL_S}"

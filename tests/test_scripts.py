@@ -172,7 +172,8 @@ def test_a_device_call_trains_beside_a_side_runner_and_returns_what_the_next_mac
     """scripts/device_call.sh: its first phases, then a side runner, then the carry parts, the logs (no
     checkpoints) and session.log in RETURN_DIR; the carried run goes on from the parts on another "machine"."""
     back, out = tmp_path / "back", tmp_path / "out"
-    env = {**os.environ, "OUT": str(out), "EXTRA": _TINY, "RETURN_DIR": str(back), "CALL_S": "300", "FLAT_ITERS": "1"}
+    env = {**os.environ, "WORK_DIR": str(out), "EXTRA": _TINY, "RETURN_DIR": str(back), "CALL_S": "300",
+           "FLAT_ITERS": "1", "OUT": str(tmp_path / "not_this")}  # fmt: skip
     call = [
         "bash", str(RUNNER.parent / "device_call.sh"), "train_flat", "carry_out",
     ]  # fmt: skip
@@ -186,6 +187,7 @@ def test_a_device_call_trains_beside_a_side_runner_and_returns_what_the_next_mac
         names = tar.getnames()
     assert "./side_carry_out.log" in names and not [n for n in names if n.endswith(".pt")]
     assert "== train a1_flat (1 iterations)" in (back / "session.log").read_text()
+    assert (out / "runs" / "a1_flat").is_dir() and not (tmp_path / "not_this").exists()  # WORK_DIR, not OUT
     # a fresh machine: only the returned parts
     again = _runner(tmp_path / "next", "train_flat", FLAT_ITERS="2", CARRY_IN=str(back))
     assert again.returncode == 0, again.stdout + again.stderr
