@@ -306,6 +306,18 @@ def test_a_distillation_run_refuses_a_ppo_resume_a_privileged_student_and_a_bad_
         train(student_cfg(str(teacher_checkpoint), "distill.beta_decay=1.5"), tmp_path / "c")
 
 
+def test_a_distillation_past_its_time_limit_stops_with_a_checkpoint(teacher_checkpoint, tmp_path):
+    """The runner boxes the student as it boxes PPO runs: time_limit_s (counted from the process's start, long past
+    here) ends the first iteration with its checkpoint and exit status 75."""
+    from leggedrl.runtime.stop_signal import EXIT_PREEMPTED
+
+    cfg = student_cfg(str(teacher_checkpoint), "max_iterations=50", "save_interval=100", "time_limit_s=0.001")
+    with pytest.raises(SystemExit) as stopped:
+        train(cfg, tmp_path / "run")
+    assert stopped.value.code == EXIT_PREEMPTED
+    assert sorted(p.name for p in (tmp_path / "run").glob("model_*.pt")) == ["model_1.pt"]
+
+
 # ---------------------------------------------------------------------------------------------- on a GPU
 
 
