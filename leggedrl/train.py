@@ -144,8 +144,10 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     metrics: dict[str, float] = {}
     stopped_at = None
     batches = iter(collector)
-    stop_signal = StopSignal(cfg.get("time_limit_s"), since=PROCESS_START)  # SIGTERM, Ctrl-C, the time limit
-    with stop_signal as stop, logging_redirect_tqdm():  # log records go around the progress bar
+    with (
+        StopSignal(cfg.get("time_limit_s"), since=PROCESS_START) as stop,  # SIGTERM, Ctrl-C, the time limit
+        logging_redirect_tqdm(),  # log records go around the progress bar
+    ):
         try:
             for iteration in range(start_iteration, int(cfg.max_iterations)):
                 metrics = run_iteration(

@@ -63,6 +63,25 @@ def compose_cfg(*overrides: str):
         return compose("train", overrides=[*pinned, *overrides])
 
 
+def train_until_logged(run: Path, args: list[str], text: str, preexec_fn=None, timeout_s: float = 400):
+    """`python -m leggedrl.train ARGS hydra.run.dir=RUN` as a subprocess (stdout and stderr in its pipe), returned
+    once RUN/train.log holds `text`; fails with the command's output if it ends or the time runs out first."""
+    import subprocess
+    import sys
+    import time
+
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.Popen([sys.executable, "-m", "leggedrl.train", *args, f"hydra.run.dir={run}"], cwd=root,
+                            env={**os.environ, "PYTHONPATH": str(root)}, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, preexec_fn=preexec_fn)  # fmt: skip
+    log = run / "train.log"
+    deadline = time.monotonic() + timeout_s
+    while not (log.exists() and text in log.read_text()):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read() if proc.poll() else "timeout"
+        time.sleep(0.5)
+    return proc
+
+
 def count_host_reads(fn) -> int:
     """Tensor -> Python conversions (on CUDA, each blocks until the GPU is done) while fn runs."""
     calls = collections.Counter()

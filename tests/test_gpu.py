@@ -312,30 +312,21 @@ def test_sigterm_stops_a_cuda_run_after_its_graphs_and_compiles(tmp_path, parent
     same stop works. Here the signal comes after the third iteration, once the rollout and update graphs are
     captured and the loss compiled (anything that replaced the handler would have done so by then), and once
     with SIGTERM blocked in the mask the process inherits (the loop unblocks it)."""
-    import os
     import signal
     import subprocess
-    import sys
-    import time
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    from conftest import train_until_logged
+
     run = tmp_path / "run"
     args = ["device=cuda", "robot=a1", "terrain=flat", "num_envs=512", "max_iterations=100000",
-            "save_interval=100000", "logger=none", f"hydra.run.dir={run}"]  # fmt: skip
+            "save_interval=100000", "logger=none"]  # fmt: skip
 
     def block() -> None:
         if parent_blocks_sigterm:
             signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
 
-    proc = subprocess.Popen([sys.executable, "-m", "leggedrl.train", *args], cwd=root,
-                            env={**os.environ, "PYTHONPATH": str(root), "WANDB_MODE": "disabled"},
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=block)  # fmt: skip
+    proc = train_until_logged(run, args, "Learning iteration 4/", preexec_fn=block)
     log = run / "train.log"
-    deadline = time.monotonic() + 400
-    while not (log.exists() and "Learning iteration 4/" in log.read_text()):
-        assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read() if proc.poll() else "timeout"
-        time.sleep(0.5)
     proc.send_signal(signal.SIGTERM)
     try:
         out, _ = proc.communicate(timeout=60)

@@ -276,24 +276,14 @@ def test_only_a_run_directory_holding_nothing_but_the_runs_own_files_is_removed(
 @pytest.mark.slow
 def test_a_sigterm_run_exits_75_and_its_train_log_holds_what_it_printed(tmp_path):
     """The command line under a scheduler's SIGTERM: a checkpoint, exit status 75, everything in train.log."""
-    import os
     import signal
-    import subprocess
-    import sys
-    import time
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "PYTHONPATH": str(root)}
+    from conftest import train_until_logged
+
     run = tmp_path / "run"
-    args = [*TINY, "max_iterations=1000", "save_interval=1000", "logger=csv", f"hydra.run.dir={run}"]
-    proc = subprocess.Popen([sys.executable, "-m", "leggedrl.train", *args], cwd=root, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    args = [*TINY, "max_iterations=1000", "save_interval=1000", "logger=csv"]
+    proc = train_until_logged(run, args, "Learning iteration 1/1000")
     log = run / "train.log"
-    deadline = time.monotonic() + 400
-    while not (log.exists() and "Learning iteration 1/1000" in log.read_text()):
-        assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read() if proc.poll() else "timeout"
-        time.sleep(0.5)
     proc.send_signal(signal.SIGTERM)
     out, _ = proc.communicate(timeout=300)
     assert proc.returncode == EXIT_PREEMPTED, out

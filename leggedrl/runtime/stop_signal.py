@@ -52,9 +52,9 @@ class StopSignal:
 
     def __enter__(self) -> StopSignal:
         self._signals.__enter__()
-        # A process inherits its parent's blocked signals across exec, and a handler never runs for a blocked
-        # signal: `timeout`'s SIGTERM would wait until its SIGKILL and the run lose everything since its last
-        # save. So the handled signals are unblocked for the loop, and blocked again after it.
+        # A process inherits its parent's blocked signals across exec, and a handler never runs for a signal that
+        # every thread blocks: `timeout`'s SIGTERM would wait until its SIGKILL and the run lose everything since
+        # its last save. So the handled signals are unblocked in this thread for the loop, and blocked again after.
         if threading.current_thread() is threading.main_thread():
             handled = set(self._signals.signals)
             self._was_blocked = handled & set(signal.pthread_sigmask(signal.SIG_UNBLOCK, handled))
