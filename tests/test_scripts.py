@@ -334,6 +334,23 @@ def test_runner_names_an_unknown_phase(tmp_path):
     assert result.returncode == 2 and "unknown phase 'no_such_phase'" in result.stdout
 
 
+def test_runner_logs_the_signal_masks_its_commands_inherit(tmp_path):
+    """What a box's SIGTERM meets: the first line of session.log, with a SIGTERM blocked by the runner's caller."""
+    import signal
+
+    def block() -> None:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+
+    env = {**os.environ, "OUT": str(tmp_path / "out")}
+    call = ["bash", str(RUNNER), "carry_out"]
+    result = subprocess.run(call, cwd=RUNNER.parents[1], env=env, preexec_fn=block, capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    first = (tmp_path / "out" / "session.log").read_text().splitlines()[0]
+    masks = re.fullmatch(r"signal masks a command inherits: SigBlk: ([0-9a-f]{16}) SigIgn: ([0-9a-f]{16}) ?", first)
+    assert masks, first
+    assert int(masks[1], 16) & 1 << (signal.SIGTERM - 1)  # the blocked SIGTERM is shown
+
+
 def test_torque_saturation_counts_requests_beyond_the_limit_per_level_and_joint_group():
     saturation = load_script(SCRIPT.with_name("torque_saturation.py"))
     groups = saturation.joint_groups(["LF_HAA", "LF_HFE", "RF_HAA", "RF_HFE"], ["HAA", "HFE", "KFE"])
