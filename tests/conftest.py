@@ -49,6 +49,14 @@ STAIRS_AND_OBSTACLES = {
 TEST_BUFFERS = ("env.buffers.nconmax=32", "env.buffers.njmax=192")
 
 
+def subprocess_env(**extra: str) -> dict[str, str]:
+    """This process's environment for a child Python that imports the checkout: the repository root ahead of the
+    caller's PYTHONPATH, which it keeps (the GPU host's dependencies are only on that path)."""
+    root = str(Path(__file__).resolve().parents[1])
+    path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
+    return {**os.environ, **extra, "PYTHONPATH": path}
+
+
 def load_script(path: Path):
     """A script of benchmarks/ or scripts/ as a module (neither folder is a package)."""
     spec = importlib.util.spec_from_file_location(path.stem, path)
@@ -72,7 +80,7 @@ def train_until_logged(run: Path, args: list[str], text: str, preexec_fn=None, t
 
     root = Path(__file__).resolve().parents[1]
     proc = subprocess.Popen([sys.executable, "-m", "leggedrl.train", *args, f"hydra.run.dir={run}"], cwd=root,
-                            env={**os.environ, "PYTHONPATH": str(root)}, stdout=subprocess.PIPE,
+                            env=subprocess_env(), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, preexec_fn=preexec_fn)  # fmt: skip
     log = run / "train.log"
     deadline = time.monotonic() + timeout_s

@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import re
 
 import pytest
 import torch
-from conftest import compose_cfg
+from conftest import compose_cfg, subprocess_env
 
 from leggedrl.runtime import checkpoint as ckpt
 from leggedrl.runtime.build import make_env, make_training_graph
@@ -240,13 +241,12 @@ def test_a_sweep_subdir_of_many_overrides_stays_under_the_file_name_limit():
 @pytest.mark.slow
 def test_a_missing_resume_path_fails_before_anything_is_built_and_leaves_no_run_dir(tmp_path):
     """The command line: exit status 1, the path named, no env built, no run directory left behind."""
-    import os
     import subprocess
     import sys
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "PYTHONPATH": str(root)}
+    env = subprocess_env()
     missing = tmp_path / "no_such_run"
     result = subprocess.run(
         [sys.executable, "-m", "leggedrl.train", f"resume={missing}", f"log_root={tmp_path / 'logs'}", "device=cpu"],
@@ -354,3 +354,12 @@ def test_the_curriculum_pictures_are_drawn_off_the_training_thread_and_none_is_l
             compose_cfg(*TINY, *TINY_ROUGH, "max_iterations=2", "logger=none", "curriculum_image_interval=2"),
             tmp_path / "x",
         )
+
+
+def test_a_training_subprocess_keeps_the_callers_python_path(monkeypatch):
+    """The GPU host's dependencies are on PYTHONPATH only: a child training that lost it could not import them."""
+    monkeypatch.setenv("PYTHONPATH", "/tmp/site")
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[1])
+    assert subprocess_env()["PYTHONPATH"].split(os.pathsep) == [root, "/tmp/site"]
