@@ -69,9 +69,11 @@ deadline=$((SECONDS + ${SESSION_S:-1000000}))
 # its checkpoint, and once (2026-12-24, H100) a run went on to the SIGKILL 10 s later without a word
 [ -r /proc/self/status ] && echo "signal masks a command inherits: $(grep -E '^Sig(Blk|Ign)' /proc/self/status \
   | tr -s '\t\n' '  ')" >> "$log"
-if [ -n "${CARRY_IN:-}" ]; then  # runs carried from another machine (phase carry_out): go on with them
+# runs carried from another machine (phase carry_out): go on with them; files already here are newer (a warm
+# machine's later call with CARRY_IN still set) and stay
+if [ -n "${CARRY_IN:-}" ]; then
   ls "$CARRY_IN"/carry.tar.part* >/dev/null 2>&1 || { echo "CARRY_IN=$CARRY_IN holds no carry.tar.part*"; exit 2; }
-  cat "$CARRY_IN"/carry.tar.part* | tar -x -C "$OUT" && echo "unpacked $CARRY_IN/carry.tar.part* under $OUT" | tee -a "$log"
+  cat "$CARRY_IN"/carry.tar.part* | tar -x --skip-old-files -C "$OUT" && echo "unpacked $CARRY_IN/carry.tar.part* under $OUT" | tee -a "$log"
 fi
 # the configuration before the CUDA-graph rollout became the default (the baseline of docs/benchmarks.md),
 # with the buffer sizes each terrain file set by hand then
@@ -165,6 +167,8 @@ compare() {
     echo "== $group: ${v%%=*} (${v#*=})" | tee -a "$log"
     python scripts/summarize_run.py "$OUT/runs/$group/${v%%=*}/metrics.jsonl" --every 100 2>&1 | tee -a "$log"
   done
+  # the arms across their seeds at the iterations all runs reached (box-stopped runs end at different ones)
+  python scripts/compare_arms.py "$OUT/runs/$group" 2>&1 | tee -a "$log"
 }
 
 run_phase() {

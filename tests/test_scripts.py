@@ -1,6 +1,6 @@
 """scripts/summarize_run.py (the table of one run resumed over several files),
 scripts/reproduce_benchmarks.sh (phases in time boxes, a resumed training, the archive) and
-scripts/fall_contacts.py's capsule test."""
+scripts/fall_contacts.py's capsule test and scripts/compare_arms.py (an ablation across seeds)."""
 
 from __future__ import annotations
 
@@ -245,6 +245,11 @@ def test_runner_carries_a_comparison_to_another_machine_and_goes_on_there(tmp_pa
     assert [json.loads(line)["iteration"] for line in (run / "metrics.jsonl").read_text().splitlines()] == [0, 1]
     assert f"start no_push_seed0 resume={run}" in (tmp_path / "elsewhere" / "session.log").read_text()
 
+    # the same machine's next call with CARRY_IN still set: the older carried files do not replace the newer ones
+    again = _runner(tmp_path, "carry_out", OUT=str(tmp_path / "elsewhere"), CARRY_IN=str(carried))
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert [json.loads(line)["iteration"] for line in (run / "metrics.jsonl").read_text().splitlines()] == [0, 1]
+
 
 def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
     """DIAG_BASELINE= (set, empty) runs the given factors alone, for a second command of the diagnosis; a
@@ -485,3 +490,35 @@ def test_fall_contacts_runs_the_policy_with_its_base_colliding_whatever_the_defa
     base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "base")
     assert env.info.touch_geoms == () and env.info.termination_sensor_adr.size == 1
     assert model.geom_contype[base] != 0 or model.geom_conaffinity[base] != 0
+
+
+def test_compare_arms_takes_every_figure_at_the_iterations_all_runs_reached(tmp_path):
+    """Runs stopped at different iterations are compared at the last one all reached, each as its mean over the
+    window up to there, then mean ± std over the seeds; the reference arm `paper` comes first."""
+    ends = {"paper_seed0": 12, "paper_seed1": 10, "privileged_seed0": 11, "privileged_seed1": 14}
+    for name, end in ends.items():
+        offset = 1.0 if name.startswith("privileged") else 0.0
+        seed = int(name[-1])
+        (tmp_path / name).mkdir()
+        with (tmp_path / name / "metrics.jsonl").open("w") as f:
+            for i in range(end + 1):
+                record = {"iteration": i, "Curriculum/terrain_levels": i + offset + seed,
+                          "Curriculum/terrain_levels/stairs_up": 2.0 * seed,
+                          "Episode_Reward/tracking_lin_vel": 0.5, "Train/mean_reward": 4.0 + offset}  # fmt: skip
+                f.write(json.dumps(record) + "\n")
+    (tmp_path / "notes").mkdir()  # not a run: ignored
+    script = SCRIPT.with_name("compare_arms.py")
+    out = subprocess.run([sys.executable, str(script), str(tmp_path), "--every", "4", "--window", "3"],
+                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    assert "every run has reached iteration 10" in out
+    # level at 10 over iterations 8..10: seed 0 -> 9, seed 1 -> 10 (paper); +1 each (privileged)
+    assert "| 10 | 9.50 ± 0.71 (9.00-10.00) | 10.50 ± 0.71 (10.00-11.00) |" in out
+    assert "| 4 | 3.50 ± 0.71 (3.00-4.00) |" in out and "| 8 |" in out and "| 12 |" not in out
+    assert "| stairs_up | 1.00 ± 1.41 (0.00-2.00) |" in out
+    assert "privileged - paper at 10: terrain level 1.00" in out and "mean reward 1.00 (+25.0 %)" in out
+
+    empty = tmp_path / "empty_seed0"
+    empty.mkdir()
+    (empty / "metrics.jsonl").write_text("")
+    refused = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True)
+    assert refused.returncode != 0 and f"{empty}/metrics.jsonl: no iteration logged" in refused.stderr
