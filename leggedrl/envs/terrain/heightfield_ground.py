@@ -54,6 +54,8 @@ class HeightfieldGround:
         # The mean level cannot tell a solved top level from one robots are stuck on (it is capped at 6.0).
         self.top_episodes = torch.zeros(len(self.grid.type_names), device=device)
         self.top_crossed = torch.zeros_like(self.top_episodes)
+        # the episodes running when a checkpoint's levels were restored: not judged at their end (below)
+        self.unjudged = torch.zeros(num_envs, dtype=torch.bool, device=device)
 
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
         """One hfield geom per terrain chunk (small fields keep MJWarp's collision precise)."""
@@ -108,8 +110,15 @@ class HeightfieldGround:
         if not self.curriculum:
             return
         distance = torch.linalg.vector_norm(base_xy - self.origins[:, :2], dim=1)
+        # A resumed run's first episodes began with staggered step counters (the env's random initial episode
+        # length), so most end by time-out seconds after the restart; judged against a full episode's distance
+        # they would demote robots that walked well (each resume of 2026-12-25's A1 runs cost ~0.3 of mean level,
+        # ~50 iterations of the curriculum's progress). Their levels stay. A fresh run judges its first episodes as
+        # legged_gym does: its levels are a random start anyway.
+        judged = mask & ~self.unjudged
         # in place: a captured rollout reads and writes these same buffers on every replay
-        at_top = mask & (self.levels == self.grid.num_rows - 1)
+        self.unjudged &= ~mask
+        at_top = judged & (self.levels == self.grid.num_rows - 1)
         types = self.col_types[self.cols]
         self.top_episodes.index_add_(0, types, at_top.float())
         self.top_crossed.index_add_(0, types, (at_top & curriculum.walked_off(distance, self.grid.tile_length)).float())
@@ -121,7 +130,7 @@ class HeightfieldGround:
             episode_length_s,
             self.grid.tile_length,
             self.grid.num_rows,
-            mask,
+            judged,
             self.generator,
         )
         self.levels.copy_(new_levels)
@@ -134,7 +143,7 @@ class HeightfieldGround:
     def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
         """Restore the levels; a robot's column is fixed by its index. Takes effect at each robot's
         next reset (call it before the first one for a clean start: the curriculum measures walked
-        distance from `origins`)."""
+        distance from `origins`); the episodes that reset starts leave the levels as they are when they end."""
         levels = torch.as_tensor(state["levels"], device=self.device).long()
         if levels.shape != self.levels.shape:
             raise ValueError(
@@ -148,6 +157,7 @@ class HeightfieldGround:
             )
         self.levels.copy_(levels)
         self.origins.copy_(self.tile_origins[self.levels, self.cols])
+        self.unjudged.fill_(True)
 
     def place(self, rows: torch.Tensor, cols: torch.Tensor) -> None:
         """Put world i exactly at the centre of tile (rows[i], cols[i]) from its next reset on, and switch

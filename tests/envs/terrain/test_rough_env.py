@@ -126,6 +126,28 @@ def test_curriculum_levels_survive_a_checkpoint_round_trip(caplog):
     assert "holds no terrain levels" in caplog.text
 
 
+def test_a_restored_curriculum_does_not_judge_the_episodes_its_restart_began():
+    """After a resume every robot's first episode began with a staggered step counter and mostly ends by time-out
+    seconds later: it leaves the level as it is. The next episode is judged again, as are a fresh run's first."""
+    from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
+
+    cfg = compose_cfg(*SMALL).terrain
+    ground = HeightfieldGround(cfg, 3, torch.device("cpu"), torch.Generator().manual_seed(0))
+    ground.load_state_dict({"levels": torch.tensor([2, 2, 1])})
+    command = torch.tensor([[1.0, 0.0]]).expand(3, 2)  # 20 s at 1 m/s: under 10 m walked is a demotion
+    stayed = ground.origins[:, :2].clone()
+    ground.on_reset(torch.tensor([True, True, False]), stayed, command, 20.0)  # world 2 still runs its first
+    assert ground.levels.tolist() == [2, 2, 1] and ground.unjudged.tolist() == [False, False, True]
+    assert float(ground.top_episodes.sum()) == 0  # an unjudged end on the top level is no failed crossing
+    ground.on_reset(torch.tensor([True, False, True]), ground.origins[:, :2].clone(), command, 20.0)
+    assert ground.levels.tolist() == [1, 2, 1] and not ground.unjudged.any()  # world 0's second episode: judged
+
+    fresh = HeightfieldGround(cfg, 3, torch.device("cpu"), torch.Generator().manual_seed(0))
+    start = fresh.levels.clone()
+    fresh.on_reset(torch.ones(3, dtype=torch.bool), fresh.origins[:, :2].clone(), command, 20.0)
+    assert fresh.levels.tolist() == (start - 1).clamp_min(0).tolist()  # legged_gym's rule from the first episode
+
+
 def test_placing_robots_on_tiles_fixes_their_origins_and_names_a_tile_off_the_grid():
     """place(): world i at tile (rows[i], cols[i]) with the curriculum off; a tile outside the grid is refused
     with the grid's size and the tiles asked for (play's tile=[row,col] comes here)."""
