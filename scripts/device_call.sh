@@ -10,6 +10,9 @@
 # caller, e.g. the folder a device tool returns, is not used for it): a warm machine's next call goes on from there.
 # The runner's variables (EXTRA, TAG, <PHASE>_S, ...) pass through; the time boxes of the long phases default to
 # the whole call, since the call's end bounds them anyway.
+# COMPILE_BYTECODE=DIR: a folder of unpacked packages (the GPU host's bundle, /tmp/site) whose Python bytecode the
+# call compiles first, once per machine, as pip does when it installs a package: without it the machine's first
+# import compiles it, seconds of a cold start that no installed user pays (docs/benchmarks.md, 2026-12-25).
 set -u
 : "${RETURN_DIR:?set RETURN_DIR to the folder the results of the call go to}"
 CALL_S=${CALL_S:-560}
@@ -21,6 +24,12 @@ for phase in TRAIN_ROUGH TRAIN_FLAT TRAIN_ANYMAL ABLATE_CRITIC ABLATE_RAND DIAGN
   export "$var"="${!var:-$CALL_S}"
 done
 mkdir -p "$OUT" "$RETURN_DIR"
+if [ -n "${COMPILE_BYTECODE:-}" ] && [ ! -f "$COMPILE_BYTECODE/.bytecode_compiled" ]; then
+  # a file that does not compile (a test of another Python's syntax) only keeps its own bytecode out
+  python -m compileall -q -j 0 "$COMPILE_BYTECODE" > "$OUT/compileall.log" 2>&1
+  touch "$COMPILE_BYTECODE/.bytecode_compiled"
+  echo "device_call: bytecode of $COMPILE_BYTECODE compiled in $((SECONDS - start)) s"
+fi
 left() { echo $((CALL_S - 30 - (SECONDS - start))); }
 
 [ -n "${1:-}" ] && SESSION_S=$(left) bash scripts/reproduce_benchmarks.sh $1

@@ -195,6 +195,22 @@ def test_a_device_call_trains_beside_a_side_runner_and_returns_what_the_next_mac
     assert (run / "model_2.pt").exists()
 
 
+def test_a_device_call_compiles_an_unpacked_bundles_bytecode_once(tmp_path):
+    """COMPILE_BYTECODE=DIR: the .pyc files pip would have written at install, before any phase; once per machine."""
+    site = tmp_path / "site" / "pkg"
+    site.mkdir(parents=True)
+    (site / "__init__.py").write_text("VALUE = 1\n")
+    env = {**os.environ, "WORK_DIR": str(tmp_path / "out"), "RETURN_DIR": str(tmp_path / "back"),
+           "COMPILE_BYTECODE": str(tmp_path / "site")}  # fmt: skip
+    call = ["bash", str(RUNNER.parent / "device_call.sh"), ""]
+    first = subprocess.run(call, cwd=RUNNER.parents[1], env=env, capture_output=True, text=True)
+    assert first.returncode == 0, first.stdout + first.stderr
+    assert f"bytecode of {tmp_path / 'site'} compiled" in first.stdout
+    assert list((site / "__pycache__").glob("__init__.*.pyc"))
+    second = subprocess.run(call, cwd=RUNNER.parents[1], env=env, capture_output=True, text=True)
+    assert second.returncode == 0 and "bytecode" not in second.stdout
+
+
 @pytest.mark.slow
 def test_runner_compares_variants_side_by_side_and_summarizes_each(tmp_path):
     tiny_rough = "terrain.num_rows=2 terrain.num_cols=5 terrain.border_size=2.0 terrain.level_range=[0,1]"
