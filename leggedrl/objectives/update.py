@@ -12,6 +12,8 @@ backward and before clipping (see leggedrl/runtime/distributed.py). Without them
 
 from __future__ import annotations
 
+import contextlib
+import functools
 from collections.abc import Callable
 
 import torch
@@ -20,6 +22,8 @@ from torch import nn
 
 LOSS_KEYS = ("loss_objective", "loss_critic", "loss_entropy")
 COMPILE_LOSS_CHOICES = (False, True, "auto")  # auto: on a GPU; on the CPU the compile costs more than it saves
+# the networks' matmuls in the update's forward and backward in bfloat16 (no loss scaling needed, unlike float16)
+AUTOCAST_CHOICES = (None, "bf16")
 # What the clipped PPO loss reads from a minibatch (the rest of a rollout, e.g. the next-step
 # observations used by GAE, need not be gathered 20 times per update).
 MINIBATCH_KEYS = (
@@ -49,6 +53,7 @@ class PPOUpdate:
         grad_sync: Callable[[list[nn.Parameter]], None] | None = None,
         kl_sync: Callable[[torch.Tensor], torch.Tensor] | None = None,
         compile_loss: bool | str = False,
+        autocast: str | None = None,
     ):
         if num_epochs < 1 or num_minibatches < 1:
             raise ValueError(f"num_epochs and num_minibatches must be >= 1, got {num_epochs}, {num_minibatches}")
@@ -75,6 +80,18 @@ class PPOUpdate:
         # on the first minibatch, which GraphedPPOUpdate runs eagerly before it captures.
         if compile_loss not in COMPILE_LOSS_CHOICES:
             raise ValueError(f"algo.update.compile_loss={compile_loss!r} is not one of {COMPILE_LOSS_CHOICES}")
+        # autocast=bf16: the update's matmuls read and write bfloat16 (torch.autocast), halving the activations an
+        # update stores and reads back, which bound it at 16384 robots (docs/benchmarks.md); the parameters, the
+        # optimizer and the rollout stay float32, and so do the distributions and losses (autocast runs them in
+        # float32 from the bfloat16 network outputs)
+        if autocast not in AUTOCAST_CHOICES:
+            raise ValueError(f"algo.update.autocast={autocast!r} is not one of {AUTOCAST_CHOICES}")
+        self.autocast = autocast
+        self._precision = (
+            functools.partial(torch.autocast, self.device.type, dtype=torch.bfloat16, cache_enabled=False)
+            if autocast == "bf16"
+            else contextlib.nullcontext
+        )
         if compile_loss is True or (compile_loss == "auto" and self.device.type == "cuda"):  # auto: GPUs only
             self._loss_terms = torch.compile(self._loss_terms, dynamic=False)
 
@@ -125,10 +142,16 @@ class PPOUpdate:
     def _loss_terms(self, minibatch: TensorDictBase):
         """The loss to minimise, the minibatch's KL (the learning rate's input), and what the update reports:
         the `LOSS_KEYS` terms and the clip fraction (TorchRL's loss gives the KL and the fraction as scalars)."""
-        out = self.loss_module(minibatch)
-        objective, critic, entropy = (out.get(key) for key in LOSS_KEYS)
+        with self._precision():
+            out = self.loss_module(minibatch)
+        objective, critic, entropy = (out.get(key).float() for key in LOSS_KEYS)
         terms = (objective.detach(), critic.detach(), entropy.detach())
-        return objective + critic + entropy, out.get("kl_approx").detach(), terms, out.get("clip_fraction").detach()
+        return (
+            objective + critic + entropy,
+            out.get("kl_approx").detach().float(),
+            terms,
+            out.get("clip_fraction").detach().float(),
+        )
 
     def _adapt_lr(self, kl: torch.Tensor) -> None:
         if self.lr_scheduler is not None:

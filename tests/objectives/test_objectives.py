@@ -277,6 +277,38 @@ def test_the_compiled_loss_updates_as_the_eager_one():
     assert all(not torch.equal(p0, p) for p0, p in zip(initial, eager_loss.parameters()))  # the updates moved them
 
 
+def test_a_bf16_update_runs_the_networks_matmuls_in_bfloat16_and_keeps_float32_everywhere_else():
+    """algo.update.autocast=bf16: inside the update the networks' linear layers compute in bfloat16; the
+    parameters, the optimizer's state and every reported figure stay float32, and a few updates move the
+    parameters as the float32 update does, to bfloat16's rounding. A bad value is named with the accepted ones."""
+    from leggedrl.objectives import GraphedPPOUpdate
+
+    plain, bf16 = _update_pair(GraphedPPOUpdate), _update_pair(GraphedPPOUpdate, autocast="bf16")
+    actor, loss, opt, update = bf16
+    seen = []
+    hook = actor.module[0].module[0][0].register_forward_hook(lambda module, args, out: seen.append(out.dtype))
+    initial = [p.detach().clone() for p in loss.parameters()]
+    for _ in range(2):
+        batch = _ppo_batch(plain[0], n=64)
+        out_plain, out_bf16 = plain[3](batch.clone()), update(batch.clone())
+        assert set(out_bf16) == set(out_plain) and all(math.isfinite(v) for v in out_bf16.values())
+        assert out_bf16["loss_critic"] == pytest.approx(out_plain["loss_critic"], rel=0.05)
+    hook.remove()
+    assert seen and set(seen) == {torch.bfloat16}  # the update's forward passes, all in bfloat16
+    assert all(p.dtype == torch.float32 for p in loss.parameters())
+    assert all(
+        v.dtype == torch.float32 for state in opt.state.values() for v in state.values() if v.is_floating_point()
+    )
+    # Adam moves each parameter by ~the learning rate whatever its gradient's size, so rounding flips the small
+    # ones; the update as a whole keeps its direction
+    step_bf16 = torch.cat([(p.detach() - p0).flatten() for p0, p in zip(initial, loss.parameters())])
+    step_plain = torch.cat([(p.detach() - p0).flatten() for p0, p in zip(initial, plain[1].parameters())])
+    assert float(torch.nn.functional.cosine_similarity(step_bf16, step_plain, dim=0)) > 0.9
+    assert actor(_ppo_batch(actor, n=4))["loc"].dtype == torch.float32  # outside the update: float32
+    with pytest.raises(ValueError, match=r"autocast='fp16' is not one of \(None, 'bf16'\)"):
+        _update_pair(GraphedPPOUpdate, autocast="fp16")
+
+
 def test_graphed_update_refuses_another_batch_shape_and_runs_eagerly_under_torchrun():
     from leggedrl.objectives import GraphedPPOUpdate
 
