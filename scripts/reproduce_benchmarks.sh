@@ -8,8 +8,9 @@
 #                in $OUT/gpu_tests.log
 #   bench_flat   benchmarks/throughput.py, A1 flat: at 4096 envs the default config beside the pre-graph
 #                path ('legacy': eager collector, TorchRL's reset, eager update, hand-set buffers), then the
-#                default alone at BENCH_ENVS (8192 16384)
-#                (FLAT_VARIANTS="NAME=OVERRIDES;NAME=OVERRIDES": more rows at 4096 beside legacy)
+#                default at BENCH_ENVS (8192 16384)
+#                (FLAT_VARIANTS="NAME=OVERRIDES;NAME=OVERRIDES": more rows at 4096 beside legacy, and at
+#                BENCH_ENVS beside the default)
 #   bench_rough  the same on rough terrain at 4096 envs (ROUGH_VARIANTS, same form, in place of legacy)
 #   bench_rand   the same on rough terrain at 4096 envs: the default (the paper's randomization) beside issue 20's
 #                full set (the throughput half of its target)
@@ -183,8 +184,14 @@ run_phase() {
       for v in "${more[@]}"; do variants+=(--variant "$v"); done
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs 4096 terrain=flat $EXTRA \
         "${variants[@]}" 2>&1 | tee -a "$log"
+      # FLAT_VARIANTS at the large sizes too (the legacy path only at 4096)
+      variants=()
+      if [ -n "${FLAT_VARIANTS:-}" ]; then
+        IFS=';' read -ra more <<< "$FLAT_VARIANTS"
+        for v in "${more[@]}"; do variants+=(--variant "$v"); done
+      fi
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-8192 16384} \
-        --json "$OUT/bench_flat.json" terrain=flat $EXTRA 2>&1 | tee -a "$log" ;;
+        --json "$OUT/bench_flat.json" terrain=flat $EXTRA "${variants[@]}" 2>&1 | tee -a "$log" ;;
     bench_rough)
       local variants=() v more
       IFS=';' read -ra more <<< "${ROUGH_VARIANTS:-legacy=$LEGACY env.buffers.nconmax=32 env.buffers.njmax=192}"

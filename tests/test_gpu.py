@@ -205,25 +205,27 @@ def restores_matmul_precision():
 
 
 @pytest.mark.parametrize(
-    "precision, compile_loss",
+    "precision, compile_loss, autocast",
     [
-        pytest.param("highest", False, id="highest"),
-        pytest.param("high", False, id="high"),
-        pytest.param("high", True, id="high-compiled_loss"),
+        pytest.param("highest", False, None, id="highest"),
+        pytest.param("high", False, None, id="high"),
+        pytest.param("high", True, None, id="high-compiled_loss"),
+        pytest.param("high", False, "bf16", id="high-bf16"),
     ],
 )
-def test_graph_captured_ppo_update_matches_eager(precision, compile_loss, restores_matmul_precision):
+def test_graph_captured_ppo_update_matches_eager(precision, compile_loss, autocast, restores_matmul_precision):
     """algo/update=cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate, in exact
-    fp32 and in TF32 (the default's algo.matmul_precision=high), set here rather than left to earlier tests; and
-    with algo.update.compile_loss, torch.compile's fused kernels captured in the graph."""
+    fp32 and in TF32 (the default's algo.matmul_precision=high), set here rather than left to earlier tests; with
+    algo.update.compile_loss, torch.compile's fused kernels captured in the graph; and with algo.update.autocast=bf16
+    (both updates), the bfloat16 matmuls captured."""
     from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
     from leggedrl.runtime.build import apply_matmul_precision
 
     apply_matmul_precision(precision, torch.device("cuda"))
     batches = _ppo_batches_on_cuda()
-    eager_loss, eager_opt, eager_logs, _ = _ppo_update_on_cuda(PPOUpdate, batches)
+    eager_loss, eager_opt, eager_logs, _ = _ppo_update_on_cuda(PPOUpdate, batches, autocast=autocast)
     graph_loss, graph_opt, graph_logs, graphed = _ppo_update_on_cuda(
-        GraphedPPOUpdate, batches, compile_loss=compile_loss
+        GraphedPPOUpdate, batches, compile_loss=compile_loss, autocast=autocast
     )
     assert isinstance(graphed._graph, torch.cuda.CUDAGraph) and graph_opt.param_groups[0]["capturable"]
     for e, c in zip(eager_logs, graph_logs):

@@ -267,6 +267,25 @@ def test_runner_carries_a_comparison_to_another_machine_and_goes_on_there(tmp_pa
     assert [json.loads(line)["iteration"] for line in (run / "metrics.jsonl").read_text().splitlines()] == [0, 1]
 
 
+def test_runner_bench_flat_adds_the_variants_at_the_large_sizes_too(tmp_path):
+    """FLAT_VARIANTS: rows beside legacy at 4096 and beside the default at BENCH_ENVS; a stand-in `python`
+    records the benchmark's arguments."""
+    stub = tmp_path / "bin" / "python"
+    stub.parent.mkdir()
+    stub.write_text('#!/bin/sh\necho "$@" >> "$OUT/calls.txt"\n')
+    stub.chmod(0o755)
+    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    for variants in ("", "bf16=algo.update.autocast=bf16"):
+        out = tmp_path / ("with" if variants else "without")
+        result = _runner(tmp_path, "bench_flat", PATH=path, OUT=str(out), FLAT_VARIANTS=variants, BENCH_ENVS="16384")
+        assert result.returncode == 0, result.stdout + result.stderr
+        small, large = (out / "calls.txt").read_text().splitlines()
+        assert "--num-envs 4096" in small and "--variant legacy=" in small and "--num-envs 16384" in large
+        assert ("--variant bf16=algo.update.autocast=bf16" in small) == bool(variants)
+        assert ("--variant bf16=algo.update.autocast=bf16" in large) == bool(variants)
+        assert "legacy" not in large
+
+
 def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
     """DIAG_BASELINE= (set, empty) runs the given factors alone, for a second command of the diagnosis; a
     stand-in `python` records each training's arguments instead of training."""
