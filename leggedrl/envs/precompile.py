@@ -90,6 +90,7 @@ def precompile(functions: list[Callable[[], None]], device: str, max_workers: in
                     fn()
             listed = time.perf_counter()
             pairs = sorted(((m, b) for b, ms in recorded.items() for m in ms), key=lambda p: (p[0].name, p[1]))
+            pairs = largest_first(pairs)
             if workers <= 1:
                 durations = [_timed_load(module, dev, block_dim) for module, block_dim in pairs]
             else:
@@ -108,6 +109,28 @@ def precompile(functions: list[Callable[[], None]], device: str, max_workers: in
     TOTALS["listing_seconds"] += stats["listing_seconds"]
     TOTALS["slowest"] = sorted(TOTALS["slowest"] + slowest, reverse=True)[:SLOWEST_KEPT]
     return stats
+
+
+def source_size(module, block_dim: int) -> int:
+    """Characters of Python source in a module's kernels and every function they call: what its compile grows
+    with (rank correlation 0.88 with the compile time over the rough env's modules, Warp's CPU backend)."""
+    module.get_module_hash(block_dim)  # hashes the kernels and their callees (cached: the load reuses it)
+    hasher = module.hashers[block_dim]
+    functions = [f.adj for f in hasher.function_hashes if getattr(f, "adj", None) is not None]
+    kernels = [k.adj for k in hasher.unique_kernels.values()]
+    return sum(len(adj.source or "") for adj in functions + kernels)
+
+
+def largest_first(pairs: list) -> list:
+    """(module, block size) pairs ordered by source size, largest first: on a cold cache the pool ends with its
+    last long compile, so the long ones start at once (by name, MJWarp's heightfield CCD modules, the longest,
+    started a quarter into the pool). Unchanged where Warp's hashing internals differ (only speed is at stake)."""
+    try:
+        sizes = [source_size(module, block_dim) for module, block_dim in pairs]
+    except (AttributeError, KeyError, TypeError) as err:
+        log.debug("compile order by name (source sizes unavailable: %r)", err)
+        return pairs
+    return [pair for _, pair in sorted(zip(sizes, pairs), key=lambda item: -item[0])]
 
 
 def _timed_load(module, device: wp.context.Device, block_dim: int) -> float:

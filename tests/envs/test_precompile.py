@@ -165,3 +165,37 @@ def test_the_cuda_output_reaches_warp():
         assert wp.config.cuda_output is None  # auto: Warp chooses by driver and toolkit
     finally:
         wp.config.cuda_output = saved
+
+
+@wp.func
+def _long_polynomial(x: float):
+    # a callee's source counts toward its caller's module: this one makes `_big`'s module the larger
+    y = x * x + 2.0 * x + 1.0
+    y = y * y + 3.0 * y + 2.0
+    y = y * y + 4.0 * y + 3.0
+    y = y * y + 5.0 * y + 4.0
+    return y
+
+
+@wp.kernel(module="unique")
+def _small(out: wp.array(dtype=float)):
+    out[wp.tid()] = 1.0
+
+
+@wp.kernel(module="unique")
+def _big(out: wp.array(dtype=float)):
+    out[wp.tid()] = _long_polynomial(float(wp.tid()))
+
+
+def test_the_pool_starts_the_largest_modules_first_and_keeps_the_name_order_where_it_cannot_size_them():
+    """On a cold cache the pool ends with its last long compile: the modules with the most source (kernels and
+    their callees) go first. Objects Warp's hashing cannot size keep their order."""
+    pairs = [(_small.module, 256), (_big.module, 256)]
+    assert pc.source_size(_big.module, 256) > pc.source_size(_small.module, 256) > 0
+    assert pc.largest_first(pairs) == pairs[::-1]
+
+    class NotAModule:
+        name = "not a module"
+
+    odd = [(NotAModule(), 256), (_small.module, 256)]
+    assert pc.largest_first(odd) == odd
