@@ -175,8 +175,10 @@ compare() {
 run_phase() {
   echo "=== $1 ($(date -u +%H:%M:%S))" | tee -a "$log"
   case $1 in
-    tests)  # the whole output beside the log: a failure's message is longer than the tail
-      box "$(phase_s tests)" python -m pytest -q -m gpu -p no:cacheprovider tests 2>&1 | tee "$OUT/gpu_tests.log" \
+    tests)  # the whole output beside the log: a failure's message is longer than the tail; and each failure's
+      # report as it happens, since the box can stop pytest before its summary
+      TEST_FAILURES_FILE="$OUT/gpu_test_failures.log" box "$(phase_s tests)" python -m pytest -q -m gpu \
+        -p no:cacheprovider tests 2>&1 | tee "$OUT/gpu_tests.log" \
         | tail -n 40 | tee -a "$log" ;;
     bench_flat)
       local variants=() v more

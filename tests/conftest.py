@@ -133,3 +133,12 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "gpu" in item.keywords:
             item.add_marker(skip)
+
+
+def pytest_runtest_logreport(report):
+    """With TEST_FAILURES_FILE set, each failure's report is appended to that file as it happens: a GPU call's time
+    box can stop pytest before its summary, which is where the failures' messages would otherwise be printed."""
+    path = os.environ.get("TEST_FAILURES_FILE")
+    if path and report.failed:
+        with open(path, "a") as f:
+            f.write(f"FAILED {report.nodeid} ({report.when})\n{report.longreprtext}\n\n")

@@ -1,6 +1,7 @@
 """scripts/summarize_run.py (the table of one run resumed over several files),
-scripts/reproduce_benchmarks.sh (phases in time boxes, a resumed training, the archive) and
-scripts/fall_contacts.py's capsule test and scripts/compare_arms.py (an ablation across seeds)."""
+scripts/reproduce_benchmarks.sh (phases in time boxes, a resumed training, the archive),
+scripts/fall_contacts.py's capsule test, scripts/compare_arms.py (an ablation across seeds) and the
+tests' failure log."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import TEST_BUFFERS, load_script
+from conftest import TEST_BUFFERS, load_script, subprocess_env
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "summarize_run.py"
 RUNNER = SCRIPT.with_name("reproduce_benchmarks.sh")
@@ -557,3 +558,21 @@ def test_compare_arms_takes_every_figure_at_the_iterations_all_runs_reached(tmp_
     (empty / "metrics.jsonl").write_text("")
     refused = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True)
     assert refused.returncode != 0 and f"{empty}/metrics.jsonl: no iteration logged" in refused.stderr
+
+
+def test_a_test_failure_is_written_down_as_it_happens_when_asked(tmp_path):
+    """TEST_FAILURES_FILE: the failing test's id and message reach the file while pytest runs (the runner's GPU
+    suite can be stopped by its box before pytest's summary); passing tests add nothing."""
+    tests = tmp_path / "tests"
+    tests.mkdir()
+    shutil.copy(RUNNER.parents[1] / "tests" / "conftest.py", tests / "conftest.py")
+    (tests / "test_two.py").write_text(
+        "def test_passes():\n    pass\n\n\ndef test_fails():\n    assert 1 == 2, 'off by one'\n"
+    )
+    failures = tmp_path / "failures.log"
+    env = subprocess_env(TEST_FAILURES_FILE=str(failures))
+    result = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tests)],
+                            cwd=tmp_path, env=env, capture_output=True, text=True)  # fmt: skip
+    assert result.returncode == 1, result.stdout + result.stderr
+    text = failures.read_text()
+    assert "FAILED tests/test_two.py::test_fails (call)" in text and "off by one" in text and "test_passes" not in text
