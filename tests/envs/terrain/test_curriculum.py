@@ -100,7 +100,8 @@ def test_level_histogram_counts_per_type_and_level():
 
 def test_the_loop_back_caps_the_mean_level_of_a_policy_that_crosses_every_tile():
     """Robots that always walk off their tile spread as (k + 1) / 55 over the 10 levels: mean 6.0, 2/11 on
-    the top level, whatever the rate at which they cross. A mean level of 7.5 is out of this rule's reach."""
+    the top level, whatever the rate at which they cross (the same at every level). A policy that solves every tile
+    cannot show a mean level of 7.5 under this rule."""
     generator = torch.Generator().manual_seed(0)
     n = 20000
     for crossing in (1.0, 0.5):  # the rest of the episodes stay (no demotion)
@@ -112,3 +113,20 @@ def test_the_loop_back_caps_the_mean_level_of_a_policy_that_crosses_every_tile()
         expected = (torch.arange(NUM_ROWS) + 1) / (NUM_ROWS * (NUM_ROWS + 1) / 2)
         assert levels.float().mean() == pytest.approx(2 * (NUM_ROWS - 1) / 3, abs=0.06)
         assert share == pytest.approx(expected, abs=0.01)
+
+
+def test_robots_that_rarely_cross_the_top_level_gather_there_above_the_mean_of_a_perfect_policy():
+    """Level-dependent success lifts the mean over 6.0: robots that cross every level below the top but on the top
+    cross in 20 % of their episodes, are demoted in 10 % and stay otherwise reach ~7.3 with half of them on top (the
+    Markov chain of this rule: 7.30 and 0.50). A high mean level can mean a top level that is not being solved."""
+    generator = torch.Generator().manual_seed(0)
+    n = 20000
+    levels = initial_levels(n, 5, generator)
+    for _ in range(400):
+        draw = torch.rand(n, generator=generator)
+        at_top = levels == NUM_ROWS - 1
+        # 4.5 m crosses, 3.0 m of the 2 m asked for stays, 1.0 m is demoted (commands of 0.2 m/s)
+        distance = torch.where(at_top & (draw >= 0.2), torch.where(draw < 0.3, 1.0, 3.0), 4.5)
+        levels = update(levels, distance, torch.full((n,), 0.2), generator=generator)
+    assert levels.float().mean() == pytest.approx(7.30, abs=0.06)
+    assert (levels == NUM_ROWS - 1).float().mean() == pytest.approx(0.50, abs=0.02)
