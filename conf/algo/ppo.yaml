@@ -81,4 +81,4 @@ update:                         # the class: algo/update group (eager | cuda_gra
                                 # kernels; H200: the update 0.69-0.75x, training 1.06-1.07x, 12.5 s to compile on
                                 # an empty cache (repaid after ~1,300 A1 rough iterations; docs/benchmarks.md)
   autocast: null                # null | bf16: the update's matmuls in bfloat16 (torch.autocast); the rollout,
-                                # parameters and optimizer stay float32 (docs/training.md)
+                                # parameters and optimizer stay float32 (docs/config.md)

@@ -81,9 +81,9 @@ class PPOUpdate:
         if compile_loss not in COMPILE_LOSS_CHOICES:
             raise ValueError(f"algo.update.compile_loss={compile_loss!r} is not one of {COMPILE_LOSS_CHOICES}")
         # autocast=bf16: the update's matmuls read and write bfloat16 (torch.autocast), halving the activations an
-        # update stores and reads back, which bound it at 16384 robots (docs/benchmarks.md); the parameters, the
-        # optimizer and the rollout stay float32, and so do the distributions and losses (autocast runs them in
-        # float32 from the bfloat16 network outputs)
+        # update stores and reads back: at 16384 robots the update is bound by an H100's memory (docs/benchmarks.md).
+        # The parameters, the optimizer and the rollout stay float32, and so do the distributions and losses
+        # (autocast runs them in float32 from the bfloat16 network outputs).
         if autocast not in AUTOCAST_CHOICES:
             raise ValueError(f"algo.update.autocast={autocast!r} is not one of {AUTOCAST_CHOICES}")
         self.autocast = autocast

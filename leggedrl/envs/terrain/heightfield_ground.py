@@ -51,7 +51,8 @@ class HeightfieldGround:
             self.grid.col_types if self.grid.curriculum else self.grid.tile_types[0], device=device
         )
         # per type, since the last stats(): episodes that ended on the top level, and those that crossed it.
-        # The mean level cannot tell a solved top level from one robots are stuck on (it is capped at 6.0).
+        # The mean level cannot tell a solved top level from one robots are stuck on (a solved curriculum sits at 6.0,
+        # robots stuck on the top level lift it higher).
         self.top_episodes = torch.zeros(len(self.grid.type_names), device=device)
         self.top_crossed = torch.zeros_like(self.top_episodes)
         # the episodes running when a checkpoint's levels were restored: not judged at their end (below)
