@@ -563,16 +563,16 @@ def test_compare_arms_takes_every_figure_at_the_iterations_all_runs_reached(tmp_
 def test_a_test_failure_is_written_down_as_it_happens_when_asked(tmp_path):
     """TEST_FAILURES_FILE: the failing test's id and message reach the file while pytest runs (the runner's GPU
     suite can be stopped by its box before pytest's summary); passing tests add nothing."""
-    tests = tmp_path / "tests"
-    tests.mkdir()
-    shutil.copy(RUNNER.parents[1] / "tests" / "conftest.py", tests / "conftest.py")
-    (tests / "test_two.py").write_text(
+    suite = tmp_path / "suite"  # not named tests/: the repository test would take its paths for ours
+    suite.mkdir()
+    shutil.copy(RUNNER.parents[1] / "tests" / "conftest.py", suite / "conftest.py")
+    (suite / "test_two.py").write_text(
         "def test_passes():\n    pass\n\n\ndef test_fails():\n    assert 1 == 2, 'off by one'\n"
     )
     failures = tmp_path / "failures.log"
     env = subprocess_env(TEST_FAILURES_FILE=str(failures))
-    result = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tests)],
+    result = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(suite)],
                             cwd=tmp_path, env=env, capture_output=True, text=True)  # fmt: skip
     assert result.returncode == 1, result.stdout + result.stderr
     text = failures.read_text()
-    assert "FAILED tests/test_two.py::test_fails (call)" in text and "off by one" in text and "test_passes" not in text
+    assert "FAILED suite/test_two.py::test_fails (call)" in text and "off by one" in text and "test_passes" not in text
