@@ -274,6 +274,9 @@ def distill(cfg: DictConfig, run_dir: Path, since: float | None = None) -> dict[
 def restore(state: Mapping[str, Any], graph: DistillationGraph, env) -> int:
     """Load a distillation checkpoint into the student, its optimizer and generator, the env and the global random
     streams (before the env's first reset); returns the iteration to continue from."""
+    state = ckpt.fit_generator_states(
+        state, {"update_generator": graph.update.generator, "env_generator": env.base_env.generator}
+    )
     graph.actor.load_state_dict(state["actor"])
     graph.optimizer.load_state_dict(state["optimizer"])
     graph.update.generator.set_state(state["update_generator"])

@@ -330,6 +330,8 @@ def restore(state: dict, graph, env, restore_rng: bool = True) -> int:
     `restore_rng=False` leaves the random generators and the curriculum's levels alone (ranks other than 0:
     the checkpoint holds rank 0's). Call this before the env's first reset.
     """
+    generators = {"update_generator": graph.update.generator, "env_generator": env.base_env.generator}
+    state = ckpt.fit_generator_states(state, generators)  # a checkpoint of a run on another kind of device
     graph.load_state_dict(state, restore_rng=restore_rng)
     if restore_rng:
         env.base_env.load_state_dict(state)

@@ -198,6 +198,27 @@ def test_cuda_graph_update_trains_and_its_checkpoint_resumes_eagerly(tmp_path):
     assert ckpt.load(resumed)["iteration"] == 3
 
 
+def test_a_checkpoint_from_another_kind_of_device_resumes_with_fresh_random_streams(tmp_path, caplog):
+    """A GPU run's checkpoint on a CPU (or the reverse): its generators' states do not fit this run's (a CUDA
+    generator's is 16 bytes), so those streams start afresh from the seed, said once each; the networks, the
+    optimizer and the iteration resume. Before, the resume failed as a network mismatch."""
+    run = tmp_path / "run"
+    train(compose_cfg(*TINY, "max_iterations=1", "logger=none"), run)
+    state = ckpt.load(run / "model_1.pt")
+    cuda_like = {**state, "update_generator": torch.zeros(16, dtype=torch.uint8),
+                 "env_generator": torch.zeros(16, dtype=torch.uint8)}  # fmt: skip
+    cfg = compose_cfg(*TINY, "logger=none")
+    env = make_env(cfg, torch.device("cpu"))
+    graph = make_training_graph(cfg, env, torch.device("cpu"))
+    seeded = graph.update.generator.get_state()
+    with caplog.at_level(logging.WARNING):
+        assert restore(cuda_like, graph, env) == 1
+    assert caplog.text.count("was saved on another kind of device (16 bytes; this run's cpu generator") == 2
+    assert torch.equal(graph.update.generator.get_state(), seeded)
+    for name, value in graph.actor.state_dict().items():
+        torch.testing.assert_close(value, state["actor"][name])
+
+
 def test_sweep_subdirs_are_plain_paths_that_resume_accepts(tmp_path):
     """A multirun job's folder has no `=` or `,` (nor `/`, `[`): it can be passed back to resume= as is."""
     from conftest import CONF

@@ -68,6 +68,25 @@ def set_rng_state(state: dict[str, Any]) -> None:
     GlobalRNGState().load_state_dict(state)
 
 
+def fit_generator_states(state: Mapping[str, Any], generators: Mapping[str, torch.Generator]) -> dict[str, Any]:
+    """The checkpoint with each of `generators`' saved states where it fits that generator; a state saved by a
+    generator of another kind of device (a CUDA generator's is 16 bytes, a CPU one's 5,056: a run trained on a GPU
+    resumed on a laptop, or the reverse) is replaced by the generator's own, freshly seeded one, with a warning. The
+    networks, the optimizer, the learning rate and the curriculum's levels still resume; those random streams start
+    afresh, where a continuation on another device could not be exact anyway."""
+    fitted = dict(state)
+    for key, generator in generators.items():
+        saved, own = state.get(key), generator.get_state()
+        if torch.is_tensor(saved) and saved.numel() != own.numel():
+            log.warning(
+                "the checkpoint's %s was saved on another kind of device (%d bytes; this run's %s generator holds "
+                "%d): it starts afresh from this run's seed",
+                key, saved.numel(), generator.device.type, own.numel(),
+            )  # fmt: skip
+            fitted[key] = own
+    return fitted
+
+
 def _current_rng_keys(state: Mapping[str, Any]) -> dict[str, Any]:
     """Checkpoints written before GlobalRNGState named the torch streams "torch" and "cuda"."""
     renamed = {"torch": "torch_cpu", "cuda": "torch_cuda"}
