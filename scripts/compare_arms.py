@@ -14,12 +14,11 @@ and each arm's difference to the first arm (in the order of the names' sort; `pa
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import statistics
 from pathlib import Path
 
-from leggedrl.runtime.run_logger import current_name
+from leggedrl.tools.studies import read_metrics
 
 MEASURES = [
     ("Curriculum/terrain_levels", "terrain level", "{:.2f}"),
@@ -30,23 +29,14 @@ TYPE_PREFIX = "Curriculum/terrain_levels/"
 RUN_NAME = re.compile(r"^(?P<arm>.+)_seed(?P<seed>\d+)$")
 
 
-def load_records(path: Path) -> dict[int, dict]:
-    """A run's metrics by iteration (a resumed run's repeated iteration keeps its last record)."""
-    records = {}
-    for line in path.read_text().splitlines():
-        if line.strip():
-            record = {current_name(k): v for k, v in json.loads(line).items()}
-            records[int(record["iteration"])] = record
-    return records
-
-
 def load_group(group: Path) -> dict[str, dict[int, dict[int, dict]]]:
     """{arm: {seed: records}} from GROUP/<arm>_seed<N>/metrics.jsonl; `paper` (the reference arm) sorts first."""
     arms: dict[str, dict[int, dict[int, dict]]] = {}
     for run in sorted(group.iterdir()):
         match = RUN_NAME.match(run.name)
         if match and (run / "metrics.jsonl").is_file():
-            records = load_records(run / "metrics.jsonl")
+            # by iteration (read_metrics keeps a resumed run's last record of each, under today's names)
+            records = {int(r["iteration"]): r for r in read_metrics(run / "metrics.jsonl")}
             if not records:
                 raise SystemExit(f"{run}/metrics.jsonl: no iteration logged")
             arms.setdefault(match["arm"], {})[int(match["seed"])] = records
@@ -90,25 +80,21 @@ def main() -> None:
           f"iteration {last}; each figure is a run's mean over {args.window} iterations up to the one named, then "
           "mean ± std (range) over the seeds\n")  # fmt: skip
 
-    for key, name, fmt in MEASURES:
-        print(f"| {name} at iteration | " + " | ".join(arms) + " |")
+    def table(title: str, rows: list[tuple[object, str, int]], fmt: str) -> None:
+        """One Markdown table: a row per (label, metric key, iteration), a column per arm."""
+        print(f"| {title} | " + " | ".join(arms) + " |")
         print("|---" * (len(arms) + 1) + "|")
-        for at in points:
+        for label, key, at in rows:
             cells = [across_seeds([windowed(r, key, at, args.window) for r in by_seed.values()], fmt)
                      for by_seed in arms.values()]  # fmt: skip
-            print(f"| {at} | " + " | ".join(cells) + " |")
+            print(f"| {label} | " + " | ".join(cells) + " |")
         print()
 
+    for key, name, fmt in MEASURES:
+        table(f"{name} at iteration", [(at, key, at) for at in points], fmt)
     types = sorted({k[len(TYPE_PREFIX) :] for r in runs for k in r[last] if k.startswith(TYPE_PREFIX)})
     if types:
-        print(f"| terrain level per type at {last} | " + " | ".join(arms) + " |")
-        print("|---" * (len(arms) + 1) + "|")
-        for kind in types:
-            key = TYPE_PREFIX + kind
-            cells = [across_seeds([windowed(r, key, last, args.window) for r in by_seed.values()], "{:.2f}")
-                     for by_seed in arms.values()]  # fmt: skip
-            print(f"| {kind} | " + " | ".join(cells) + " |")
-        print()
+        table(f"terrain level per type at {last}", [(kind, TYPE_PREFIX + kind, last) for kind in types], "{:.2f}")
 
     reference, *others = arms
     for arm in others:
