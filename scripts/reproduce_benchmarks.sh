@@ -97,6 +97,15 @@ box() {
 # limit S: a training's own time limit inside a box of S seconds (time_limit_s: it stops at an iteration's end and
 # writes its checkpoint 20 s before the box's SIGTERM, which once went unanswered: docs/benchmarks.md, 2026-12-24)
 limit() { local s; s=$(box_s "$1"); [ "$s" -gt 40 ] && echo "time_limit_s=$((s - 20))"; }
+# variant_args ARRAY "NAME=OVERRIDES;NAME=OVERRIDES": ARRAY set to benchmarks/throughput.py's --variant arguments
+# (none for an empty list)
+variant_args() {
+  local -n args_out=$1
+  local spec specs=()
+  args_out=()
+  [ -n "$2" ] && IFS=';' read -ra specs <<< "$2"
+  for spec in "${specs[@]}"; do args_out+=(--variant "$spec"); done
+}
 phase_s() { local var="${1^^}_S"; echo "${!var:-600}"; }
 # newest run directory of a robot/terrain, where a resumed phase goes on
 latest_run() { ls -d "$OUT"/runs/"$1"/*/ 2>/dev/null | sort | tail -1; }
@@ -181,23 +190,16 @@ run_phase() {
         -p no:cacheprovider tests 2>&1 | tee "$OUT/gpu_tests.log" \
         | tail -n 40 | tee -a "$log" ;;
     bench_flat)
-      local variants=() v more
-      IFS=';' read -ra more <<< "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64${FLAT_VARIANTS:+;$FLAT_VARIANTS}"
-      for v in "${more[@]}"; do variants+=(--variant "$v"); done
+      local variants
+      variant_args variants "legacy=$LEGACY env.buffers.nconmax=16 env.buffers.njmax=64${FLAT_VARIANTS:+;$FLAT_VARIANTS}"
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs 4096 terrain=flat $EXTRA \
         "${variants[@]}" 2>&1 | tee -a "$log"
-      # FLAT_VARIANTS at the large sizes too (the legacy path only at 4096)
-      variants=()
-      if [ -n "${FLAT_VARIANTS:-}" ]; then
-        IFS=';' read -ra more <<< "$FLAT_VARIANTS"
-        for v in "${more[@]}"; do variants+=(--variant "$v"); done
-      fi
+      variant_args variants "${FLAT_VARIANTS:-}"  # at the large sizes too (the legacy path only at 4096)
       box "$(phase_s bench_flat)" python benchmarks/throughput.py --num-envs ${BENCH_ENVS:-8192 16384} \
         --json "$OUT/bench_flat.json" terrain=flat $EXTRA "${variants[@]}" 2>&1 | tee -a "$log" ;;
     bench_rough)
-      local variants=() v more
-      IFS=';' read -ra more <<< "${ROUGH_VARIANTS:-legacy=$LEGACY env.buffers.nconmax=32 env.buffers.njmax=192}"
-      for v in "${more[@]}"; do variants+=(--variant "$v"); done
+      local variants
+      variant_args variants "${ROUGH_VARIANTS:-legacy=$LEGACY env.buffers.nconmax=32 env.buffers.njmax=192}"
       box "$(phase_s bench_rough)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough $EXTRA \
         "${variants[@]}" --json "$OUT/bench_rough.json" 2>&1 | tee -a "$log" ;;
     profile)
