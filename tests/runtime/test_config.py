@@ -227,25 +227,25 @@ def test_a_valid_choice_reaches_the_model_as_its_string():
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
 
 
+DEVICE_ERROR = r"device='tpu' is invalid: it must be one of auto, cuda, cpu, cuda:N"
+TIME_LIMIT_ERROR = r"time_limit_s=-?\d+(\.0)? is invalid: it must be > 0 seconds, or null"
+
+
 @pytest.mark.parametrize(
-    "device, ok", [("auto", True), ("cpu", True), ("cuda", True), ("cuda:1", True), ("tpu", False)]
+    "override, error",
+    [
+        *[(f"device={d}", None) for d in ("auto", "cpu", "cuda", "cuda:1")],
+        ("device=tpu", DEVICE_ERROR),
+        *[(f"time_limit_s={t}", None) for t in ("null", "3600", "0.5")],
+        *[(f"time_limit_s={t}", TIME_LIMIT_ERROR) for t in ("0", "-10")],
+    ],
 )
-def test_the_device_is_checked_naming_the_field(device, ok):
-    cfg = compose_cfg(f"device={device}")
-    if ok:
+def test_the_device_and_the_time_limit_are_checked_naming_the_field(override, error):
+    cfg = compose_cfg(override)
+    if error is None:
         validate(cfg)
     else:
-        with pytest.raises(ValueError, match=r"device='tpu' is invalid: it must be one of auto, cuda, cpu, cuda:N"):
-            validate(cfg)
-
-
-@pytest.mark.parametrize("limit, ok", [("null", True), ("3600", True), ("0.5", True), ("0", False), ("-10", False)])
-def test_the_time_limit_is_checked_naming_the_field(limit, ok):
-    cfg = compose_cfg(f"time_limit_s={limit}")
-    if ok:
-        validate(cfg)
-    else:
-        with pytest.raises(ValueError, match=r"time_limit_s=-?\d+(\.0)? is invalid: it must be > 0 seconds, or null"):
+        with pytest.raises(ValueError, match=error):
             validate(cfg)
 
 
