@@ -126,6 +126,19 @@ _TINY = " ".join(
 )
 
 
+# a stand-in `python` that records its arguments instead of running anything
+_RECORDING_PYTHON = '#!/bin/sh\necho "$@" >> "$OUT/calls.txt"\n'
+
+
+def _stand_in_python(tmp_path: Path, script: str = _RECORDING_PYTHON) -> str:
+    """A PATH on which `python` is `script` (a shell script): the runner's commands call it instead."""
+    stub = tmp_path / "bin" / "python"
+    stub.parent.mkdir()
+    stub.write_text(script)
+    stub.chmod(0o755)
+    return f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+
+
 def _runner(tmp_path: Path, *phases: str, **env: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         ["bash", str(RUNNER), *phases],
@@ -271,11 +284,7 @@ def test_runner_carries_a_comparison_to_another_machine_and_goes_on_there(tmp_pa
 def test_runner_bench_flat_adds_the_variants_at_the_large_sizes_too(tmp_path):
     """FLAT_VARIANTS: rows beside legacy at 4096 and beside the default at BENCH_ENVS; a stand-in `python`
     records the benchmark's arguments."""
-    stub = tmp_path / "bin" / "python"
-    stub.parent.mkdir()
-    stub.write_text('#!/bin/sh\necho "$@" >> "$OUT/calls.txt"\n')
-    stub.chmod(0o755)
-    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    path = _stand_in_python(tmp_path)
     for variants in ("", "bf16=algo.update.autocast=bf16"):
         out = tmp_path / ("with" if variants else "without")
         result = _runner(tmp_path, "bench_flat", PATH=path, OUT=str(out), FLAT_VARIANTS=variants, BENCH_ENVS="16384")
@@ -290,11 +299,7 @@ def test_runner_bench_flat_adds_the_variants_at_the_large_sizes_too(tmp_path):
 def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
     """DIAG_BASELINE= (set, empty) runs the given factors alone, for a second command of the diagnosis; a
     stand-in `python` records each training's arguments instead of training."""
-    stub = tmp_path / "bin" / "python"
-    stub.parent.mkdir()
-    stub.write_text('#!/bin/sh\necho "$@" >> "$OUT/calls.txt"\n')
-    stub.chmod(0o755)
-    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    path = _stand_in_python(tmp_path)
     variants = "fine=terrain.horizontal_scale=0.05;no_push=env.domain_rand.push_robots=false"
     for baseline in ({}, {"DIAG_BASELINE": ""}):
         out = tmp_path / ("without" if baseline else "with")
@@ -310,11 +315,7 @@ def test_runner_diagnose_leaves_the_baseline_out_when_asked(tmp_path):
 def test_runner_ablate_rand_runs_the_arms_it_is_given_and_bench_rand_sets_the_full_set_beside_the_default(tmp_path):
     """RAND_ARMS="full" trains the full randomization set alone (against a paper-set run measured before); the
     benchmark phase puts the same overrides beside the default. A stand-in `python` records the calls."""
-    stub = tmp_path / "bin" / "python"
-    stub.parent.mkdir()
-    stub.write_text('#!/bin/sh\necho "$@" >> "$OUT/calls.txt"\n')
-    stub.chmod(0o755)
-    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    path = _stand_in_python(tmp_path)
     for arms, expected in ((None, ["full_seed0", "paper_seed0"]), ("full", ["full_seed0"])):
         out = tmp_path / (arms or "both")
         extra = {"RAND_ARMS": arms} if arms else {}
@@ -335,17 +336,14 @@ def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_pha
     """A stand-in `python` "compiles" into the empty caches the phase gives it; afterwards Warp's modules are in
     WARP_CACHE_PATH (or, unset, in the folder Warp names as its default) and the driver's cache is copied where none
     existed, never merged into one that does."""
-    stub = tmp_path / "bin" / "python"
-    stub.parent.mkdir()
-    stub.write_text(
+    path = _stand_in_python(
+        tmp_path,
         "#!/bin/sh\n"
         'if [ "$1" = "-c" ]; then echo "$DEFAULT_WARP_BASE"; exit 0; fi\n'  # the default-folder query
         'mkdir -p "$WARP_CACHE_PATH/1.19.0" "$CUDA_CACHE_PATH" && touch "$WARP_CACHE_PATH/1.19.0/wp_sensor"\n'
         'touch "$CUDA_CACHE_PATH/index"\n'
-        'echo "first iteration done 1.0 s after the start"\n'
+        'echo "first iteration done 1.0 s after the start"\n',
     )
-    stub.chmod(0o755)
-    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
     warp, driver = tmp_path / "warp", tmp_path / "nv" / "ComputeCache"
     result = _runner(
         tmp_path, "cold_start", PATH=path, COLD_TERRAINS="rough", WARP_CACHE_PATH=str(warp), CUDA_CACHE_PATH=str(driver)
@@ -482,11 +480,7 @@ fi
 
 
 def test_runner_distill_trains_a_teacher_then_its_student_and_compares_them_on_stairs(tmp_path):
-    stub = tmp_path / "bin" / "python"
-    stub.parent.mkdir()
-    stub.write_text(_TRAINING_STUB.format(python=sys.executable))
-    stub.chmod(0o755)
-    path = f"{stub.parent}{os.pathsep}{os.environ['PATH']}"
+    path = _stand_in_python(tmp_path, _TRAINING_STUB.format(python=sys.executable))
     out = tmp_path / "out"
 
     first = _runner(tmp_path, "distill", PATH=path, STUB_TEACHER_STOPS="1")  # the teacher's box ends first
