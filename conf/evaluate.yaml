@@ -21,7 +21,7 @@ traversability:
 tracking:
   enabled: true
   num_commands: 21     # vx commands spread evenly over the training range (lin_vel_x)
-  repeats: 4           # robots per command
+  repeats: 4           # robots per command, each from its own start (the training's reset distribution)
   steps: 250           # 5 s
   settle_steps: 50     # the first second is not scored
   bins: [0.0, 0.25, 0.5, 0.75, 1.0]   # |vx command| bin edges [m/s]

@@ -9,8 +9,9 @@ started (it crossed its tile: the curriculum's promotion rule) before any base c
 the success rate per terrain type x level, against the level's physical parameter (step height,
 obstacle height, slope). `terrain=rough` evaluates all the paper's types at once.
 
-Tracking: on flat ground, robots commanded vx over the training range (vy = yaw rate = 0); the mean
-velocity errors after a settling time, per |vx| bin, over the robots that did not fall.
+Tracking: on flat ground, robots commanded vx over the training range (vy = yaw rate = 0; speeds the training
+zeroes left out), each started from the training's reset distribution; the mean velocity errors after a
+settling time, per |vx| bin, over the robots that did not fall.
 
 Writes <out>/traversability.{csv,md,png} and <out>/tracking.{csv,md,png}.
 """
@@ -158,15 +159,41 @@ def traversability_table(
 # ---------------------------------------------------------------------------------------------- tracking
 
 
+def tracking_commands(policy: Policy, num_commands: int) -> torch.Tensor:
+    """`num_commands` vx spread evenly over the training range, less those the training never gives: a
+    command at or below `commands.zero_threshold` is zeroed at every resampling (the robot learns to stand
+    instead), so the policy has not learnt to walk that slowly."""
+    if num_commands < 1:
+        raise ValueError(f"tracking.num_commands={num_commands} must be >= 1")
+    commands = policy.config.env.commands
+    low, high = (float(v) for v in commands.ranges.lin_vel_x)
+    vx = torch.linspace(low, high, num_commands)
+    untrained = (vx.abs() > 1e-6) & (vx.abs() <= float(commands.zero_threshold) + 1e-6)
+    if untrained.any():
+        log.info(
+            "tracking: vx %s m/s left out: commands of |v| <= zero_threshold=%s are zeroed in training",
+            [round(float(v), 3) for v in vx[untrained]],
+            commands.zero_threshold,
+        )
+    if untrained.all():
+        raise ValueError(
+            f"tracking.num_commands={num_commands} over lin_vel_x=[{low}, {high}] gives only commands the training "
+            f"zeroes (|v| <= zero_threshold={commands.zero_threshold}); use more commands"
+        )
+    return vx[~untrained]
+
+
 def tracking_env(
     policy: Policy, num_commands: int, repeats: int, device: torch.device, seed: int
 ) -> tuple[LeggedEnv, torch.Tensor]:
-    """Flat ground, one robot per (vx command, repeat); vx spans the training range."""
-    if num_commands < 1 or repeats < 1:
-        raise ValueError(f"tracking.num_commands={num_commands} and tracking.repeats={repeats} must be >= 1")
-    low, high = (float(v) for v in policy.config.env.commands.ranges.lin_vel_x)
-    vx = torch.linspace(low, high, num_commands).repeat(repeats)
+    """Flat ground, one robot per (vx command, repeat); vx spans the training range (`tracking_commands`).
+    Dynamics and observations are nominal, but each robot starts from the training's reset distribution
+    (joint positions scaled, base velocities drawn), seeded: nominal starts would make the repeats copies."""
+    if repeats < 1:
+        raise ValueError(f"tracking.repeats={repeats} must be >= 1")
+    vx = tracking_commands(policy, num_commands).repeat(repeats)
     env_cfg = nominal_env_config(policy.config, len(vx), load_preset("flat"), seed=seed)
+    env_cfg.env.init_state = policy.config.env.init_state
     env = make_env(env_cfg, device, noise=False).base_env
     commands = torch.zeros(len(vx), 3, device=device)
     commands[:, 0] = vx.to(device)

@@ -5,6 +5,7 @@ the tracking bins, and the files of the command."""
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -14,7 +15,14 @@ from fresh_checkpoint import write_fresh_checkpoint
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from leggedrl.tools.evaluate import evaluate, run_traversability, tracking_table, traversability_env
+from leggedrl.tools.evaluate import (
+    evaluate,
+    run_traversability,
+    tracking_commands,
+    tracking_env,
+    tracking_table,
+    traversability_env,
+)
 from leggedrl.tools.policy import load_policy
 
 # a smaller grid alone (rough's level_range [0, 9] left as it is): evaluate derives the rows to test
@@ -131,6 +139,37 @@ def test_tracking_table_bins_by_command_speed():
     assert lost[1]["vx_abs_error"] == pytest.approx(0.1 / 2)
     with pytest.raises(ValueError, match="increasing"):
         tracking_table(per_robot, [0.0, 1.0, 0.5])
+
+
+def _commands_policy(lin_vel_x, zero_threshold=0.2):
+    """What tracking_commands reads of a policy: its training's command range and zeroing threshold."""
+    commands = {"ranges": {"lin_vel_x": lin_vel_x}, "zero_threshold": zero_threshold}
+    return SimpleNamespace(config=OmegaConf.create({"env": {"commands": commands}}))
+
+
+def test_tracking_leaves_out_the_speeds_the_training_zeroes():
+    """A command of |v| <= zero_threshold is zeroed at every resampling: no policy learnt to walk that slowly
+    (2026-12-25: the A1 rough policies that fell on flat ground fell at vx = 0.1 and 0.2 m/s only)."""
+    vx = tracking_commands(_commands_policy([-1.0, 1.0]), 21).tolist()
+    assert vx == pytest.approx(
+        [-1.0, -0.9, -0.8, -0.7, -0.6, -0.5, -0.4, -0.3, 0.0, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0], abs=1e-6
+    )
+    assert tracking_commands(_commands_policy([-1.0, 1.0], zero_threshold=0.0), 21).numel() == 21
+    with pytest.raises(ValueError, match=r"only commands the training zeroes \(\|v\| <= zero_threshold=0.2\)"):
+        tracking_commands(_commands_policy([0.1, 0.2]), 3)
+    with pytest.raises(ValueError, match="tracking.num_commands=0 must be >= 1"):
+        tracking_commands(_commands_policy([-1.0, 1.0]), 0)
+
+
+@pytest.mark.slow
+def test_tracking_repeats_start_from_the_training_reset_distribution(checkpoint):
+    """Nominal starts would make the repeats of a command copies of one robot (the test is deterministic)."""
+    policy = load_policy(checkpoint)
+    env, commands = tracking_env(policy, num_commands=3, repeats=2, device=torch.device("cpu"), seed=0)
+    assert commands[:, 0].tolist() == [-1.0, 0.0, 1.0, -1.0, 0.0, 1.0]
+    env.reset()
+    joints = env.state.joint_pos
+    assert not torch.allclose(joints[:3], joints[3:]), "the repeats started alike"
 
 
 @pytest.mark.slow
