@@ -228,7 +228,13 @@ def run_iteration(cfg, env, graph, collector, batches, logger, pictures, device,
 # How the per-rank episode statistics combine (distributed.reduce_stats; a single process keeps its own):
 # these, and the counts of COUNTED_STATS' prefixes (per overflow type, end reason, terrain type) are summed,
 # the rest averaged.
-SUMMED_STATS = ("unstable_worlds", "overflow_worlds", "hfield_overflow_at_fall", "finished_episodes")
+SUMMED_STATS = (
+    "unstable_worlds",
+    "overflow_worlds",
+    "hfield_overflow_at_fall",
+    "finished_episodes",
+    "staggered_episodes",
+)
 COUNTED_STATS = ("overflow_worlds/", "termination/", "top_level_episodes/", "top_level_crossed/")
 
 
@@ -274,6 +280,8 @@ def episode_metrics(stats: dict[str, float]) -> dict[str, float]:
         "Sim/unstable_worlds": stats.pop("unstable_worlds"),
         "Sim/overflow_worlds": stats.pop("overflow_worlds"),
         "Train/finished_episodes": stats.pop("finished_episodes"),
+        # of them, those begun with a staggered step counter (a run's or a resume's first): cut short
+        "Train/staggered_episodes": stats.pop("staggered_episodes", 0.0),
     }
     if "mean_return" in stats:
         metrics["Train/mean_reward"] = stats.pop("mean_return")

@@ -8,7 +8,9 @@ different iterations, so every figure is taken at iterations all runs have reach
 one. A figure is the mean over the `window` iterations up to that one (a single iteration's tracking reward moves by
 a few hundredths), then the mean and sample standard deviation over the seeds, and their range. Prints Markdown:
 terrain level, tracking_lin_vel and mean reward per arm, the terrain level per type at the last common iteration,
-and each arm's difference to the first arm (in the order of the names' sort; `paper` before the others).
+and each arm's difference to the first arm (in the order of the names' sort; `paper` before the others). An
+iteration is marked where a run's window holds a start's or a resume's first episodes (`Train/staggered_episodes`),
+whose tracking and reward are cut short.
 """
 
 from __future__ import annotations
@@ -26,6 +28,10 @@ MEASURES = [
     ("Train/mean_reward", "mean reward", "{:.2f}"),
 ]
 TYPE_PREFIX = "Curriculum/terrain_levels/"
+# a window whose ended episodes are more than this share staggered ones (a run's start or a resume: they time out
+# early, their sums cut short) has episode metrics that are not comparable with the rest
+STAGGERED_SHARE = 0.1
+MARK = "†"
 RUN_NAME = re.compile(r"^(?P<arm>.+)_seed(?P<seed>\d+)$")
 
 
@@ -50,6 +56,15 @@ def windowed(records: dict[int, dict], key: str, at: int, window: int) -> float 
     term before the first episode ended)."""
     values = [records[i][key] for i in range(at - window + 1, at + 1) if i in records and key in records[i]]
     return statistics.fmean(values) if values else None
+
+
+def staggered(records: dict[int, dict], at: int, window: int) -> bool:
+    """Whether more than STAGGERED_SHARE of the episodes that ended in (at - window, at] began with a staggered step
+    counter (`Train/staggered_episodes`; a run that logged none, an older one, is taken as whole)."""
+    rows = [records[i] for i in range(at - window + 1, at + 1) if i in records]
+    cut = sum(r.get("Train/staggered_episodes", 0.0) for r in rows)
+    ended = sum(r.get("Train/finished_episodes", 0.0) for r in rows)
+    return ended > 0 and cut > STAGGERED_SHARE * ended
 
 
 def across_seeds(values: list[float | None], fmt: str) -> str:
@@ -90,8 +105,15 @@ def main() -> None:
             print(f"| {label} | " + " | ".join(cells) + " |")
         print()
 
+    # an iteration whose window holds a start's or a resume's staggered first episodes, in any run
+    cut_short = {at for at in points if any(staggered(records, at, args.window) for records in runs)}
     for key, name, fmt in MEASURES:
-        table(f"{name} at iteration", [(at, key, at) for at in points], fmt)
+        table(f"{name} at iteration", [(f"{at} {MARK}" if at in cut_short else at, key, at) for at in points], fmt)
+    if cut_short:
+        print(
+            f"{MARK} more than {STAGGERED_SHARE:.0%} of a run's episodes ending in the window began with a staggered "
+            "step counter (its start or a resume, docs/training.md): its tracking and reward there are cut short\n"
+        )
     types = sorted({k[len(TYPE_PREFIX) :] for r in runs for k in r[last] if k.startswith(TYPE_PREFIX)})
     if types:
         table(f"terrain level per type at {last}", [(kind, TYPE_PREFIX + kind, last) for kind in types], "{:.2f}")

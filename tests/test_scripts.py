@@ -554,6 +554,30 @@ def test_compare_arms_takes_every_figure_at_the_iterations_all_runs_reached(tmp_
     assert refused.returncode != 0 and f"{empty}/metrics.jsonl: no iteration logged" in refused.stderr
 
 
+def test_compare_arms_marks_the_windows_of_a_resumes_staggered_first_episodes(tmp_path):
+    """A resume's first episodes time out early with their sums cut short: an iteration whose window holds more than
+    10 % of them in any run is marked; a run that logged no such count (older code) is taken as whole."""
+    for name in ("paper_seed0", "privileged_seed0", "privileged_seed1"):
+        (tmp_path / name).mkdir()
+        with (tmp_path / name / "metrics.jsonl").open("w") as f:
+            for i in range(13):
+                record = {"iteration": i, "Curriculum/terrain_levels": 1.0, "Episode_Reward/tracking_lin_vel": 0.5,
+                          "Train/mean_reward": 4.0}  # fmt: skip
+                if name != "privileged_seed1":  # the older run
+                    resumed = name == "paper_seed0" and i in (7, 8)  # resumed at 7
+                    record.update(
+                        {"Train/finished_episodes": 10.0, "Train/staggered_episodes": 8.0 if resumed else 0.5}
+                    )
+                f.write(json.dumps(record) + "\n")
+    script = SCRIPT.with_name("compare_arms.py")
+    out = subprocess.run([sys.executable, str(script), str(tmp_path), "--every", "4", "--window", "3"],
+                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    # windows 2..4 and 10..12 hold 5 % staggered episodes; 6..8 holds 17 of 30
+    assert "| 4 | 1.00 | 1.00 ± 0.00" in out and "| 12 | 1.00 |" in out
+    assert out.count("| 8 † |") == 3  # in each of the three tables
+    assert "† more than 10% of a run's episodes ending in the window began with a staggered step counter" in out
+
+
 def test_a_test_failure_is_written_down_as_it_happens_when_asked(tmp_path):
     """TEST_FAILURES_FILE: the failing test's id and message reach the file while pytest runs (the runner's GPU
     suite can be stopped by its box before pytest's summary); passing tests add nothing."""

@@ -23,15 +23,22 @@ class EpisodeStats:
         self.overflow_names = list(overflow_bits)
         self._overflow_bits = torch.tensor(list(overflow_bits.values()), dtype=torch.int32, device=device)
         self.unstable = torch.zeros(num_envs, dtype=torch.bool, device=device)  # this step's worlds (N,)
+        # worlds whose episode began with a staggered step counter (`stagger`): it times out early, so its sums
+        # cover less than an episode; counted apart when it ends, so that a reader can tell such iterations
+        self.staggered = torch.zeros(num_envs, dtype=torch.bool, device=device)
         # All totals in one buffer, so that each update is one masked sum and one add (a handful of kernels
         # per step, not one per total), read and cleared once per iteration. Per finished episode: the reward
-        # terms' sums, why it ended (TERMINATIONS), then episodes, return, length; per step: unstable worlds,
-        # overflowed worlds, heightfield overflows at a fall (not unstable), worlds per overflow type (a world
+        # terms' sums, why it ended (TERMINATIONS), then episodes, return, length, staggered ones; per step: unstable
+        # worlds, overflowed worlds, heightfield overflows at a fall (not unstable), worlds per overflow type (a world
         # can raise several: which buffer to enlarge).
         n_terms = len(term_names)
-        self._totals = torch.zeros(n_terms + len(TERMINATIONS) + 6 + len(overflow_bits), device=device)
-        self._per_episode = self._totals[: n_terms + len(TERMINATIONS) + 3]
-        self._per_step = self._totals[n_terms + len(TERMINATIONS) + 3 :]
+        self._totals = torch.zeros(n_terms + len(TERMINATIONS) + 7 + len(overflow_bits), device=device)
+        self._per_episode = self._totals[: n_terms + len(TERMINATIONS) + 4]
+        self._per_step = self._totals[n_terms + len(TERMINATIONS) + 4 :]
+
+    def stagger(self) -> None:
+        """Every world's episode now begins with a staggered step counter (a full reset of a run or a resume)."""
+        self.staggered.fill_(True)
 
     def record(self, mask: torch.Tensor, env: LeggedEnv) -> None:
         """Add the episodes of the worlds in `mask` (bool (N,)), which end now."""
@@ -44,10 +51,12 @@ class EpisodeStats:
                 mask.unsqueeze(1),  # one episode each: times the mask below, their count
                 env.state.episode_return.unsqueeze(1),
                 env.state.episode_length.unsqueeze(1),
+                self.staggered.unsqueeze(1),
             ),
             dim=1,
         ).to(self._totals.dtype)
         self._per_episode += (per_world * mask.unsqueeze(1)).sum(0)
+        self.staggered &= ~mask  # in place: a captured rollout replays on these buffers
 
     def count_unstable(
         self,
@@ -67,9 +76,10 @@ class EpisodeStats:
         values = self._totals.tolist()
         n_terms, n_ends = len(self.term_names), len(TERMINATIONS)
         terms, ends = values[:n_terms], values[n_terms : n_terms + n_ends]
-        count, ret, length, unstable, overflow, at_fall = values[n_terms + n_ends : n_terms + n_ends + 6]
-        by_type = values[n_terms + n_ends + 6 :]
+        count, ret, length, staggered, unstable, overflow, at_fall = values[n_terms + n_ends : n_terms + n_ends + 7]
+        by_type = values[n_terms + n_ends + 7 :]
         out = {"unstable_worlds": unstable, "overflow_worlds": overflow, "finished_episodes": count}
+        out["staggered_episodes"] = staggered
         out["hfield_overflow_at_fall"] = at_fall
         out.update({f"termination/{name}": v for name, v in zip(TERMINATIONS, ends)})
         out.update({f"overflow_worlds/{name}": v for name, v in zip(self.overflow_names, by_type)})

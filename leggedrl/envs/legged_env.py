@@ -299,6 +299,7 @@ class LeggedEnv(EnvBase):
         if full and self.random_initial_episode_length:
             # legged_gym's init_at_random_ep_len: stagger the time-outs of the first episodes
             self.state.episode_length.random_(0, self.max_episode_length, generator=self.generator)
+            self._stats.stagger()  # their sums will cover less than an episode: counted apart
         self.commands.resample(mask)
         for buf in (self.state.actions, self.state.last_actions, self.state.last_joint_vel, self.state.feet_air_time):
             buf *= keep.unsqueeze(1)
