@@ -27,7 +27,8 @@
 #                run per factor is a weak comparison), once as it is and once per factor of DIAG_VARIANTS
 #                ("NAME=OVERRIDES;...",
 #                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization,
-#                a heightfield twice as fine, legged_gym's base capsule, the net's torque unbounded),
+#                a heightfield twice as fine, legged_gym's base capsule, the net's torque unbounded, the privileged
+#                critic),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
 #                level per type at the end of each; DIAG_BASELINE= (set, empty) leaves the baseline out, for a
 #                second half of the factors in another command
@@ -253,6 +254,8 @@ run_phase() {
       # the actuator net's torque unbounded, as legged_gym's code leaves it (MuJoCo bounds it at the MJCF's 80 N m;
       # scripts/torque_saturation.py: how often that acts)
       factors+=";unclipped_net=robot.torque_limits=1.0e6"
+      # the privileged critic, which made the A1 climb stairs better (docs/results.md section 17)
+      factors+=";privileged_critic=env.critic_observation.enabled=true"
       compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" "${DIAG_SEEDS:-0}" \
         "${DIAG_BASELINE-baseline=;}${DIAG_VARIANTS:-$factors}" ;;
     ablate_critic)
