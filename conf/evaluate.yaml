@@ -14,7 +14,7 @@ out: null              # default: <checkpoint dir>/eval/<terrain name>
 traversability:
   enabled: true
   robots_per_tile: 10  # every tile of the preset (num_rows levels x num_cols) gets this many robots
-  forward_command: 0.75          # [m/s], the paper's
+  forward_command: 0.75          # [m/s], the paper's; negative: backwards (A1 policies climb stairs better so)
   lateral_command: [-0.1, 0.1]   # [m/s] range; each robot draws one, fixed for the episode
   steps: null          # policy steps; null: one whole episode (20 s)
 
