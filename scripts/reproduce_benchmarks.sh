@@ -46,7 +46,8 @@
 #                tile) and the student's success against the teacher's up to 0.15 m (scripts/compare_traversability.py)
 #   train_anymal_c  issue 21's run: ANYmal C (actuator net) rough, 4096 envs, ANYMAL_ITERS (1500) iterations in
 #                a box of TRAIN_ANYMAL_S; once its last iteration is done, the paper's traversability test at
-#                full scale (20 robots a tile, evaluation tables under $OUT/eval_anymal_c_rough)
+#                full scale (20 robots a tile, evaluation tables under $OUT/eval_anymal_c_rough), and stairs up
+#                backwards (the command reversed: $OUT/eval_anymal_c_stairs_backwards)
 #   pack         everything under $OUT into bench_out.tar.gz
 #   carry_out    every training run's newest checkpoint and its metrics.jsonl into $OUT/carry.tar.partNN (15 MiB
 #                parts): what a machine that keeps nothing needs to go on with the runs in a later session;
@@ -301,6 +302,10 @@ run_phase() {
       if run=$(whole_run "anymal_c_rough${TAG:+_$TAG}" "$iters"); then
         box "$(phase_s eval)" python -m leggedrl.evaluate checkpoint="${run}model_$iters.pt" terrain=rough \
           traversability.robots_per_tile=20 out="$OUT/eval_anymal_c_rough${TAG:+_$TAG}" 2>&1 | tail -n 60 | tee -a "$log"
+        # and up the stairs backwards, which the policies climb far better than forwards (docs/results.md 18)
+        box "$(phase_s eval)" python -m leggedrl.evaluate checkpoint="${run}model_$iters.pt" terrain=stairs_up \
+          traversability.robots_per_tile=20 traversability.forward_command=-0.75 tracking.enabled=false \
+          out="$OUT/eval_anymal_c_stairs_backwards${TAG:+_$TAG}" 2>&1 | tail -n 20 | tee -a "$log"
       fi ;;
     carry_out)
       local run newest files=()

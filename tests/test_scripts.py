@@ -504,6 +504,19 @@ def test_runner_distill_trains_a_teacher_then_its_student_and_compares_them_on_s
     assert "student / teacher = 0.889" in (out / "session.log").read_text()
 
 
+def test_runner_anymal_c_evaluates_the_whole_run_forwards_and_up_the_stairs_backwards(tmp_path):
+    """Only a run that reached its last iteration is tested: the paper's test on every type, then stairs up with the
+    command reversed (the policies climb better so: docs/results.md 18)."""
+    path = _stand_in_python(tmp_path, _TRAINING_STUB.format(python=sys.executable))
+    result = _runner(tmp_path, "train_anymal_c", PATH=path, ANYMAL_ITERS="3")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    evaluations = [c for c in calls if c.startswith("-m leggedrl.evaluate")]
+    assert len(evaluations) == 2 and all("model_3.pt" in c and "robots_per_tile=20" in c for c in evaluations)
+    assert "terrain=rough" in evaluations[0] and "forward_command" not in evaluations[0]
+    assert "terrain=stairs_up" in evaluations[1] and "traversability.forward_command=-0.75" in evaluations[1]
+
+
 def test_fall_contacts_runs_the_policy_with_its_base_colliding_whatever_the_default():
     """The script reads the base's contact points; on a heightfield the default (base_contact=auto) would take the
     A1's base out of the collision, leaving no contact to read."""
