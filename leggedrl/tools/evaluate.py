@@ -192,8 +192,7 @@ def tracking_env(
     if repeats < 1:
         raise ValueError(f"tracking.repeats={repeats} must be >= 1")
     vx = tracking_commands(policy, num_commands).repeat(repeats)
-    env_cfg = nominal_env_config(policy.config, len(vx), load_preset("flat"), seed=seed)
-    env_cfg.env.init_state = policy.config.env.init_state
+    env_cfg = nominal_env_config(policy.config, len(vx), load_preset("flat"), seed=seed, training_starts=True)
     env = make_env(env_cfg, device, noise=False).base_env
     commands = torch.zeros(len(vx), 3, device=device)
     commands[:, 0] = vx.to(device)

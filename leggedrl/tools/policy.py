@@ -343,6 +343,7 @@ def nominal_env_config(
     terrain: Mapping[str, Any] | None = None,
     commands: Mapping[str, tuple[float, float]] | None = None,
     seed: int | None = None,
+    training_starts: bool = False,
 ) -> DictConfig:
     """The run's config changed to run its policy under nominal conditions (see the module docstring).
 
@@ -350,7 +351,8 @@ def nominal_env_config(
     scan setting, since it is part of the policy. `commands` maps lin_vel_x / lin_vel_y / ang_vel_yaw
     to the (low, high) range each world's command is drawn from at reset; (v, v) fixes it. Without
     it the run's ranges stay. Heading mode is off: the yaw-rate command is used as given. `seed`
-    replaces the env's seed (initial commands, terrain assignment).
+    replaces the env's seed (initial commands, terrain assignment). `training_starts` keeps the run's reset
+    distribution (joint positions scaled, base velocities drawn) instead of the nominal start pose.
     """
     if num_envs < 1:
         raise ValueError(f"num_envs={num_envs} is invalid: it must be >= 1")
@@ -367,8 +369,9 @@ def nominal_env_config(
     env.domain_rand.push_robots = False
     env.domain_rand.randomize_friction = False
     env.domain_rand.added_mass_range = None
-    env.init_state.joint_pos_scale_range = [1.0, 1.0]
-    env.init_state.base_vel_range = 0.0
+    if not training_starts:
+        env.init_state.joint_pos_scale_range = [1.0, 1.0]
+        env.init_state.base_vel_range = 0.0
     env.commands.heading_command = False
     env.commands.resampling_time_s = 2.0 * float(env.episode_length_s)  # never within an episode
     if commands is not None:

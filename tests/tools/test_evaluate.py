@@ -23,7 +23,7 @@ from leggedrl.tools.evaluate import (
     tracking_table,
     traversability_env,
 )
-from leggedrl.tools.policy import load_policy
+from leggedrl.tools.policy import load_policy, nominal_env_config
 
 # a smaller grid alone (rough's level_range [0, 9] left as it is): evaluate derives the rows to test
 SMALLER_ROUGH = ("terrain=rough", "terrain.num_rows=2", "terrain.num_cols=5", "terrain.border_size=2.0")
@@ -159,6 +159,16 @@ def test_tracking_leaves_out_the_speeds_the_training_zeroes():
         tracking_commands(_commands_policy([0.1, 0.2]), 3)
     with pytest.raises(ValueError, match="tracking.num_commands=0 must be >= 1"):
         tracking_commands(_commands_policy([-1.0, 1.0]), 0)
+
+
+def test_nominal_conditions_start_from_the_nominal_pose_unless_the_training_starts_are_asked_for(checkpoint):
+    policy = load_policy(checkpoint)
+    nominal = nominal_env_config(policy.config, 2).env.init_state
+    assert list(nominal.joint_pos_scale_range) == [1.0, 1.0] and nominal.base_vel_range == 0.0
+    kept = nominal_env_config(policy.config, 2, training_starts=True).env.init_state
+    trained = policy.config.env.init_state
+    assert list(kept.joint_pos_scale_range) == list(trained.joint_pos_scale_range) == [0.5, 1.5]
+    assert kept.base_vel_range == trained.base_vel_range == 0.5
 
 
 @pytest.mark.slow
