@@ -281,7 +281,7 @@ def episode_metrics(stats: dict[str, float]) -> dict[str, float]:
         "Sim/overflow_worlds": stats.pop("overflow_worlds"),
         "Train/finished_episodes": stats.pop("finished_episodes"),
         # of them, those begun with a staggered step counter (a run's or a resume's first): cut short
-        "Train/staggered_episodes": stats.pop("staggered_episodes", 0.0),
+        "Train/staggered_episodes": stats.pop("staggered_episodes"),
     }
     if "mean_return" in stats:
         metrics["Train/mean_reward"] = stats.pop("mean_return")

@@ -179,7 +179,9 @@ def test_the_top_level_episodes_and_crossings_are_counted_per_type_and_reset_by_
     crossed = {name: stats[f"top_level_crossed/{name}"] for name in ground.grid.type_names}
     assert sum(episodes.values()) == 2 and episodes[types[0]] >= 1 and episodes[types[1]] >= 1
     assert sum(crossed.values()) == 1 and crossed[types[0]] == 1
-    metrics = episode_metrics({"unstable_worlds": 0, "overflow_worlds": 0, "finished_episodes": 2, **stats})
+    metrics = episode_metrics(
+        {"unstable_worlds": 0, "overflow_worlds": 0, "finished_episodes": 2, "staggered_episodes": 0, **stats}
+    )
     rates = {k.rsplit("/", 1)[1]: v for k, v in metrics.items() if k.startswith("Curriculum/top_level_success/")}
     assert set(rates) == {name for name, n in episodes.items() if n > 0}  # no rate for a type without episodes
     assert sum(rates[name] * episodes[name] for name in rates) == 1
