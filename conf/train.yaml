@@ -55,6 +55,8 @@ env:
     broadphase: auto               # auto (MJWarp's choice) | nxn | sap_tile | sap_segmented
     compile_workers: null          # threads compiling MJWarp's kernels before the first step (null: all cores)
     cuda_output: auto              # auto (Warp's choice) | ptx | cubin: what Warp compiles CUDA kernels to
+    hfield_side_contacts: drop     # drop: heightfield contacts without MJWarp's vertical side correction, which is
+                                   # wrong at step faces (leggedrl/envs/hfield_contacts.py) | mjwarp: MJWarp's as they are
     contact_solref: null           # [time constant s, damping ratio] for the robot's contacts (null: the MJCF's)
     contact_solimp: null           # [dmin, dmax, width m, midpoint, power] for the robot's contacts (null: the MJCF's)
     cuda_graphs: ${cuda_graphs}    # capture the substeps (and masked reset) in CUDA graphs on GPU

@@ -97,6 +97,7 @@ class LeggedEnv(EnvBase):
             broadphase=str(physics.get("broadphase", "auto")),
             compile_workers=physics.get("compile_workers"),
             cuda_output=str(physics.get("cuda_output", "auto")),
+            hfield_side_contacts=str(physics.get("hfield_side_contacts", "drop")),
         )
         self.info = info
         self._ground_touch = None  # base_contact=geometry: the test that writes _base_touch

@@ -21,6 +21,7 @@ wp.config.log_level = wp.LOG_WARNING  # no banner / per-module load messages
 
 import mujoco_warp as mjw  # noqa: E402
 
+from leggedrl.envs import hfield_contacts  # noqa: E402
 from leggedrl.envs.precompile import precompile  # noqa: E402
 
 # Overflow bits that mean "this world's result is wrong", by the name the logs use (iteration limits
@@ -77,6 +78,7 @@ class Simulation:
         compile_workers: int | None = None,
         broadphase: str = "auto",
         cuda_output: str = "auto",
+        hfield_side_contacts: str = "drop",
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -94,6 +96,7 @@ class Simulation:
         # process-wide and read when a module loads: PTX leaves the machine code to the driver, which builds it
         # at load (and caches it outside Warp's kernel cache); cubin builds it in the compile threads
         wp.config.cuda_output = CUDA_OUTPUTS[cuda_output]
+        hfield_contacts.configure(hfield_side_contacts)  # process-wide too, before the first kernel is built
         with wp.ScopedDevice(self.wp_device):
             self.model = mjw.put_model(mj_model, batch_sizes={f: num_envs for f in batched_fields})
             # Overflows are counted and handled by the env; MJWarp's per-kernel printing would flood.

@@ -60,6 +60,13 @@ class CudaOutput(_Choice):
     cubin = "cubin"
 
 
+class HfieldSideContacts(_Choice):
+    """`env.physics.hfield_side_contacts`: leggedrl/envs/hfield_contacts.py."""
+
+    drop = "drop"  # MJWarp's contacts without its vertical side correction (wrong at step faces)
+    mjwarp = "mjwarp"  # MJWarp's contacts as they are
+
+
 class ResumeConfig(_Choice):
     """Which config a resumed run continues with: this command line's (checked against the checkpoint's)
     or the checkpoint's own (with this command line's key=value overrides on top)."""
@@ -98,6 +105,9 @@ class PhysicsConfig:
     # what Warp compiles CUDA kernels to: auto (Warp's choice, PTX on a driver as new as its toolkit), ptx, or
     # cubin (machine code for this card, built in the compile threads instead of by the driver at load)
     cuda_output: CudaOutput = CudaOutput.auto
+    # drop: heightfield contacts without MJWarp's vertical side correction (which gives a foot at a step face a
+    # contact up to a step deep, up or down by the direction the face looks); mjwarp: as MJWarp makes them
+    hfield_side_contacts: HfieldSideContacts = HfieldSideContacts.drop
     # MuJoCo's soft-contact parameters for every robot geom's contacts (null: the robot's MJCF); the robot's
     # geoms outrank the ground's (priority), so theirs are the contact's: solref [time constant s, damping
     # ratio], solimp [dmin, dmax, width m, midpoint, power] (docs/config.md)

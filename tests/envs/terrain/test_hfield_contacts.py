@@ -1,0 +1,113 @@
+"""MJWarp's heightfield contacts at a step's face, with leggedrl's patch (leggedrl/envs/hfield_contacts.py), against
+MuJoCo's own: a foot sphere touching a riser is pushed alike whichever way the riser faces."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import mujoco
+import numpy as np
+import pytest
+
+from leggedrl.envs import hfield_contacts
+from leggedrl.envs.terrain.generation import heights_to_mujoco_hfield
+
+STEP = 0.2  # [m] a top-level stair
+RADIUS = 0.03  # [m] about a foot's sphere
+
+
+def _step_model(facing: int) -> mujoco.MjModel:
+    """A 0.2 m step on a 0.1 m grid, rising over the cell [0, 0.1] towards +x (facing=+1) or over [-0.1, 0] towards
+    -x (facing=-1), with a free sphere."""
+    heights = np.zeros((21, 21), np.float32)
+    if facing > 0:
+        heights[11:] = STEP
+    else:
+        heights[:10] = STEP
+    hf = heights_to_mujoco_hfield(heights, 0.1, (-1.0, -1.0), 0.005)
+    spec = mujoco.MjSpec()
+    spec.add_hfield(name="t", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size), userdata=hf.elevation.ravel().tolist())
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname="t", pos=list(hf.pos))
+    body = spec.worldbody.add_body()
+    body.add_freejoint()
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[RADIUS, 0, 0])
+    return spec.compile()
+
+
+def _pushes(facing: int, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per sphere position (distance into the riser's cell from its foot, height of the centre): the sum of the
+    contacts' normal times depth, mirrored back to a riser facing +x; from MJWarp (CPU) and from MuJoCo."""
+    import mujoco_warp as mjw
+
+    model = _step_model(facing)
+    data = mujoco.MjData(model)
+    n = len(points)
+    qpos = np.zeros((n, 7), np.float32)
+    qpos[:, 0] = facing * points[:, 0]
+    qpos[:, 1] = 0.05
+    qpos[:, 2] = points[:, 1]
+    qpos[:, 3] = 1.0
+    warp_model = mjw.put_model(model)
+    warp_data = mjw.put_data(model, data, nworld=n, nconmax=8 * n, njmax=32 * n)
+    warp_data.qpos.assign(qpos)
+    mjw.kinematics(warp_model, warp_data)
+    mjw.collision(warp_model, warp_data)
+    count = int(warp_data.nacon.numpy()[0])
+    world = warp_data.contact.worldid.numpy()[:count]
+    normal = warp_data.contact.frame.numpy()[:count, 0]
+    depth = -warp_data.contact.dist.numpy()[:count]
+    mirror = np.array([facing, 1.0, 1.0])
+    warp_push = np.stack([(normal[world == i] * depth[world == i, None]).sum(0) for i in range(n)]) * mirror
+    mujoco_push = np.zeros((n, 3))
+    for i in range(n):
+        data.qpos[:] = qpos[i]
+        mujoco.mj_forward(model, data)
+        for c in data.contact[: data.ncon]:
+            mujoco_push[i] += c.frame[:3] * -c.dist
+    return warp_push, mujoco_push * mirror
+
+
+# the sphere's centre 0 ... 8 cm into the riser's cell at the step's lower half: touching the riser, up to ~2 cm deep
+AT_THE_RISER = np.array([(x, z) for x in np.arange(0.0, 0.09, 0.01) for z in (0.04, 0.05, 0.07)])
+
+
+def test_a_sphere_at_a_riser_is_pushed_alike_whichever_way_the_riser_faces():
+    """Mirrored risers push a mirrored sphere alike (along the step and up; MJWarp's cells are split along one
+    diagonal, so sideways only mirrored in sign), and never up by more than MuJoCo's own contacts do."""
+    hfield_contacts.configure("drop")
+    plus, mujoco_plus = _pushes(1, AT_THE_RISER)
+    minus, mujoco_minus = _pushes(-1, AT_THE_RISER)
+    assert (np.linalg.norm(mujoco_plus, axis=1) > 0).sum() >= 10
+    # MJWarp's unpatched corner fallback gave +0.18 m up facing -x and -0.02 m down facing +x at (0.01, 0.05)
+    np.testing.assert_allclose(plus[:, [0, 2]], minus[:, [0, 2]], atol=5e-3)
+    np.testing.assert_allclose(np.abs(plus[:, 1]), np.abs(minus[:, 1]), atol=5e-3)
+    assert (plus[:, 2] <= mujoco_plus[:, 2] + 0.01).all(), "no contact deeper than the step's geometry"
+
+
+def test_the_drop_mode_is_process_wide_and_names_its_choices():
+    hfield_contacts.configure("drop")
+    with pytest.raises(RuntimeError, match="process of its own"):
+        hfield_contacts.configure("mjwarp")
+    with pytest.raises(ValueError, match=r"\['drop', 'mjwarp'\]"):
+        hfield_contacts.configure("off")
+
+
+@pytest.mark.slow
+def test_mjwarp_as_it_is_puts_a_riser_contact_at_a_corners_height():
+    """Why the patch exists, in a process of MJWarp's own: a sphere at a riser facing -x gets a contact as deep as the
+    step, one facing +x a contact pulling it down. Fails once an MJWarp fixes its fallback (then the patch can go)."""
+    script = textwrap.dedent(
+        f"""
+        import numpy as np, sys
+        sys.path.insert(0, {str(__import__("pathlib").Path(__file__).parent)!r})
+        from test_hfield_contacts import _pushes
+        points = np.array([(0.01, 0.05)])
+        print(float(_pushes(-1, points)[0][0, 2]), float(_pushes(1, points)[0][0, 2]))
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout.split()
+    facing_minus_x, facing_plus_x = float(out[-2]), float(out[-1])
+    assert facing_minus_x > 0.15  # a step's height up: the fallback's corner at the step's top
+    assert facing_plus_x < 0.0  # pulled down: the corner at the step's foot
