@@ -1,7 +1,7 @@
 format: leggedrl-policy/2
 source:
-  checkpoint: results/2026-12-13f/anymal_c_rough.pt
-  iteration: 935
+  checkpoint: /tmp/bench/runs/anymal_c_rough/2026-12-25_06-49-38/model_1500.pt
+  iteration: 1500
 files:
   onnx: policy.onnx
 input:
@@ -15,6 +15,7 @@ robot:
   mjcf: leggedrl/envs/robots/anymal_c.xml
   mjcf_sha256: cdb20cdef3dae0e7533819a157b387e15a1d1c4d9c584fa1a813a2eaf50656a2
   base_body: base
+  collision_edits: {}
   termination_geoms:
   - base
   - base_left
@@ -812,6 +813,10 @@ observation:
     [m]
   height_scan_offset: 0.5
   height_scan_clip: 1.0
+  history_length: 1
+  history_rule: the network input is the last history_length observations concatenated,
+    oldest first (input size = history_length x size); after a reset every slot holds
+    the first observation
 commands:
   ranges:
     lin_vel_x:
@@ -873,17 +878,39 @@ training:
       actions: 0.0
       height_scan: 0.5
   episode_length_s: 20.0
+  latency:
+    action_delay_substeps:
+    - 0
+    - 0
+    observation_delay_steps:
+    - 0
+    - 0
 training_config:
   num_envs: 4096
   device: auto
   seed: 1
   max_iterations: 1500
   num_steps_per_env: 24
-  save_interval: 100
-  resume: /tmp/runs/anymal_c_rough
+  save_interval: 50
+  time_limit_s: 525.0
+  resume: /tmp/bench/runs/anymal_c_rough/2026-12-25_06-49-38/
+  resume_config: composed
+  init_actor: null
+  log_root: logs
   run_name: anymal_c_rough
   log_interval: 1
-  curriculum_image_interval: 0
+  curriculum_image_interval: 250
+  video_interval: 0
+  video:
+    steps: 200
+    width: 480
+    height: 360
+    command:
+    - 1.0
+    - 0.0
+    - 0.0
+  sync_free_reset: true
+  cuda_graphs: true
   env:
     _target_: leggedrl.envs.LeggedEnv
     robot:
@@ -911,9 +938,11 @@ training_config:
         HAA: 2.0
         HFE: 2.0
         KFE: 2.0
+      torque_limits: null
       action_scale: 0.5
-      actuator: lstm
-      actuator_net: anymal_sea_lstm.pt
+      actuator:
+        _target_: leggedrl.envs.actuators.LSTMNet
+        file: anymal_sea_lstm.pt
       foot_geoms:
       - LF_FOOT
       - LH_FOOT
@@ -936,13 +965,34 @@ training_config:
       - base
       - base_left
       - base_right
+      collision: null
+      collision_variants:
+        legged_gym:
+          base:
+            type: capsule
+            size:
+            - 0.1
+            fromto:
+            - -0.375
+            - 0
+            - 0
+            - 0.375
+            - 0
+            - 0
+          base_left: null
+          base_right: null
       base_body: base
       soft_dof_pos_limit: 1.0
       added_mass_range:
       - -5
       - 5
+      reward_overrides:
+        base_height_target: 0.5
+        max_contact_force: 500.0
     terrain:
-      kind: heightfield
+      ground:
+        _target_: leggedrl.envs.terrain.heightfield_ground.HeightfieldGround
+        _partial_: true
       tile_length: 8.0
       num_rows: 10
       num_cols: 20
@@ -950,6 +1000,7 @@ training_config:
       vertical_scale: 0.005
       border_size: 25.0
       hfield_chunk_m: 8.0
+      border_geom: box
       curriculum: true
       max_init_level: 5
       level_range:
@@ -1002,8 +1053,6 @@ training_config:
         - -0.5
         - 0.5
         step: 0.1
-      nconmax: 32
-      njmax: 192
       seed: 0
     num_envs: 4096
     seed: 1
@@ -1012,17 +1061,24 @@ training_config:
     clip_actions: 100.0
     clip_observations: 100.0
     random_initial_episode_length: true
+    compile_post_physics: false
     physics:
       dt: 0.005
       integrator: implicitfast
       cone: pyramidal
       iterations: 4
       ls_iterations: 8
+      broadphase: auto
+      compile_workers: null
+      cuda_output: auto
+      hfield_side_contacts: drop
+      contact_solref: null
+      contact_solimp: null
       cuda_graphs: true
-      graph_env_step: false
+      base_contact: auto
     buffers:
       nconmax: 32
-      njmax: 192
+      njmax: 176
     commands:
       resampling_time_s: 10.0
       heading_command: true
@@ -1076,6 +1132,14 @@ training_config:
       - -0.5
       - 0.5
       step: 0.1
+    critic_observation:
+      enabled: false
+      terms:
+      - policy
+      - friction
+      - added_base_mass
+      - foot_contact
+      - foot_forces
     domain_rand:
       randomize_friction: true
       friction_range:
@@ -1087,12 +1151,25 @@ training_config:
       push_robots: true
       push_interval_s: 10.0
       max_push_vel_xy: 1.0
+      com_offset_range: null
+      link_mass_scale_range: null
+      kp_scale_range: null
+      kd_scale_range: null
+      motor_strength_range: null
+      joint_friction_range: null
+      armature_range: null
     init_state:
       joint_pos_scale_range:
       - 0.5
       - 1.5
       base_vel_range: 0.5
-  sync_free_reset: false
+    latency:
+      action_delay_steps:
+      - 0
+      - 0
+      observation_delay_steps:
+      - 0
+      - 0
   env_transforms:
     observation_noise:
       _target_: leggedrl.runtime.build.observation_noise
@@ -1107,6 +1184,20 @@ training_config:
         joint_vel: 0.075
         actions: 0.0
         height_scan: 0.5
+      height_scan_dropout:
+        probability: 0.0
+        value: 0.0
+    obs_history:
+      _target_: leggedrl.runtime.build.observation_history
+      _partial_: true
+      length: 1
+    recurrent_state:
+      _target_: leggedrl.recurrent.recurrent_state_transforms
+      _partial_: true
+      policy:
+        recurrent: none
+        rnn_hidden: 256
+        rnn_layers: 1
   noise:
     enabled: true
     scales:
@@ -1118,6 +1209,10 @@ training_config:
       joint_vel: 0.075
       actions: 0.0
       height_scan: 0.5
+    height_scan_dropout:
+      probability: 0.0
+      value: 0.0
+  obs_history: 1
   robot:
     name: anymal_c
     mjcf: anymal_c.xml
@@ -1143,9 +1238,11 @@ training_config:
       HAA: 2.0
       HFE: 2.0
       KFE: 2.0
+    torque_limits: null
     action_scale: 0.5
-    actuator: lstm
-    actuator_net: anymal_sea_lstm.pt
+    actuator:
+      _target_: leggedrl.envs.actuators.LSTMNet
+      file: anymal_sea_lstm.pt
     foot_geoms:
     - LF_FOOT
     - LH_FOOT
@@ -1168,13 +1265,34 @@ training_config:
     - base
     - base_left
     - base_right
+    collision: null
+    collision_variants:
+      legged_gym:
+        base:
+          type: capsule
+          size:
+          - 0.1
+          fromto:
+          - -0.375
+          - 0
+          - 0
+          - 0.375
+          - 0
+          - 0
+        base_left: null
+        base_right: null
     base_body: base
     soft_dof_pos_limit: 1.0
     added_mass_range:
     - -5
     - 5
+    reward_overrides:
+      base_height_target: 0.5
+      max_contact_force: 500.0
   terrain:
-    kind: heightfield
+    ground:
+      _target_: leggedrl.envs.terrain.heightfield_ground.HeightfieldGround
+      _partial_: true
     tile_length: 8.0
     num_rows: 10
     num_cols: 20
@@ -1182,6 +1300,7 @@ training_config:
     vertical_scale: 0.005
     border_size: 25.0
     hfield_chunk_m: 8.0
+    border_geom: box
     curriculum: true
     max_init_level: 5
     level_range:
@@ -1234,17 +1353,35 @@ training_config:
       - -0.5
       - 0.5
       step: 0.1
-    nconmax: 32
-    njmax: 192
     seed: 0
   algo:
     collector:
-      _target_: leggedrl.collectors.LeanCollector
+      _target_: leggedrl.collectors.GraphedCollector
       _partial_: true
-    matmul_precision: highest
+      cuda_graph: true
+    update:
+      _target_: leggedrl.objectives.GraphedPPOUpdate
+      _partial_: true
+      capture: true
+      num_epochs: 5
+      num_minibatches: 4
+      max_grad_norm: 1.0
+      reshuffle_each_epoch: false
+      compile_loss: auto
+      autocast: null
+    matmul_precision: high
+    actor_observation: observation
+    policy:
+      recurrent: none
+      rnn_hidden: 256
+      rnn_layers: 1
     actor:
       _target_: leggedrl.models.make_actor
       _partial_: true
+      recurrent:
+        recurrent: none
+        rnn_hidden: 256
+        rnn_layers: 1
       hidden_dims:
       - 512
       - 256
@@ -1255,6 +1392,10 @@ training_config:
     critic:
       _target_: leggedrl.models.make_critic
       _partial_: true
+      recurrent:
+        recurrent: none
+        rnn_hidden: 256
+        rnn_layers: 1
       hidden_dims:
       - 512
       - 256
@@ -1276,6 +1417,7 @@ training_config:
       critic_coeff: 1.0
       entropy_coeff: 0.01
       normalize_advantage: false
+      log_explained_variance: false
     optimizer:
       _target_: torch.optim.Adam
       _partial_: true
@@ -1288,15 +1430,7 @@ training_config:
       factor: 1.5
       min_lr: 1.0e-05
       max_lr: 0.01
-    update:
-      num_epochs: 5
-      num_minibatches: 4
-      max_grad_norm: 1.0
-      reshuffle_each_epoch: false
-      cuda_graph: false
   logger:
-    mode: disabled
-    project: leggedrl
-    entity: null
-    group: null
-    tags: []
+    _target_: null
+  study: null
+  distill: null
