@@ -39,7 +39,8 @@ _CORRECTION = {
 }
 # a geom type no geom has: the branch is never taken
 _NO_TYPE = "-1"
-_installed = False  # the patch is in MJWarp's module
+_attempted = False  # once per process
+_installed = False  # the patch is in both of MJWarp's functions
 
 
 def _patched_source(name: str, source: str) -> str | None:
@@ -59,12 +60,14 @@ def _patched_source(name: str, source: str) -> str | None:
 
 def turn_off_the_side_correction() -> None:
     """Install the patch (once per process; before the first MJWarp collision kernel is built)."""
-    global _installed
-    if _installed:
+    global _attempted, _installed
+    if _attempted:
         return
+    _attempted = True
     from mujoco_warp._src import collision_gjk
 
     namespace = vars(collision_gjk)
+    patched = 0
     for name in _CORRECTION:
         original = namespace[name]
         source = textwrap.dedent(inspect.getsource(original.func))
@@ -81,7 +84,13 @@ def turn_off_the_side_correction() -> None:
         scope: dict = {}
         exec(code, namespace, scope)
         namespace[name] = wp.func(scope[name])
-    _installed = True
+        patched += 1
+    _installed = patched == len(_CORRECTION)
+
+
+def installed() -> bool:
+    """Whether this process's MJWarp runs with the correction off."""
+    return _installed
 
 
 MODES = ("drop", "mjwarp")

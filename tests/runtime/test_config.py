@@ -207,6 +207,7 @@ def test_a_wrong_type_fails_at_compose_time_naming_the_field(override, field):
         ("env.physics.integrator=rk9", "[euler, implicitfast]"),
         ("env.physics.cone=round", "[pyramidal, elliptic]"),
         ("env.physics.cuda_output=sass", "[auto, ptx, cubin]"),
+        ("env.physics.hfield_side_contacts=off", "[drop, mjwarp]"),
     ],
 )
 def test_an_unknown_choice_fails_at_compose_time_listing_the_accepted_ones(override, accepted):

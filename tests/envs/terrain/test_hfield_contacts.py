@@ -10,6 +10,7 @@ import textwrap
 import mujoco
 import numpy as np
 import pytest
+import torch
 
 from leggedrl.envs import hfield_contacts
 from leggedrl.envs.terrain.generation import heights_to_mujoco_hfield
@@ -84,6 +85,17 @@ def test_a_sphere_at_a_riser_is_pushed_alike_whichever_way_the_riser_faces():
     np.testing.assert_allclose(plus[:, [0, 2]], minus[:, [0, 2]], atol=5e-3)
     np.testing.assert_allclose(np.abs(plus[:, 1]), np.abs(minus[:, 1]), atol=5e-3)
     assert (plus[:, 2] <= mujoco_plus[:, 2] + 0.01).all(), "no contact deeper than the step's geometry"
+
+
+def test_the_default_env_turns_the_correction_off():
+    from conftest import compose_cfg
+
+    from leggedrl.runtime.build import make_env
+
+    cfg = compose_cfg("device=cpu", "num_envs=1", "terrain=flat")
+    assert cfg.env.physics.hfield_side_contacts == "drop"
+    make_env(cfg, torch.device("cpu"))
+    assert hfield_contacts.installed()
 
 
 def test_the_drop_mode_is_process_wide_and_names_its_choices():
