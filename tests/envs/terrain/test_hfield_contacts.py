@@ -19,14 +19,13 @@ STEP = 0.2  # [m] a top-level stair
 RADIUS = 0.03  # [m] about a foot's sphere
 
 
-def _step_model(facing: int) -> mujoco.MjModel:
-    """A 0.2 m step on a 0.1 m grid, rising over the cell [0, 0.1] towards +x (facing=+1) or over [-0.1, 0] towards
-    -x (facing=-1), with a free sphere."""
+def _step_model(facing: int, axis: int = 0) -> mujoco.MjModel:
+    """A 0.2 m step on a 0.1 m grid, rising over the cell [0, 0.1] of `axis` (0: x, 1: y) towards + (facing=+1) or
+    over [-0.1, 0] towards - (facing=-1), with a free sphere."""
     heights = np.zeros((21, 21), np.float32)
-    if facing > 0:
-        heights[11:] = STEP
-    else:
-        heights[:10] = STEP
+    rising = [slice(None), slice(None)]
+    rising[axis] = slice(11, None) if facing > 0 else slice(None, 10)
+    heights[tuple(rising)] = STEP
     hf = heights_to_mujoco_hfield(heights, 0.1, (-1.0, -1.0), 0.005)
     spec = mujoco.MjSpec()
     spec.add_hfield(name="t", nrow=hf.nrow, ncol=hf.ncol, size=list(hf.size), userdata=hf.elevation.ravel().tolist())
@@ -37,17 +36,18 @@ def _step_model(facing: int) -> mujoco.MjModel:
     return spec.compile()
 
 
-def _pushes(facing: int, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _pushes(facing: int, points: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Per sphere position (distance into the riser's cell from its foot, height of the centre): the sum of the
-    contacts' normal times depth, mirrored back to a riser facing +x; from MJWarp (CPU) and from MuJoCo."""
+    contacts' normal times depth in world axes, the riser's axis mirrored back to a riser facing +; from MJWarp (CPU)
+    and from MuJoCo."""
     import mujoco_warp as mjw
 
-    model = _step_model(facing)
+    model = _step_model(facing, axis)
     data = mujoco.MjData(model)
     n = len(points)
     qpos = np.zeros((n, 7), np.float32)
-    qpos[:, 0] = facing * points[:, 0]
-    qpos[:, 1] = 0.05
+    qpos[:, axis] = facing * points[:, 0]
+    qpos[:, 1 - axis] = 0.05
     qpos[:, 2] = points[:, 1]
     qpos[:, 3] = 1.0
     warp_model = mjw.put_model(model)
@@ -59,7 +59,8 @@ def _pushes(facing: int, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     world = warp_data.contact.worldid.numpy()[:count]
     normal = warp_data.contact.frame.numpy()[:count, 0]
     depth = -warp_data.contact.dist.numpy()[:count]
-    mirror = np.array([facing, 1.0, 1.0])
+    mirror = np.ones(3)
+    mirror[axis] = facing
     warp_push = np.stack([(normal[world == i] * depth[world == i, None]).sum(0) for i in range(n)]) * mirror
     mujoco_push = np.zeros((n, 3))
     for i in range(n):
@@ -85,6 +86,19 @@ def test_a_sphere_at_a_riser_is_pushed_alike_whichever_way_the_riser_faces():
     np.testing.assert_allclose(plus[:, [0, 2]], minus[:, [0, 2]], atol=5e-3)
     np.testing.assert_allclose(np.abs(plus[:, 1]), np.abs(minus[:, 1]), atol=5e-3)
     assert (plus[:, 2] <= mujoco_plus[:, 2] + 0.01).all(), "no contact deeper than the step's geometry"
+
+
+def test_risers_facing_the_four_ways_of_the_grid_push_alike():
+    """Along x or y, rising towards + or -: the same push along the riser and up (MJWarp as it is lifted the sphere
+    by 0.175 m on average at risers rising towards -x or -y, by 0.006 m towards +x or +y)."""
+    hfield_contacts.configure("drop")
+    along_and_up = []
+    for axis in (0, 1):
+        for facing in (1, -1):
+            push = _pushes(facing, AT_THE_RISER, axis)[0]
+            along_and_up.append(push[:, [axis, 2]])
+    for other in along_and_up[1:]:
+        np.testing.assert_allclose(other, along_and_up[0], atol=5e-3)
 
 
 def test_the_default_env_turns_the_correction_off():
