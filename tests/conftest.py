@@ -18,6 +18,11 @@ import torch  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
 import leggedrl.runtime.config  # noqa: E402, F401  (registers train_schema, the schema conf/train.yaml names)
+from leggedrl.envs import hfield_contacts  # noqa: E402
+
+# MJWarp's heightfield contacts are chosen once per process: the default's for the whole session, whichever test
+# builds the first env (a shipped policy trained before the choice existed would otherwise set MJWarp's own)
+hfield_contacts.configure("drop")
 
 os.environ.setdefault("WANDB_MODE", "disabled")
 CONF = str(Path(__file__).resolve().parents[1] / "conf")

@@ -27,6 +27,8 @@ import linecache
 import logging
 import re
 import textwrap
+from collections.abc import Mapping
+from typing import Any
 
 import warp as wp
 
@@ -94,21 +96,46 @@ def installed() -> bool:
 
 
 MODES = ("drop", "mjwarp")
+_told_of_an_old_config = False  # said once per process
 _mode: str | None = None  # what this process's first simulation chose
 
 
-def configure(mode: str) -> None:
+def hfield_side_contacts_of(physics: Mapping[str, Any]) -> str:
+    """The mode an env's physics config asks for. A config composed since the key exists always holds it; one without
+    it (a checkpoint's or an exported policy's from before 2026-12-25) was trained with MJWarp's contacts as they are,
+    and keeps them, so that its policy runs in the physics it learnt in."""
+    global _told_of_an_old_config
+    mode = physics.get("hfield_side_contacts")
+    if mode is None:
+        if not _told_of_an_old_config:
+            _told_of_an_old_config = True
+            log.warning(
+                "this config predates env.physics.hfield_side_contacts: its policy was trained with MJWarp's "
+                "heightfield contacts as they are ('mjwarp'), which this env keeps; the default since is 'drop' "
+                "(docs/results.md 19)"
+            )
+        return "mjwarp"
+    return str(mode)
+
+
+def configure(mode: str) -> str:
     """`env.physics.hfield_side_contacts` for this process: "drop" installs the patch, "mjwarp" leaves MJWarp as it
-    is. A kernel generated with one cannot be regenerated with the other in the same process, so a second simulation
-    that asks for the other mode is refused."""
+    is; returns the mode the process simulates with. A kernel generated with one cannot be regenerated with the other
+    in the same process, so the first simulation's mode stays: a later one that asks for the other is told so in the
+    log and runs with the first's (one command, one mode; a test session mixing policies of both kinds)."""
     global _mode
     if mode not in MODES:
         raise ValueError(f"env.physics.hfield_side_contacts={mode!r} is not one of {list(MODES)}")
     if _mode is not None and mode != _mode:
-        raise RuntimeError(
-            f"env.physics.hfield_side_contacts={mode!r}, but this process already simulates with {_mode!r} (MJWarp's "
-            "kernels are generated once per process): run the other mode in a process of its own"
+        log.warning(
+            "env.physics.hfield_side_contacts=%r asked for, but this process already simulates with %r (MJWarp's "
+            "kernels are generated once per process) and goes on so: run %r in a process of its own",
+            mode,
+            _mode,
+            mode,
         )
+        return _mode
     if mode == "drop":
         turn_off_the_side_correction()
     _mode = mode
+    return _mode

@@ -27,6 +27,7 @@ from leggedrl.envs.buffer_probe import overflow_advice
 from leggedrl.envs.commands import VelocityCommands
 from leggedrl.envs.critic_observations import CriticObservation
 from leggedrl.envs.episode_stats import EpisodeStats
+from leggedrl.envs.hfield_contacts import hfield_side_contacts_of
 from leggedrl.envs.latency import make_delays
 from leggedrl.envs.math_utils import quat_rotate_inverse, yaw_from_quat
 from leggedrl.envs.randomization import PhysicsRandomizer, batched_model_fields, enabled_keys
@@ -97,7 +98,7 @@ class LeggedEnv(EnvBase):
             broadphase=str(physics.get("broadphase", "auto")),
             compile_workers=physics.get("compile_workers"),
             cuda_output=str(physics.get("cuda_output", "auto")),
-            hfield_side_contacts=str(physics.get("hfield_side_contacts", "drop")),
+            hfield_side_contacts=hfield_side_contacts_of(physics),
         )
         self.info = info
         self._ground_touch = None  # base_contact=geometry: the test that writes _base_touch

@@ -112,12 +112,22 @@ def test_the_default_env_turns_the_correction_off():
     assert hfield_contacts.installed()
 
 
-def test_the_drop_mode_is_process_wide_and_names_its_choices():
-    hfield_contacts.configure("drop")
-    with pytest.raises(RuntimeError, match="process of its own"):
-        hfield_contacts.configure("mjwarp")
+def test_the_mode_is_process_wide_and_a_later_request_for_the_other_is_logged(caplog):
+    assert hfield_contacts.configure("drop") == "drop"
+    with caplog.at_level("WARNING", logger="leggedrl.envs.hfield_contacts"):
+        assert hfield_contacts.configure("mjwarp") == "drop"
+    assert "already simulates with 'drop'" in caplog.text and "process of its own" in caplog.text
     with pytest.raises(ValueError, match=r"\['drop', 'mjwarp'\]"):
         hfield_contacts.configure("off")
+
+
+def test_a_config_from_before_the_choice_keeps_mjwarps_contacts_and_says_so(caplog, monkeypatch):
+    """A checkpoint's or an exported policy's config without the key was trained with MJWarp's contacts as they are."""
+    monkeypatch.setattr(hfield_contacts, "_told_of_an_old_config", False)  # said once per process
+    assert hfield_contacts.hfield_side_contacts_of({"hfield_side_contacts": "drop"}) == "drop"
+    with caplog.at_level("WARNING", logger="leggedrl.envs.hfield_contacts"):
+        assert hfield_contacts.hfield_side_contacts_of({"dt": 0.005}) == "mjwarp"
+    assert "predates env.physics.hfield_side_contacts" in caplog.text
 
 
 @pytest.mark.slow
