@@ -28,7 +28,7 @@
 #                ("NAME=OVERRIDES;...",
 #                default: PD for the actuator net, stiffer contacts, no pushes, no friction randomization,
 #                a heightfield twice as fine, legged_gym's base capsule, the net's torque unbounded, the privileged
-#                critic),
+#                critic, MJWarp's heightfield contacts as they are),
 #                DIAG_PARALLEL (3) runs at a time on the card (learning is compared, not speed): the terrain
 #                level per type at the end of each; DIAG_BASELINE= (set, empty) leaves the baseline out, for a
 #                second half of the factors in another command
@@ -257,6 +257,8 @@ run_phase() {
       factors+=";unclipped_net=robot.torque_limits=1.0e6"
       # the privileged critic, which made the A1 climb stairs better (docs/results.md section 17)
       factors+=";privileged_critic=env.critic_observation.enabled=true"
+      # MJWarp's heightfield contacts as they are, the default before 2026-12-25 (docs/results.md section 19)
+      factors+=";mjwarp_contacts=env.physics.hfield_side_contacts=mjwarp"
       compare diagnose "${DIAG_ROBOT:-anymal_c}" "${DIAG_ITERS:-400}" "${DIAG_PARALLEL:-3}" "${DIAG_SEEDS:-0}" \
         "${DIAG_BASELINE-baseline=;}${DIAG_VARIANTS:-$factors}" ;;
     ablate_critic)
