@@ -72,7 +72,11 @@ def turn_off_the_side_correction() -> None:
     patched = 0
     for name in _CORRECTION:
         original = namespace[name]
-        source = textwrap.dedent(inspect.getsource(original.func))
+        try:
+            source = textwrap.dedent(inspect.getsource(original.func))
+        except (OSError, TypeError) as err:  # installed without its sources
+            log.warning("mujoco_warp's collision_gjk.%s has no source to patch (%s): used as it is", name, err)
+            continue
         source = _patched_source(name, source.removeprefix("@wp.func\n"))
         if source is None:
             continue
