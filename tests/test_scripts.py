@@ -607,3 +607,17 @@ def test_a_test_failure_is_written_down_as_it_happens_when_asked(tmp_path):
     assert result.returncode == 1, result.stdout + result.stderr
     text = failures.read_text()
     assert "FAILED suite/test_two.py::test_fails (call)" in text and "off by one" in text and "test_passes" not in text
+
+
+def test_the_throughput_benchmark_refuses_variants_that_mix_heightfield_contact_modes():
+    """One process runs one mode (leggedrl/envs/hfield_contacts.py): a mixed table would time one mode twice."""
+    out = subprocess.run(
+        [sys.executable, "benchmarks/throughput.py", "--num-envs", "4", "device=cpu"]
+        + ["--variant", "mjwarp=env.physics.hfield_side_contacts=mjwarp"],
+        capture_output=True,
+        text=True,
+        env=subprocess_env(),
+        cwd=Path(__file__).resolve().parents[1],
+    )
+    assert out.returncode == 2
+    assert "{'default': 'drop', 'mjwarp': 'mjwarp'}" in out.stderr and "command of its own" in out.stderr
