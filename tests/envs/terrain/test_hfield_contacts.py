@@ -36,11 +36,12 @@ def _step_model(facing: int, axis: int = 0) -> mujoco.MjModel:
     return spec.compile()
 
 
-def _pushes(facing: int, points: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def _pushes(facing: int, points: np.ndarray, axis: int = 0, device: str = "cpu") -> tuple[np.ndarray, np.ndarray]:
     """Per sphere position (distance into the riser's cell from its foot, height of the centre): the sum of the
-    contacts' normal times depth in world axes, the riser's axis mirrored back to a riser facing +; from MJWarp (CPU)
-    and from MuJoCo."""
+    contacts' normal times depth in world axes, the riser's axis mirrored back to a riser facing +; from MJWarp (on
+    `device`) and from MuJoCo."""
     import mujoco_warp as mjw
+    import warp as wp
 
     model = _step_model(facing, axis)
     data = mujoco.MjData(model)
@@ -50,11 +51,12 @@ def _pushes(facing: int, points: np.ndarray, axis: int = 0) -> tuple[np.ndarray,
     qpos[:, 1 - axis] = 0.05
     qpos[:, 2] = points[:, 1]
     qpos[:, 3] = 1.0
-    warp_model = mjw.put_model(model)
-    warp_data = mjw.put_data(model, data, nworld=n, nconmax=8 * n, njmax=32 * n)
-    warp_data.qpos.assign(qpos)
-    mjw.kinematics(warp_model, warp_data)
-    mjw.collision(warp_model, warp_data)
+    with wp.ScopedDevice(device):
+        warp_model = mjw.put_model(model)
+        warp_data = mjw.put_data(model, data, nworld=n, nconmax=8 * n, njmax=32 * n)
+        warp_data.qpos.assign(qpos)
+        mjw.kinematics(warp_model, warp_data)
+        mjw.collision(warp_model, warp_data)
     count = int(warp_data.nacon.numpy()[0])
     world = warp_data.contact.worldid.numpy()[:count]
     normal = warp_data.contact.frame.numpy()[:count, 0]
@@ -99,6 +101,16 @@ def test_risers_facing_the_four_ways_of_the_grid_push_alike():
             along_and_up.append(push[:, [axis, 2]])
     for other in along_and_up[1:]:
         np.testing.assert_allclose(other, along_and_up[0], atol=5e-3)
+
+
+@pytest.mark.gpu
+def test_the_gpu_kernels_push_a_sphere_at_a_riser_as_the_cpu_ones_do():
+    """The patch edits the functions' Python source, which Warp generates CUDA code from as it does C++."""
+    hfield_contacts.configure("drop")
+    for facing in (1, -1):
+        cpu = _pushes(facing, AT_THE_RISER)[0]
+        gpu = _pushes(facing, AT_THE_RISER, device="cuda:0")[0]
+        np.testing.assert_allclose(gpu, cpu, atol=2e-3)
 
 
 def test_the_default_env_turns_the_correction_off():
