@@ -15,6 +15,7 @@ traversability:
   enabled: true
   robots_per_tile: 10  # every tile of the preset (num_rows levels x num_cols) gets this many robots
   forward_command: 0.75          # [m/s], the paper's; negative: backwards (A1 policies climb stairs better so)
+  facing: 0.0          # [rad] the robots' yaw at the start: 0 faces +x (the paper's, training's); 3.14159 faces -x
   lateral_command: [-0.1, 0.1]   # [m/s] range; each robot draws one, fixed for the episode
   steps: null          # policy steps; null: one whole episode (20 s)
 

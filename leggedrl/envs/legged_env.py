@@ -137,7 +137,8 @@ class LeggedEnv(EnvBase):
         self.clip_actions = float(clip_actions)
         self.clip_observations = float(clip_observations)
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], **f32).expand(num_envs, 3)
-        self.identity_quat = torch.tensor([1.0, 0.0, 0.0, 0.0], **f32)  # on the device once, not per reset
+        # the base's orientation at every reset, facing +x as legged_gym's (on the device once, not per reset)
+        self.spawn_quat = torch.tensor([1.0, 0.0, 0.0, 0.0], **f32)
 
         # ---- task
         self.commands = VelocityCommands(commands, num_envs, device, self.generator)
@@ -427,7 +428,7 @@ class LeggedEnv(EnvBase):
         new_qpos = qpos.clone()
         new_qpos[:, 0:2] = torch.add(origin[:, :2], draws[:, :2], alpha=self.ground.spawn_xy_noise)
         new_qpos[:, 2] = origin[:, 2] + self.init_height
-        new_qpos[:, 3:7] = self.identity_quat
+        new_qpos[:, 3:7] = self.spawn_quat
         joints = self.default_joint_pos * draws[:, 2 : 2 + j]  # multiplicative, as legged_gym
         new_qpos[:, self._qpos_idx] = joints
         new_qvel = torch.zeros_like(qvel)
@@ -444,6 +445,12 @@ class LeggedEnv(EnvBase):
             self.actuator_net.reset(mask)
         if self.randomizer is not None:
             self.randomizer.reset(mask)  # CoM, link masses, gains, motor strength, joint friction, armature
+
+    def set_spawn_yaw(self, yaw: float) -> None:
+        """Every later reset starts the base turned by `yaw` [rad] about z (0: facing +x, as training does). The
+        evaluation turns robots round with it: which way of the world a robot walks then differs from which way it
+        faces (docs/results.md section 19)."""
+        self.spawn_quat.copy_(torch.tensor([math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)]))
 
     def _make_actuator_net(self):
         """The torch model of a torque-controlled `robot.actuator` (legged_gym's actuator network:

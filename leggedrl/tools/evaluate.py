@@ -55,8 +55,10 @@ def traversability_env(
     lateral: Sequence[float],
     device: torch.device,
     seed: int,
+    facing: float = 0.0,
 ) -> LeggedEnv:
-    """An env with `robots_per_tile` robots at the centre of every tile of `terrain`, tile by tile."""
+    """An env with `robots_per_tile` robots at the centre of every tile of `terrain`, tile by tile, each turned by
+    `facing` [rad] (0: facing +x)."""
     if robots_per_tile < 1:
         raise ValueError(f"robots_per_tile={robots_per_tile} is invalid: it must be >= 1")
     ground = ground_class(terrain)
@@ -75,6 +77,7 @@ def traversability_env(
     env = make_env(env_cfg, device, noise=False).base_env
     tile = torch.arange(num_rows * num_cols).repeat_interleave(robots_per_tile)
     place_on_tiles(env, tile // num_cols, tile % num_cols)
+    env.set_spawn_yaw(facing)
     return env
 
 
@@ -306,6 +309,7 @@ def evaluate(cfg: DictConfig) -> dict[str, list[dict[str, Any]]]:
             list(t.lateral_command),
             device,
             int(cfg.seed),
+            float(t.get("facing", 0.0)),
         )
         tables["traversability"] = run_traversability(env, policy, t.steps)
         eval_report.write_table(tables["traversability"], out / "traversability")

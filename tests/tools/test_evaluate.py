@@ -117,6 +117,28 @@ def test_a_robot_lost_to_an_unstable_world_is_not_a_fall_and_is_said(checkpoint,
     assert any("broadphase" in m and "env.buffers.nconmax=1 is too small" in m for m in messages), messages
 
 
+def test_traversability_can_turn_the_robots_round(checkpoint):
+    """`traversability.facing`: every robot starts turned by it, and the body-frame command walks it the world's other
+    way (the test that told the world's direction from the body's, docs/results.md section 19)."""
+    from leggedrl.envs.math_utils import yaw_from_quat
+
+    policy = load_policy(checkpoint)
+    env = traversability_env(
+        policy,
+        dict(policy.config.terrain),
+        robots_per_tile=1,
+        forward=0.75,
+        lateral=[0.0, 0.0],
+        device=torch.device("cpu"),
+        seed=0,
+        facing=math.pi,
+    )
+    env.reset()
+    yaw = yaw_from_quat(env.state.base_quat)
+    torch.testing.assert_close(yaw.abs(), torch.full_like(yaw, math.pi), atol=1e-5, rtol=0)
+    assert torch.all(env.commands.values[:, 0] == 0.75)  # forwards for the body: towards -x of the world
+
+
 def test_tracking_table_bins_by_command_speed():
     per_robot = {
         "command_vx": np.array([-1.0, -0.5, 0.0, 0.5, 1.0]),
