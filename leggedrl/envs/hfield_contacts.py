@@ -9,8 +9,8 @@ height of one of the triangle's corners, picked by the signs of the point's affi
 step the triangles that span the riser join corners a whole step apart: a foot sphere touching the riser gets a
 contact at the step's top, 0.18 m deep, pushing it up, or one at the step's foot pulling it down, and which of the two
 depends on how the riser lies against the cells' diagonal. Robots then climb stairs facing one way of the world far
-better than the other (docs/results.md section 19: the shipped ANYmal C policy crosses 0.21 m steps walking -x, not
-+x, whichever way its body faces).
+better than the other (docs/results.md section 19: the ANYmal C policy of 2026-12-13 crosses 0.21 m steps walking -x,
+not +x, whichever way its body faces).
 
 With `env.physics.hfield_side_contacts=drop` (the default) the correction is off: every prism's contact is GJK/EPA's
 own, as in MuJoCo's C collider, and mirrored risers push a mirrored foot alike. The patch rewrites the condition that
@@ -41,7 +41,6 @@ _CORRECTION = {
 }
 # a geom type no geom has: the branch is never taken
 _NO_TYPE = "-1"
-_attempted = False  # once per process
 _installed = False  # the patch is in both of MJWarp's functions
 
 
@@ -60,12 +59,9 @@ def _patched_source(name: str, source: str) -> str | None:
     return source[: match.start()] + match[0].replace("GeomType.HFIELD", _NO_TYPE) + source[match.end() :]
 
 
-def turn_off_the_side_correction() -> None:
-    """Install the patch (once per process; before the first MJWarp collision kernel is built)."""
-    global _attempted, _installed
-    if _attempted:
-        return
-    _attempted = True
+def _turn_off_the_side_correction() -> None:
+    """Install the patch: once per process (`configure`), before the first MJWarp collision kernel is built."""
+    global _installed
     from mujoco_warp._src import collision_gjk
 
     namespace = vars(collision_gjk)
@@ -139,7 +135,7 @@ def configure(mode: str) -> str:
             mode,
         )
         return _mode
-    if mode == "drop":
-        turn_off_the_side_correction()
+    if _mode is None and mode == "drop":
+        _turn_off_the_side_correction()
     _mode = mode
     return _mode

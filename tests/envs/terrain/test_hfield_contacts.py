@@ -113,15 +113,25 @@ def test_the_gpu_kernels_push_a_sphere_at_a_riser_as_the_cpu_ones_do():
         np.testing.assert_allclose(gpu, cpu, atol=2e-3)
 
 
-def test_the_default_env_turns_the_correction_off():
+def test_an_env_asks_for_its_configs_mode(monkeypatch):
+    """The default config asks the simulation for "drop", a config from before the key for "mjwarp" (the session's
+    mode was set by conftest, so the calls are recorded rather than read back from the process)."""
     from conftest import compose_cfg
+    from omegaconf import OmegaConf
 
     from leggedrl.runtime.build import make_env
 
+    asked = []
+    real = hfield_contacts.configure
+    monkeypatch.setattr(hfield_contacts, "configure", lambda mode: asked.append(mode) or real(mode))
     cfg = compose_cfg("device=cpu", "num_envs=1", "terrain=flat")
     assert cfg.env.physics.hfield_side_contacts == "drop"
     make_env(cfg, torch.device("cpu"))
-    assert hfield_contacts.installed()
+    old = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
+    del old.env.physics.hfield_side_contacts
+    make_env(old, torch.device("cpu"))
+    assert asked == ["drop", "mjwarp"]
+    assert hfield_contacts.installed()  # and this session's MJWarp is patched
 
 
 def test_the_mode_is_process_wide_and_a_later_request_for_the_other_is_logged(caplog):
