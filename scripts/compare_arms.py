@@ -3,14 +3,14 @@
     python scripts/compare_arms.py GROUP_DIR [--every 100] [--window 50]
 
 GROUP_DIR holds one run directory per arm and seed, named `<arm>_seed<N>` (the runner's `compare` phases:
-ablate_critic, ablate_rand, diagnose), each with its metrics.jsonl. Runs of one group stopped by a time box end at
-different iterations, so every figure is taken at iterations all runs have reached: every N, and the last common
-one. A figure is the mean over the `window` iterations up to that one (a single iteration's tracking reward moves by
-a few hundredths), then the mean and sample standard deviation over the seeds, and their range. Prints Markdown:
-terrain level, tracking_lin_vel and mean reward per arm, the terrain level per type at the last common iteration,
-and each arm's difference to the first arm (in the order of the names' sort; `paper` before the others). An
-iteration is marked where a run's window holds a start's or a resume's first episodes (`Train/staggered_episodes`),
-whose tracking and reward are cut short.
+ablate_critic, ablate_rand, ablate_timeout, diagnose), each with its metrics.jsonl. Runs of one group stopped by a
+time box end at different iterations, so every figure is taken at iterations all runs have reached: every N, and the
+last common one. A figure is the mean over the `window` iterations up to that one (a single iteration's tracking
+reward moves by a few hundredths), then the mean and sample standard deviation over the seeds, and their range.
+Prints Markdown: terrain level, tracking_lin_vel, mean reward and critic loss per arm, the terrain level per type at
+the last common iteration, and each arm's difference to the first arm (in the order of the names' sort; `paper`
+before the others). An iteration is marked where a run's window holds a start's or a resume's first episodes
+(`Train/staggered_episodes`), whose tracking and reward are cut short.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ MEASURES = [
     ("Curriculum/terrain_levels", "terrain level", "{:.2f}"),
     ("Episode_Reward/tracking_lin_vel", "tracking_lin_vel /s", "{:.3f}"),
     ("Train/mean_reward", "mean reward", "{:.2f}"),
+    ("Loss/value_function", "critic loss", "{:.4f}"),  # the time-out ablation's second measure (the paper's Fig. 9)
 ]
 TYPE_PREFIX = "Curriculum/terrain_levels/"
 # a window whose ended episodes are more than this share staggered ones (a run's start or a resume: they time out

@@ -34,6 +34,12 @@
 #                second half of the factors in another command
 #   ablate_critic  issue 20's privileged-critic ablation: A1 rough, ABL_ITERS (1500) iterations, seeds ABL_SEEDS
 #                (0 1 2), with and without env.critic_observation, ABL_PARALLEL (6) runs at a time
+#   warm_anymal_c  ANYmal C flat and rough, 2 iterations each side by side: its kernels and compiled loss into
+#                the caches, so that the ablations' processes do not all compile them at once
+#   ablate_timeout  issue 21's time-out ablation (the paper's Fig. 9): TO_ROBOT (anymal_c) rough, ABL_ITERS (1500)
+#                iterations, seeds ABL_SEEDS (0 1 2), the critic's target bootstrapped at time-outs (exact) or not
+#                (none), ABL_PARALLEL (6) at a time; then the study's plot and table under $OUT/study_ablate_timeout
+#   ablate_timeout_flat  the same on flat ground, ABL_FLAT_ITERS (250) iterations
 #   ablate_rand  issue 20's wider randomization: A1 rough, ABL_ITERS iterations, the paper's set beside the full
 #                set (docs/randomization.md's example ranges), side by side (ABL_PARALLEL 2): level and s/iteration
 #                (RAND_ARMS="full": the full set alone, against a paper-set run measured before)
@@ -151,11 +157,11 @@ train() {  # train NAME ITERATIONS OVERRIDES...
     checkpoint="$run" out="$OUT/export_$name" torchscript=false 2>&1 | tail -n 3 | tee -a "$log"
 }
 
-# compare GROUP ROBOT ITERATIONS PARALLEL "SEEDS" "NAME=OVERRIDES;...": one rough-terrain run per variant and
-# seed, PARALLEL at a time on the card (their learning is compared; side by side, their s/iteration too), then
-# each run's summary (terrain level per type at the end) into session.log
+# compare GROUP ROBOT ITERATIONS PARALLEL "SEEDS" "NAME=OVERRIDES;..." [TERRAIN]: one run per variant and seed on
+# TERRAIN (rough), PARALLEL at a time on the card (their learning is compared; side by side, their s/iteration too),
+# then each run's summary (terrain level per type at the end) into session.log
 compare() {
-  local group=$1 robot=$2 iters=$3 parallel=$4 seeds=$5 v name seed pids=() runs=()
+  local group=$1 robot=$2 iters=$3 parallel=$4 seeds=$5 terrain=${7:-rough} v name seed pids=() runs=()
   local variants
   IFS=';' read -ra variants <<< "$6"
   local resume
@@ -167,7 +173,7 @@ compare() {
       resume=""
       ls "$OUT/runs/$group/$name"/model_*.pt >/dev/null 2>&1 && resume="resume=$OUT/runs/$group/$name"
       echo "== $group: start $name ${resume:-from scratch}" | tee -a "$log"
-      box "$(phase_s "$group")" python -m leggedrl.train robot="$robot" terrain=rough seed="$seed" \
+      box "$(phase_s "$group")" python -m leggedrl.train robot="$robot" terrain="$terrain" seed="$seed" \
         max_iterations="$iters" logger=none save_interval=100000 ${v#*=} $resume $(limit "$(phase_s "$group")") \
         "hydra.run.dir=$OUT/runs/$group/$name" $EXTRA >> "$OUT/${group}_$name.log" 2>&1 &
       pids+=($!)
@@ -264,6 +270,27 @@ run_phase() {
     ablate_critic)
       compare ablate_critic a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-6}" "${ABL_SEEDS:-0 1 2}" \
         "paper=;privileged=env.critic_observation.enabled=true" ;;
+    warm_anymal_c)  # ANYmal C's kernels and compiled loss into the caches, flat and rough side by side, before
+      # the ablations start six processes each that would otherwise all compile them at once
+      local terrain pids=()
+      for terrain in flat rough; do
+        box "$(phase_s warm_anymal_c)" python -m leggedrl.train robot=anymal_c terrain=$terrain max_iterations=2 \
+          logger=none save_interval=100000 "hydra.run.dir=$OUT/runs/warm/anymal_c_$terrain" $EXTRA \
+          > "$OUT/warm_anymal_c_$terrain.log" 2>&1 &
+        pids+=($!)
+      done
+      wait "${pids[@]}"
+      grep -h "first iteration done" "$OUT"/runs/warm/anymal_c_*/*.log 2>/dev/null | tee -a "$log"
+      return 0 ;;  # a log without the start-up line fails nothing
+    ablate_timeout|ablate_timeout_flat)  # the paper's Fig. 9: the critic's target at a time-out bootstrapped
+      # with V(s_final) (exact, the default) or not at all (none); reward and critic loss over the seeds
+      local terrain=rough iters=${ABL_ITERS:-1500}
+      [ "$1" = ablate_timeout_flat ] && terrain=flat iters=${ABL_FLAT_ITERS:-250}
+      compare "$1" "${TO_ROBOT:-anymal_c}" "$iters" "${ABL_PARALLEL:-6}" "${ABL_SEEDS:-0 1 2}" \
+        "exact=algo.value_estimator.timeout_bootstrap=exact;none=algo.value_estimator.timeout_bootstrap=none" \
+        "$terrain"
+      python -m leggedrl.studies timeout_ablation "$OUT/runs/$1" --out "$OUT/study_$1" 2>&1 | tail -n 8 \
+        | tee -a "$log" ;;
     bench_rand)
       box "$(phase_s bench_rand)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough $EXTRA \
         --variant "full_rand=$FULL_RAND" 2>&1 | tee -a "$log" ;;
@@ -325,7 +352,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_rand profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand distill train_flat train_rough train_anymal_c pack carry_out" \
+         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }

@@ -332,6 +332,28 @@ def test_runner_ablate_rand_runs_the_arms_it_is_given_and_bench_rand_sets_the_fu
     assert wrong.returncode == 2 and "RAND_ARMS takes paper and full, got 'fulll'" in wrong.stdout
 
 
+def test_runner_ablate_timeout_trains_both_arms_of_every_seed_on_its_terrain_after_warming_the_caches(tmp_path):
+    """The time-out ablation (the paper's Fig. 9): exact and none over three seeds, ANYmal C, rough then flat, each
+    group followed by its study; the warm phase trains ANYmal C on both terrains first. A stand-in `python`."""
+    path = _stand_in_python(tmp_path)
+    result = _runner(tmp_path, "warm_anymal_c ablate_timeout ablate_timeout_flat", PATH=path, ABL_ITERS="7")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    trainings = [c for c in calls if c.startswith("-m leggedrl.train")]
+    warm = [c for c in trainings if "runs/warm/" in c]
+    assert len(warm) == 2 and all("robot=anymal_c" in c and "max_iterations=2" in c for c in warm)
+    for group, terrain, iterations in (("ablate_timeout", "rough", 7), ("ablate_timeout_flat", "flat", 250)):
+        runs = [c for c in trainings if f"runs/{group}/" in c]
+        names = sorted(re.search(rf"runs/{group}/(\S+)", c).group(1) for c in runs)
+        assert names == [f"{arm}_seed{seed}" for arm in ("exact", "none") for seed in (0, 1, 2)]
+        for c in runs:
+            arm = re.search(rf"runs/{group}/(\w+)_seed", c).group(1)
+            assert f"terrain={terrain} " in c and f"max_iterations={iterations} " in c and "robot=anymal_c" in c
+            assert f"algo.value_estimator.timeout_bootstrap={arm}" in c
+        assert any(c.startswith(f"scripts/compare_arms.py {tmp_path}/out/runs/{group}") for c in calls)
+        assert f"-m leggedrl.studies timeout_ablation {tmp_path}/out/runs/{group} --out" in "\n".join(calls)
+
+
 def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_phases(tmp_path, monkeypatch):
     """A stand-in `python` "compiles" into the empty caches the phase gives it; afterwards Warp's modules are in
     WARP_CACHE_PATH (or, unset, in the folder Warp names as its default) and the driver's cache is copied where none
@@ -547,7 +569,8 @@ def test_compare_arms_takes_every_figure_at_the_iterations_all_runs_reached(tmp_
             for i in range(end + 1):
                 record = {"iteration": i, "Curriculum/terrain_levels": i + offset + seed,
                           "Curriculum/terrain_levels/stairs_up": 2.0 * seed,
-                          "Episode_Reward/tracking_lin_vel": 0.5, "Train/mean_reward": 4.0 + offset}  # fmt: skip
+                          "Episode_Reward/tracking_lin_vel": 0.5, "Train/mean_reward": 4.0 + offset,
+                          "Loss/value_function": 0.01 * (1 + seed)}  # fmt: skip
                 f.write(json.dumps(record) + "\n")
     (tmp_path / "notes").mkdir()  # not a run: ignored
     script = SCRIPT.with_name("compare_arms.py")
@@ -559,6 +582,8 @@ def test_compare_arms_takes_every_figure_at_the_iterations_all_runs_reached(tmp_
     assert "| 4 | 3.50 ± 0.71 (3.00-4.00) |" in out and "| 8 |" in out and "| 12 |" not in out
     assert "| stairs_up | 1.00 ± 1.41 (0.00-2.00) |" in out
     assert "privileged - paper at 10: terrain level 1.00" in out and "mean reward 1.00 (+25.0 %)" in out
+    # the time-out ablation's second measure: the critic loss, seed 0 at 0.01 and seed 1 at 0.02 in both arms
+    assert "| critic loss at iteration |" in out and "| 10 | 0.0150 ± 0.0071 (0.0100-0.0200) |" in out
 
     empty = tmp_path / "empty_seed0"
     empty.mkdir()
@@ -587,7 +612,7 @@ def test_compare_arms_marks_the_windows_of_a_resumes_staggered_first_episodes(tm
                          capture_output=True, text=True, check=True).stdout  # fmt: skip
     # windows 2..4 and 10..12 hold 5 % staggered episodes; 6..8 holds 17 of 30
     assert "| 4 | 1.00 | 1.00 ± 0.00" in out and "| 12 | 1.00 |" in out
-    assert out.count("| 8 † |") == 3  # in each of the three tables
+    assert out.count("| 8 † |") == 4  # in each of the four tables (level, tracking, reward, critic loss)
     assert "† more than 10% of a run's episodes ending in the window began with a staggered step counter" in out
 
 
