@@ -20,7 +20,7 @@ import re
 import statistics
 from pathlib import Path
 
-from leggedrl.tools.studies import read_metrics
+from leggedrl.tools.studies import STAGGERED_SHARE, read_metrics
 
 MEASURES = [
     ("Curriculum/terrain_levels", "terrain level", "{:.2f}"),
@@ -29,9 +29,6 @@ MEASURES = [
     ("Loss/value_function", "critic loss", "{:.4f}"),  # the time-out ablation's second measure (the paper's Fig. 9)
 ]
 TYPE_PREFIX = "Curriculum/terrain_levels/"
-# a window whose ended episodes are more than this share staggered ones (a run's start or a resume: they time out
-# early, their sums cut short) has episode metrics that are not comparable with the rest
-STAGGERED_SHARE = 0.1
 MARK = "†"
 RUN_NAME = re.compile(r"^(?P<arm>.+)_seed(?P<seed>\d+)$")
 

@@ -36,6 +36,17 @@ from leggedrl.runtime.run_logger import CONFIG_FILE, current_name  # noqa: E402
 from leggedrl.tools.report import markdown, save_figure, write_table  # noqa: E402
 
 REWARD, ITERATION_TIME, VALUE_LOSS = "Train/mean_reward", "Perf/iteration_time", "Loss/value_function"
+STAGGERED, FINISHED = "Train/staggered_episodes", "Train/finished_episodes"
+# An iteration whose ended episodes are more than this share staggered ones (a start's or a resume's first
+# episodes, begun with a random step counter: docs/training.md) has a mean return cut short, not comparable.
+STAGGERED_SHARE = 0.1
+
+
+def cut_short(record: dict[str, float]) -> bool:
+    """Whether an iteration's ended episodes are mostly a start's or a resume's staggered ones (a run that logged
+    no counts, an older one, is taken as whole)."""
+    ended = record.get(FINISHED, 0.0)
+    return ended > 0 and record.get(STAGGERED, 0.0) > STAGGERED_SHARE * ended
 
 
 @dataclass
@@ -44,21 +55,24 @@ class Run:
     config: dict[str, Any]
     metrics: list[dict[str, float]]  # one record per iteration, in order
 
-    def series(self, key: str) -> tuple[np.ndarray, np.ndarray]:
-        """(iterations, values) of the iterations that logged `key`."""
-        points = [(m["iteration"], m[key]) for m in self.metrics if key in m]
+    def series(self, key: str, whole_episodes: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(iterations, values) of the iterations that logged `key`; `whole_episodes`: without those whose ended
+        episodes were cut short (`cut_short`), for a per-episode figure such as the mean return."""
+        points = [(m["iteration"], m[key]) for m in self.metrics if key in m and not (whole_episodes and cut_short(m))]
         if not points:
             return np.zeros(0, dtype=int), np.zeros(0)
         iterations, values = zip(*points)
         return np.asarray(iterations), np.asarray(values, dtype=np.float64)
 
-    def final(self, key: str, window: int) -> float:
+    def final(self, key: str, window: int, whole_episodes: bool = False) -> float:
         """The mean of `key` over the last `window` iterations that logged it (nan: none did)."""
-        _, values = self.series(key)
+        _, values = self.series(key, whole_episodes)
         return float(values[-window:].mean()) if len(values) else float("nan")
 
     def final_reward(self, window: int) -> float:
-        return self.final(REWARD, window)
+        """Over the last `window` iterations whose episodes were whole: a resume's first ones, cut short, would
+        lower a box-stopped run's figure by half (docs/results.md, the time-out ablation)."""
+        return self.final(REWARD, window, whole_episodes=True)
 
     def training_time_s(self) -> float:
         return float(self.series(ITERATION_TIME)[1].sum())
@@ -189,10 +203,11 @@ def timeout_table(runs: Sequence[Run], window: int) -> list[dict[str, Any]]:
     return rows
 
 
-def _plot_over_seeds(ax, runs: Sequence[Run], key: str) -> None:
-    """One line per bootstrap variant: the mean of `key` over seeds per iteration, a band over min..max."""
+def _plot_over_seeds(ax, runs: Sequence[Run], key: str, whole_episodes: bool = False) -> None:
+    """One line per bootstrap variant: the mean of `key` over seeds per iteration, a band over min..max
+    (`whole_episodes`: without the iterations whose episodes were cut short, Run.series)."""
     for variant in sorted({timeout_bootstrap(r) for r in runs}):
-        curves = [r.series(key) for r in runs if timeout_bootstrap(r) == variant]
+        curves = [r.series(key, whole_episodes) for r in runs if timeout_bootstrap(r) == variant]
         iterations = np.unique(np.concatenate([it for it, _ in curves]))
         if not len(iterations):
             continue
@@ -217,8 +232,9 @@ def plot_timeout_ablation(runs: Sequence[Run], path: Path) -> Path:
     if not any(len(r.series(REWARD)[0]) for r in runs):
         raise ValueError(f"no run logged {REWARD!r} (no episode ended yet): nothing to plot")
     fig, (reward_ax, loss_ax) = plt.subplots(1, 2, figsize=(11.0, 4.0))
-    _plot_over_seeds(reward_ax, runs, REWARD)
+    _plot_over_seeds(reward_ax, runs, REWARD, whole_episodes=True)
     reward_ax.set_ylabel("mean reward (episodes ended in the iteration)")
+    reward_ax.set_title("iterations of a start's or a resume's cut-short episodes left out", fontsize=8)
     _plot_over_seeds(loss_ax, runs, VALUE_LOSS)
     loss_ax.set_ylabel("critic (value function) loss")
     loss_ax.set_yscale("log")

@@ -53,13 +53,17 @@ def write_run(
     checkpoint: bool = True,
     value_losses: list[float] | None = None,
     exist_ok: bool = False,
+    staggered: list[tuple[float, float]] | None = None,
 ) -> None:
+    """`staggered`: per iteration, (episodes ended that began staggered, episodes ended)."""
     directory.mkdir(parents=True, exist_ok=exist_ok)
     with open(directory / "metrics.jsonl", "w") as f:
         for i, reward in enumerate(rewards):
             record = {"iteration": i, "Perf/iteration_time": iteration_time, "Train/mean_reward": reward}
             if value_losses is not None:
                 record["Loss/value_function"] = value_losses[i]
+            if staggered is not None:
+                record["Train/staggered_episodes"], record["Train/finished_episodes"] = staggered[i]
             f.write(json.dumps(record) + "\n")
     if checkpoint:
         torch.save({"config": config, "iteration": len(rewards)}, directory / f"model_{len(rewards)}.pt")
@@ -105,6 +109,28 @@ def test_timeout_study_groups_seeds_by_bootstrap(tmp_path):
     assert [r["final_value_loss_mean"] for r in rows] == pytest.approx([0.35, 0.15, 0.25])
     assert [r["final_value_loss_std"] for r in rows] == pytest.approx([0.05, 0.05, 0.05])
     assert (tmp_path / "timeout_ablation.png").exists()
+
+
+def test_a_resumes_cut_short_episodes_stay_out_of_the_final_reward_and_the_reward_curve(tmp_path):
+    """A box-stopped run resumed near its end: the episodes that end first after the resume began with staggered
+    step counters, their returns cut short (a flat ablation's fell from 16 to 1, 2026-12-25). The final reward is
+    that of the last whole iterations; the critic loss, not an episode figure, keeps every iteration."""
+    from leggedrl.tools.studies import REWARD, VALUE_LOSS
+
+    whole, cut = (1.0, 100.0), (60.0, 100.0)
+    write_run(
+        tmp_path / "exact_1",
+        {"algo": {"value_estimator": {"timeout_bootstrap": "exact"}}},
+        rewards=[10.0, 12.0, 14.0, 1.0, 2.0],
+        value_losses=[0.1, 0.1, 0.1, 0.5, 0.5],
+        staggered=[whole, whole, whole, cut, cut],
+    )
+    (row,) = study("timeout_ablation", tmp_path, tmp_path, window=2)
+    assert row["final_reward_mean"] == 13.0  # iterations 1 and 2, not the resume's 3 and 4
+    assert row["final_value_loss_mean"] == 0.5
+    (run,) = find_runs(tmp_path)
+    assert list(run.series(REWARD, whole_episodes=True)[0]) == [0, 1, 2]
+    assert list(run.series(REWARD)[0]) == list(run.series(VALUE_LOSS)[0]) == [0, 1, 2, 3, 4]
 
 
 @pytest.mark.filterwarnings("error:No artists with labels found:UserWarning")  # an empty panel says why instead
@@ -164,7 +190,8 @@ def test_a_tiny_timeout_multirun_and_the_throughput_benchmark_feed_the_studies(t
             "device=cpu",
             "num_envs=2",
             "num_steps_per_env=4",
-            "max_iterations=2",
+            # 4 x 4 steps of 5-step episodes: after the start's staggered ones, whole ones end (the final reward's)
+            "max_iterations=4",
             "env.episode_length_s=0.1",
             "algo.update.num_minibatches=1",
             "algo.update.num_epochs=1",

@@ -104,13 +104,20 @@ def test_risers_facing_the_four_ways_of_the_grid_push_alike():
 
 
 @pytest.mark.gpu
-def test_the_gpu_kernels_push_a_sphere_at_a_riser_as_the_cpu_ones_do():
-    """The patch edits the functions' Python source, which Warp generates CUDA code from as it does C++."""
+def test_the_gpu_kernels_push_alike_at_risers_facing_the_four_ways_and_no_deeper_than_mujoco():
+    """The patch edits the functions' Python source, which Warp generates CUDA code from as it does C++: on CUDA the
+    four ways of the grid push alike and never up by more than MuJoCo's own contacts. Against MuJoCo, not Warp's CPU
+    backend: the GPU host's Warp has no CPU compiler (2026-12-25, H100: 'wp_compile_cpp' of None)."""
     hfield_contacts.configure("drop")
-    for facing in (1, -1):
-        cpu = _pushes(facing, AT_THE_RISER)[0]
-        gpu = _pushes(facing, AT_THE_RISER, device="cuda:0")[0]
-        np.testing.assert_allclose(gpu, cpu, atol=2e-3)
+    along_and_up = []
+    for axis in (0, 1):
+        for facing in (1, -1):
+            push, mujoco_push = _pushes(facing, AT_THE_RISER, axis, device="cuda:0")
+            assert (push[:, 2] <= mujoco_push[:, 2] + 0.01).all(), f"deeper than the step, axis {axis} facing {facing}"
+            along_and_up.append(push[:, [axis, 2]])
+    assert (np.linalg.norm(along_and_up[0], axis=1) > 0).sum() >= 10  # the spheres do touch the riser
+    for other in along_and_up[1:]:
+        np.testing.assert_allclose(other, along_and_up[0], atol=5e-3)
 
 
 def test_an_env_asks_for_its_configs_mode(monkeypatch):
