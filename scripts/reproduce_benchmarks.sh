@@ -40,6 +40,9 @@
 #                iterations, seeds ABL_SEEDS (0 1 2), the critic's target bootstrapped at time-outs (exact) or not
 #                (none), ABL_PARALLEL (6) at a time; then the study's plot and table under $OUT/study_ablate_timeout
 #   ablate_timeout_flat  the same on flat ground, ABL_FLAT_ITERS (250) iterations
+#   resume_check  whether a resume early in learning sets a run back: per seed of RC_SEEDS (1), RC_ROBOT (anymal_c)
+#                rough straight to RC_ITERS (200) beside the same seed stopped at RC_STOP (85) and resumed, side by
+#                side; from scratch each time, so it needs one call (~4 min on an H100); compare_arms at the end
 #   ablate_rand  issue 20's wider randomization: A1 rough, ABL_ITERS iterations, the paper's set beside the full
 #                set (docs/randomization.md's example ranges), side by side (ABL_PARALLEL 2): level and s/iteration
 #                (RAND_ARMS="full": the full set alone, against a paper-set run measured before)
@@ -291,6 +294,26 @@ run_phase() {
         "$terrain"
       python -m leggedrl.studies timeout_ablation "$OUT/runs/$1" --out "$OUT/study_$1" 2>&1 | tail -n 8 \
         | tee -a "$log" ;;
+    resume_check)  # does a resume early in learning set a run back (docs/results.md 20)? Per seed of RC_SEEDS (1), one
+      # run straight to RC_ITERS (200) beside the same seed stopped at RC_STOP (85) and resumed to RC_ITERS, all side by
+      # side on the card; from scratch each time (a box-stopped straight run would be a resumed one), so give it one call
+      local robot=${RC_ROBOT:-anymal_c} iters=${RC_ITERS:-200} stop=${RC_STOP:-85} dir="$OUT/runs/resume_check" seed
+      local common pids=()
+      rm -rf "$dir"
+      for seed in ${RC_SEEDS:-1}; do
+        common="robot=$robot terrain=rough seed=$seed logger=none save_interval=100000"
+        box "$(phase_s resume_check)" python -m leggedrl.train $common max_iterations="$iters" \
+          "hydra.run.dir=$dir/straight_seed$seed" $EXTRA > "$OUT/resume_check_straight_$seed.log" 2>&1 &
+        pids+=($!)
+        { box "$(phase_s resume_check)" python -m leggedrl.train $common max_iterations="$stop" \
+            "hydra.run.dir=$dir/resumed_seed$seed" $EXTRA \
+          && box "$(phase_s resume_check)" python -m leggedrl.train $common max_iterations="$iters" \
+            "resume=$dir/resumed_seed$seed" "hydra.run.dir=$dir/resumed_seed$seed" $EXTRA; } \
+          > "$OUT/resume_check_resumed_$seed.log" 2>&1 &
+        pids+=($!)
+      done
+      wait "${pids[@]}"
+      python scripts/compare_arms.py "$dir" --every 25 --window 10 2>&1 | tee -a "$log" ;;
     bench_rand)
       box "$(phase_s bench_rand)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough $EXTRA \
         --variant "full_rand=$FULL_RAND" 2>&1 | tee -a "$log" ;;
@@ -352,7 +375,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_rand profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c distill train_flat train_rough train_anymal_c pack carry_out" \
+         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c resume_check distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }

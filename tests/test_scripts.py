@@ -354,6 +354,24 @@ def test_runner_ablate_timeout_trains_both_arms_of_every_seed_on_its_terrain_aft
         assert f"-m leggedrl.studies timeout_ablation {tmp_path}/out/runs/{group} --out" in "\n".join(calls)
 
 
+def test_runner_resume_check_runs_a_seed_straight_beside_the_same_seed_stopped_and_resumed(tmp_path):
+    """The resumed run trains to RC_STOP, then goes on from its checkpoint to RC_ITERS in the same directory; the
+    straight one trains to RC_ITERS at once; then the two as arms. A stand-in `python` records the calls."""
+    path = _stand_in_python(tmp_path)
+    result = _runner(tmp_path, "resume_check", PATH=path, RC_SEEDS="4 5", RC_STOP="3", RC_ITERS="9")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    runs = tmp_path / "out" / "runs" / "resume_check"
+    for seed in (4, 5):
+        straight = [c for c in calls if f"hydra.run.dir={runs}/straight_seed{seed}" in c]
+        resumed = [c for c in calls if f"hydra.run.dir={runs}/resumed_seed{seed}" in c]
+        assert len(straight) == 1 and "max_iterations=9" in straight[0] and "resume=" not in straight[0]
+        assert len(resumed) == 2 and "max_iterations=3" in resumed[0] and "resume=" not in resumed[0]
+        assert "max_iterations=9" in resumed[1] and f"resume={runs}/resumed_seed{seed}" in resumed[1]
+        assert all(f"seed={seed} " in c and "robot=anymal_c terrain=rough" in c for c in straight + resumed)
+    assert any(c.startswith(f"scripts/compare_arms.py {runs}") for c in calls)
+
+
 def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_phases(tmp_path, monkeypatch):
     """A stand-in `python` "compiles" into the empty caches the phase gives it; afterwards Warp's modules are in
     WARP_CACHE_PATH (or, unset, in the folder Warp names as its default) and the driver's cache is copied where none
