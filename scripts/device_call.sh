@@ -20,7 +20,7 @@ start=$SECONDS
 cd "$(dirname "$0")/.."
 export OUT=${WORK_DIR:-/tmp/bench}
 for phase in TRAIN_ROUGH TRAIN_FLAT TRAIN_ANYMAL ABLATE_CRITIC ABLATE_RAND ABLATE_TIMEOUT ABLATE_TIMEOUT_FLAT \
-  WARM_ANYMAL_C RESUME_CHECK DIAGNOSE; do
+  WARM_ANYMAL_C ROUGH_SEEDS RESUME_CHECK DIAGNOSE; do
   var=${phase}_S
   export "$var"="${!var:-$CALL_S}"
 done

@@ -40,6 +40,8 @@
 #                iterations, seeds ABL_SEEDS (0 1 2), the critic's target bootstrapped at time-outs (exact) or not
 #                (none), ABL_PARALLEL (6) at a time; then the study's plot and table under $OUT/study_ablate_timeout
 #   ablate_timeout_flat  the same on flat ground, ABL_FLAT_ITERS (250) iterations
+#   rough_seeds  the default on rough terrain over seeds: SEEDS_ROBOT (a1), ROUGH_ITERS (1500) iterations, seeds
+#                ROUGH_SEEDS (1 2 3), SEEDS_PARALLEL (3) at a time; resumable like the ablations
 #   resume_check  whether a resume early in learning sets a run back: per seed of RC_SEEDS (1), RC_ROBOT (anymal_c)
 #                rough straight to RC_ITERS (200) beside the same seed stopped at RC_STOP (85) and resumed, side by
 #                side; from scratch each time, so it needs one call (~4 min on an H100); compare_arms at the end
@@ -294,6 +296,9 @@ run_phase() {
         "$terrain"
       python -m leggedrl.studies timeout_ablation "$OUT/runs/$1" --out "$OUT/study_$1" 2>&1 | tail -n 8 \
         | tee -a "$log" ;;
+    rough_seeds)  # the default's learning result over seeds (issue 21: A1 level >= 5 by 1000; issue 18: tracking >= 0.7)
+      compare rough_seeds "${SEEDS_ROBOT:-a1}" "${ROUGH_ITERS:-1500}" "${SEEDS_PARALLEL:-3}" "${ROUGH_SEEDS:-1 2 3}" \
+        "default=" ;;
     resume_check)  # does a resume early in learning set a run back (docs/results.md 20)? Per seed of RC_SEEDS (1), one
       # run straight to RC_ITERS (200) beside the same seed stopped at RC_STOP (85) and resumed to RC_ITERS, all side by
       # side on the card; from scratch each time (a box-stopped straight run would be a resumed one), so give it one call
@@ -375,7 +380,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_rand profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c resume_check distill train_flat train_rough train_anymal_c pack carry_out" \
+         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }

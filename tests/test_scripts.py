@@ -354,6 +354,16 @@ def test_runner_ablate_timeout_trains_both_arms_of_every_seed_on_its_terrain_aft
         assert f"-m leggedrl.studies timeout_ablation {tmp_path}/out/runs/{group} --out" in "\n".join(calls)
 
 
+def test_runner_rough_seeds_trains_the_default_once_per_seed(tmp_path):
+    path = _stand_in_python(tmp_path)
+    result = _runner(tmp_path, "rough_seeds", PATH=path, ROUGH_SEEDS="2 3", ROUGH_ITERS="5")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    trainings = sorted(c for c in calls if c.startswith("-m leggedrl.train"))
+    assert [re.search(r"runs/rough_seeds/(\S+)", c).group(1) for c in trainings] == ["default_seed2", "default_seed3"]
+    assert all("robot=a1 terrain=rough" in c and "max_iterations=5 " in c for c in trainings)
+
+
 def test_runner_resume_check_runs_a_seed_straight_beside_the_same_seed_stopped_and_resumed(tmp_path):
     """The resumed run trains to RC_STOP, then goes on from its checkpoint to RC_ITERS in the same directory; the
     straight one trains to RC_ITERS at once; then the two as arms. A stand-in `python` records the calls."""
