@@ -128,13 +128,15 @@ def main() -> None:
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         for name, extra in variants.items():
             cfgs[name] = compose("train", overrides=[*args.overrides, *extra])
-    modes = {name: str(c.env.physics.hfield_side_contacts) for name, c in cfgs.items()}
-    if len(set(modes.values())) > 1:
-        # MJWarp's kernels are generated once per process (leggedrl/envs/hfield_contacts.py)
-        parser.error(
-            f"the variants ask for different env.physics.hfield_side_contacts ({modes}), which one process cannot run: "
-            "measure each in a command of its own (env.physics.hfield_side_contacts=mjwarp among the overrides)"
-        )
+    # MJWarp's kernels are generated once per process (leggedrl/envs/hfield_contacts.py), and a Warp module keeps
+    # the compiler level it was first hashed with (leggedrl/envs/precompile.py): a mixed table would time one twice
+    for key in ("hfield_side_contacts", "hfield_ccd_optimization_level"):
+        modes = {name: str(c.env.physics.get(key)) for name, c in cfgs.items()}
+        if len(set(modes.values())) > 1:
+            parser.error(
+                f"the variants ask for different env.physics.{key} ({modes}), which one process cannot run: "
+                f"measure each in a command of its own (env.physics.{key}=... among the overrides)"
+            )
     cfg = cfgs["default"]
     device = resolve_device(cfg.device)
     seed_everything(int(cfg.seed))

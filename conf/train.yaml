@@ -57,6 +57,8 @@ env:
     cuda_output: auto              # auto (Warp's choice) | ptx | cubin: what Warp compiles CUDA kernels to
     hfield_side_contacts: drop     # drop: heightfield contacts without MJWarp's vertical side correction, which is
                                    # wrong at step faces (leggedrl/envs/hfield_contacts.py) | mjwarp: MJWarp's as they are
+    hfield_ccd_optimization_level: null  # 0-3 for MJWarp's heightfield CCD modules, the longest compiles of a rough
+                                   # cold start (null: Warp's, -O3 on CUDA; 2 compiles faster, its rollout cost unmeasured)
     contact_solref: null           # [time constant s, damping ratio] for the robot's contacts (null: the MJCF's)
     contact_solimp: null           # [dmin, dmax, width m, midpoint, power] for the robot's contacts (null: the MJCF's)
     cuda_graphs: ${cuda_graphs}    # capture the substeps (and masked reset) in CUDA graphs on GPU

@@ -12,13 +12,16 @@
 #                (FLAT_VARIANTS="NAME=OVERRIDES;NAME=OVERRIDES": more rows at 4096 beside legacy, and at
 #                BENCH_ENVS beside the default)
 #   bench_rough  the same on rough terrain at 4096 envs (ROUGH_VARIANTS, same form, in place of legacy)
+#   bench_ccd_level  the same on rough terrain at 4096 envs, the heightfield CCD modules at Warp's -O3, then at -O2
+#                (env.physics.hfield_ccd_optimization_level=2), each in a command of its own
 #   bench_rand   the same on rough terrain at 4096 envs: the default (the paper's randomization) beside issue 20's
 #                full set (the throughput half of its target)
 #   profile      benchmarks/profile_iteration.py, 4096 envs (PROFILE_TERRAIN, default flat): GPU busy fraction
 #   cold_start   A1 flat, then A1 rough (COLD_TERRAINS), 5 iterations each on empty Warp, CUDA-driver and
 #                Inductor/Triton kernel caches: from the start to the end of the first iteration (COLD_SERIAL=1:
 #                flat once more, compiling serially; COLD_CUBIN=1: flat and rough once more with
-#                env.physics.cuda_output=cubin); what they compiled then joins the caches the later phases use
+#                env.physics.cuda_output=cubin; COLD_O2=1: rough once more with the heightfield CCD modules at -O2,
+#                env.physics.hfield_ccd_optimization_level=2); what they compiled then joins the caches the later phases use
 #                (Warp's; the driver's where it has none yet), so that run first on a fresh machine it costs them nothing
 #   tf32         A1 flat, FLAT_ITERS iterations, seeds 0 and 1, algo.matmul_precision highest and high: the
 #                four runs side by side on the card (their learning is compared, not their speed)
@@ -220,11 +223,13 @@ run_phase() {
         terrain="${PROFILE_TERRAIN:-flat}" $EXTRA 2>&1 | tee -a "$log" ;;
     cold_start)
       local terrain option cache driver_cache start
-      for terrain in ${COLD_TERRAINS:-flat rough} ${COLD_SERIAL:+flat_serial} ${COLD_CUBIN:+flat_cubin rough_cubin}; do
+      for terrain in ${COLD_TERRAINS:-flat rough} ${COLD_SERIAL:+flat_serial} ${COLD_CUBIN:+flat_cubin rough_cubin} \
+        ${COLD_O2:+rough_o2}; do
         option=""
         case $terrain in
           *_serial) option=env.physics.compile_workers=0 ;;
           *_cubin) option=env.physics.cuda_output=cubin ;;
+          *_o2) option=env.physics.hfield_ccd_optimization_level=2 ;;
         esac
         # every kernel cache empty: Warp's (its compiled modules), the CUDA driver's (the machine code it builds from
         # PTX when a module loads) and Inductor's and Triton's (the compiled loss), as on a machine that has never
@@ -319,6 +324,13 @@ run_phase() {
       done
       wait "${pids[@]}"
       python scripts/compare_arms.py "$dir" --every 25 --window 10 2>&1 | tee -a "$log" ;;
+    bench_ccd_level)  # the rollout's cost of the heightfield CCD modules at -O2 (a faster cold start): two commands,
+      # since one process compiles a module at one level
+      local level
+      for level in null 2; do
+        box "$(phase_s bench_ccd_level)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough \
+          env.physics.hfield_ccd_optimization_level=$level $EXTRA 2>&1 | tee -a "$log"
+      done ;;
     bench_rand)
       box "$(phase_s bench_rand)" python benchmarks/throughput.py --num-envs 4096 --steps 100 terrain=rough $EXTRA \
         --variant "full_rand=$FULL_RAND" 2>&1 | tee -a "$log" ;;
@@ -379,7 +391,7 @@ run_phase() {
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
-    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_rand profile cold_start tf32 diagnose" \
+    *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_ccd_level bench_rand profile cold_start tf32 diagnose" \
          "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac

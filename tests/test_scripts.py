@@ -382,6 +382,22 @@ def test_runner_resume_check_runs_a_seed_straight_beside_the_same_seed_stopped_a
     assert any(c.startswith(f"scripts/compare_arms.py {runs}") for c in calls)
 
 
+def test_runner_times_the_heightfield_ccd_modules_at_o2_in_a_cold_start_and_in_commands_of_their_own(tmp_path):
+    """COLD_O2=1 adds a rough cold start with the CCD modules at -O2; bench_ccd_level runs the rough benchmark once per
+    level, since one process compiles a module at one level. A stand-in `python` records the calls."""
+    path = _stand_in_python(tmp_path)
+    result = _runner(tmp_path, "cold_start bench_ccd_level", PATH=path, COLD_TERRAINS="rough", COLD_O2="1")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    cold = [c for c in calls if c.startswith("-m leggedrl.train")]
+    assert [("hfield_ccd_optimization_level=2" in c, "runs/cold_rough" in c) for c in cold] == [(False, True)] * 1 + [
+        (True, True)
+    ]
+    benches = [c for c in calls if c.startswith("benchmarks/throughput.py")]
+    assert len(benches) == 2 and all("terrain=rough" in c and "--variant" not in c for c in benches)
+    assert "hfield_ccd_optimization_level=null" in benches[0] and "hfield_ccd_optimization_level=2" in benches[1]
+
+
 def test_runner_cold_start_hands_what_it_compiled_to_the_caches_of_the_later_phases(tmp_path, monkeypatch):
     """A stand-in `python` "compiles" into the empty caches the phase gives it; afterwards Warp's modules are in
     WARP_CACHE_PATH (or, unset, in the folder Warp names as its default) and the driver's cache is copied where none
@@ -662,15 +678,22 @@ def test_a_test_failure_is_written_down_as_it_happens_when_asked(tmp_path):
     assert "FAILED suite/test_two.py::test_fails (call)" in text and "off by one" in text and "test_passes" not in text
 
 
-def test_the_throughput_benchmark_refuses_variants_that_mix_heightfield_contact_modes():
-    """One process runs one mode (leggedrl/envs/hfield_contacts.py): a mixed table would time one mode twice."""
+@pytest.mark.parametrize(
+    ("variant", "named"),
+    [
+        ("mjwarp=env.physics.hfield_side_contacts=mjwarp", "{'default': 'drop', 'mjwarp': 'mjwarp'}"),
+        ("o2=env.physics.hfield_ccd_optimization_level=2", "{'default': 'None', 'o2': '2'}"),
+    ],
+)
+def test_the_throughput_benchmark_refuses_variants_that_mix_what_one_process_compiles_once(variant, named):
+    """One process runs one heightfield contact mode (leggedrl/envs/hfield_contacts.py) and one compiler level per
+    module (leggedrl/envs/precompile.py): a mixed table would time one of them twice."""
     out = subprocess.run(
-        [sys.executable, "benchmarks/throughput.py", "--num-envs", "4", "device=cpu"]
-        + ["--variant", "mjwarp=env.physics.hfield_side_contacts=mjwarp"],
+        [sys.executable, "benchmarks/throughput.py", "--num-envs", "4", "device=cpu", "--variant", variant],
         capture_output=True,
         text=True,
         env=subprocess_env(),
         cwd=Path(__file__).resolve().parents[1],
     )
     assert out.returncode == 2
-    assert "{'default': 'drop', 'mjwarp': 'mjwarp'}" in out.stderr and "command of its own" in out.stderr
+    assert named in out.stderr and "command of its own" in out.stderr

@@ -99,6 +99,7 @@ class LeggedEnv(EnvBase):
             compile_workers=physics.get("compile_workers"),
             cuda_output=str(physics.get("cuda_output", "auto")),
             hfield_side_contacts=hfield_side_contacts_of(physics),
+            hfield_ccd_optimization_level=physics.get("hfield_ccd_optimization_level"),
         )
         self.info = info
         self._ground_touch = None  # base_contact=geometry: the test that writes _base_touch

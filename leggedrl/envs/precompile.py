@@ -16,8 +16,9 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ThreadPoolExecutor
 
 import warp as wp
@@ -29,6 +30,39 @@ log = logging.getLogger(__name__)
 # modules that took longest, as (seconds, name): on a cold cache the longest one bounds the whole pool
 TOTALS = {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
 SLOWEST_KEPT = 3
+# MJWarp's heightfield collision modules (one per geom type against the heightfield, built by
+# collision_convex.ccd_hfield_kernel_builder): the longest compiles of a rough cold start, 21-58 s each on NVRTC
+HFIELD_CCD_MODULES = r"ccd_hfield_kernel"
+OPTIMIZATION_LEVELS = (0, 1, 2, 3)
+
+
+def optimization_levels_of(hfield_ccd_level: int | None) -> dict[str, int]:
+    """{module-name pattern: compiler optimization level} for `precompile` from
+    `env.physics.hfield_ccd_optimization_level` (None: none, every module at Warp's level)."""
+    if hfield_ccd_level is None:
+        return {}
+    if hfield_ccd_level not in OPTIMIZATION_LEVELS:
+        choices = [None, *OPTIMIZATION_LEVELS]
+        raise ValueError(f"env.physics.hfield_ccd_optimization_level={hfield_ccd_level!r} is not one of {choices}")
+    return {HFIELD_CCD_MODULES: int(hfield_ccd_level)}
+
+
+def set_optimization_levels(modules, levels: Mapping[str, int]) -> dict[str, int]:
+    """Give each module whose name matches a pattern of `levels` that compiler optimization level (Warp's module option,
+    part of the module's hash: the kernel cache keeps both builds apart); returns {module name: level} of those set.
+    A module hashed already (loaded earlier in the process) keeps the level it was hashed with, which Warp compiles
+    with: it is logged and left out of the result."""
+    chosen = {}
+    for module in modules:
+        level = next((lv for pattern, lv in levels.items() if re.search(pattern, module.name)), None)
+        if level is None:
+            continue
+        if getattr(module, "hashers", None) and module.options.get("optimization_level") != level:
+            log.info("%s was hashed before: it keeps its compiler level, not %d", module.name, level)
+            continue
+        module.options["optimization_level"] = level
+        chosen[module.name] = level
+    return chosen
 
 
 @contextlib.contextmanager
@@ -70,13 +104,21 @@ def _recorded_launches(device: wp.context.Device) -> Iterator[dict[int, set]]:
             setattr(wp, name, fn)
 
 
-def precompile(functions: list[Callable[[], None]], device: str, max_workers: int | None = None) -> dict:
+def precompile(
+    functions: list[Callable[[], None]],
+    device: str,
+    max_workers: int | None = None,
+    optimization_levels: Mapping[str, int] | None = None,
+) -> dict:
     """Compile (or load from Warp's kernel cache) every module `functions` launch, in parallel.
 
     Returns {"modules": how many (module, block size) pairs, "seconds": wall time of the listing and the
     loading (the listing compiles what `wp.get_suggested_block_size` asks for on CUDA, one at a time),
-    "listing_seconds": of the listing alone, "slowest": the longest loads as (seconds, module name)}.
+    "listing_seconds": of the listing alone, "slowest": the longest loads as (seconds, module name),
+    "optimization_levels": {module name: level} set by `optimization_levels`}.
     `max_workers`: None for the number of CPU cores this process may use, 0 for one after another.
+    `optimization_levels`: {module-name pattern: compiler level} for the listed modules whose names match (a module
+    the listing misses compiles on first use at Warp's level).
     """
     workers = len(os.sched_getaffinity(0)) if max_workers is None else int(max_workers)
     if workers < 0:
@@ -90,6 +132,10 @@ def precompile(functions: list[Callable[[], None]], device: str, max_workers: in
                     fn()
             listed = time.perf_counter()
             pairs = sorted(((m, b) for b, ms in recorded.items() for m in ms), key=lambda p: (p[0].name, p[1]))
+            # before anything hashes the modules (the order below does): Warp keeps the options a module is first
+            # hashed with, and compiles with those
+            levels = optimization_levels or {}
+            chosen = set_optimization_levels(dict.fromkeys(m for m, _ in pairs), levels) if levels else {}
             pairs = largest_first(pairs)
             if workers <= 1:
                 durations = [_timed_load(module, dev, block_dim) for module, block_dim in pairs]
@@ -100,10 +146,16 @@ def precompile(functions: list[Callable[[], None]], device: str, max_workers: in
             log.warning(
                 "the kernels could not be compiled ahead of the first step (%r): they compile on first use", err
             )
-            return {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
+            return {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": [], "optimization_levels": {}}
     seconds = time.perf_counter() - start
     slowest = sorted(zip(durations, (m.name for m, _ in pairs)), reverse=True)[:SLOWEST_KEPT]
-    stats = {"modules": len(pairs), "seconds": seconds, "listing_seconds": listed - start, "slowest": slowest}
+    stats = {
+        "modules": len(pairs),
+        "seconds": seconds,
+        "listing_seconds": listed - start,
+        "slowest": slowest,
+        "optimization_levels": chosen,
+    }
     TOTALS["modules"] += stats["modules"]
     TOTALS["seconds"] += seconds
     TOTALS["listing_seconds"] += stats["listing_seconds"]

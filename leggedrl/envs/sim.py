@@ -22,7 +22,7 @@ wp.config.log_level = wp.LOG_WARNING  # no banner / per-module load messages
 import mujoco_warp as mjw  # noqa: E402
 
 from leggedrl.envs import hfield_contacts  # noqa: E402
-from leggedrl.envs.precompile import precompile  # noqa: E402
+from leggedrl.envs.precompile import optimization_levels_of, precompile  # noqa: E402
 
 # Overflow bits that mean "this world's result is wrong", by the name the logs use (iteration limits
 # only mean "not fully converged" and are expected with few solver iterations). HFIELD: one geom met
@@ -79,6 +79,7 @@ class Simulation:
         broadphase: str = "auto",
         cuda_output: str = "auto",
         hfield_side_contacts: str = "drop",
+        hfield_ccd_optimization_level: int | None = None,
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -122,6 +123,8 @@ class Simulation:
         # step is captured by torch's graph API, so torch's kernels and Warp's share one graph.
         self.before_substep = None
         self._compile_workers = compile_workers
+        # the heightfield CCD modules' compiler level (None: Warp's): their compile bounds a rough cold start's pool
+        self._optimization_levels = optimization_levels_of(hfield_ccd_optimization_level)
         self.compile_stats = None  # set by compile_kernels, which the owner calls once its own kernels are bound
 
     def compile_kernels(self, *others) -> dict:
@@ -133,7 +136,7 @@ class Simulation:
         if self.compile_stats is not None or self._step_graph is not None:
             raise RuntimeError("the kernels are compiled once, before the first step")
         functions = [lambda: mjw.step(self.model, self.data), self._masked_reset, *others]
-        self.compile_stats = precompile(functions, self.wp_device, self._compile_workers)
+        self.compile_stats = precompile(functions, self.wp_device, self._compile_workers, self._optimization_levels)
         return self.compile_stats
 
     # ----------------------------------------------------------------------------- views

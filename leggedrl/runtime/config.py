@@ -108,6 +108,9 @@ class PhysicsConfig:
     # drop: heightfield contacts without MJWarp's vertical side correction (which gives a foot at a step face a
     # contact up to a step deep, up or down by the direction the face looks); mjwarp: as MJWarp makes them
     hfield_side_contacts: HfieldSideContacts = HfieldSideContacts.drop
+    # the compiler's optimization level (0-3) for MJWarp's heightfield collision (CCD) modules, the longest compiles of
+    # a rough cold start (null: Warp's, -O3 on CUDA; NVRTC compiles them at 2 in ~0.6-0.8x the time, docs/benchmarks.md)
+    hfield_ccd_optimization_level: Optional[int] = None  # noqa: UP045
     # MuJoCo's soft-contact parameters for every robot geom's contacts (null: the robot's MJCF); the robot's
     # geoms outrank the ground's (priority), so theirs are the contact's: solref [time constant s, damping
     # ratio], solimp [dmin, dmax, width m, midpoint, power] (docs/config.md)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import re
 from typing import Any
 
 import numpy as np
@@ -85,7 +86,7 @@ def test_a_module_that_fails_to_load_leaves_the_kernels_to_compile_on_first_use(
     monkeypatch.setattr(type(_fill_ones.module), "load", failing)
     with caplog.at_level(logging.WARNING):
         stats = pc.precompile([lambda: wp.launch(_fill_ones, dim=4, inputs=[out], device="cpu")], "cpu", max_workers=2)
-    assert stats == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
+    assert stats == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": [], "optimization_levels": {}}
     assert "compiler gone" in caplog.text and "compile on first use" in caplog.text
     assert wp.launch is launch and np.all(out.numpy() == 0.0)
 
@@ -116,7 +117,8 @@ def test_a_function_that_cannot_be_listed_leaves_warp_as_it_was(caplog):
         raise RuntimeError("not listable")
 
     with caplog.at_level(logging.WARNING):
-        assert pc.precompile([broken], "cpu") == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": []}
+        stats = pc.precompile([broken], "cpu")
+    assert stats == {"modules": 0, "seconds": 0.0, "listing_seconds": 0.0, "slowest": [], "optimization_levels": {}}
     assert "compile on first use" in caplog.text and wp.launch is launch
 
 
@@ -199,3 +201,53 @@ def test_the_pool_starts_the_largest_modules_first_and_keeps_the_name_order_wher
 
     odd = [(NotAModule(), 256), (_small.module, 256)]
     assert pc.largest_first(odd) == odd
+
+
+@wp.kernel(module="unique")
+def _opt_level_probe(out: wp.array(dtype=float)):
+    out[wp.tid()] = 2.0
+
+
+@wp.kernel(module="unique")
+def _opt_level_loaded_before(out: wp.array(dtype=float)):
+    out[wp.tid()] = 3.0
+
+
+def test_a_compiler_level_reaches_the_modules_whose_names_match_before_they_are_hashed(caplog):
+    """`env.physics.hfield_ccd_optimization_level` sets Warp's module option of the matching modules before the pool
+    hashes them (Warp compiles with the options of the first hash); a module loaded before keeps its level."""
+    out = wp.zeros(4, dtype=float, device="cpu")
+    wp.launch(_opt_level_loaded_before, dim=4, inputs=[out], device="cpu")  # loaded, so hashed, at Warp's level
+    launches = [lambda k=k: wp.launch(k, dim=4, inputs=[out], device="cpu") for k in (_opt_level_probe, _fill_ones)]
+    launches.append(lambda: wp.launch(_opt_level_loaded_before, dim=4, inputs=[out], device="cpu"))
+    with caplog.at_level(logging.INFO, logger=pc.__name__):
+        stats = pc.precompile(launches, "cpu", max_workers=2, optimization_levels={"_opt_level_": 1})
+    assert stats["optimization_levels"] == {_opt_level_probe.module.name: 1}
+    assert _opt_level_probe.module.options["optimization_level"] == 1
+    assert _fill_ones.module.options["optimization_level"] is None  # not matched: Warp's level
+    assert _opt_level_loaded_before.module.options["optimization_level"] is None
+    assert f"{_opt_level_loaded_before.module.name} was hashed before" in caplog.text
+    wp.launch(_opt_level_probe, dim=4, inputs=[out], device="cpu")
+    assert np.all(out.numpy() == 2.0)
+
+
+def test_the_heightfield_ccd_level_is_checked_and_names_mjwarps_ccd_modules(monkeypatch):
+    """The option's pattern matches the heightfield CCD modules a rough env compiles (MJWarp's names), and only an
+    optimization level 0-3 (or null) is taken."""
+    from leggedrl.runtime.build import make_env
+
+    assert pc.optimization_levels_of(None) == {}
+    with pytest.raises(ValueError, match=r"hfield_ccd_optimization_level=5 is not one of \[None, 0, 1, 2, 3\]"):
+        pc.optimization_levels_of(5)
+    seen = {}
+
+    def record(modules, levels):  # the rest as without the option: no recompile of the CCD modules on this CPU
+        seen.update(levels=dict(levels), names=[m.name for m in modules])
+        return {}
+
+    monkeypatch.setattr(pc, "set_optimization_levels", record)
+    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, "env.physics.hfield_ccd_optimization_level=2")
+    make_env(cfg, torch.device("cpu"))
+    assert seen["levels"] == {pc.HFIELD_CCD_MODULES: 2}
+    ccd = [name for name in seen["names"] if re.search(pc.HFIELD_CCD_MODULES, name)]
+    assert ccd and all("hfield" in name for name in ccd)
