@@ -64,7 +64,8 @@
 #                backwards (the command reversed: $OUT/eval_anymal_c_stairs_backwards)
 #   pack         everything under $OUT into bench_out.tar.gz
 #   carry_out    every training run's newest checkpoint and its metrics.jsonl into $OUT/carry.tar.partNN (15 MiB
-#                parts): what a machine that keeps nothing needs to go on with the runs in a later session;
+#                parts): what a machine that keeps nothing needs to go on with the runs in a later session (the
+#                warm phase's runs and the groups named in CARRY_SKIP, e.g. "ablate_timeout_flat": metrics only);
 #                CARRY_IN=DIR (a folder holding those parts) unpacks them under $OUT before the first phase, and the
 #                trainings and comparisons then resume their runs from there
 # On a lent machine that keeps nothing and limits each command, scripts/device_call.sh runs phases within one call
@@ -377,17 +378,25 @@ run_phase() {
           out="$OUT/eval_anymal_c_stairs_backwards${TAG:+_$TAG}" 2>&1 | tail -n 20 | tee -a "$log"
       fi ;;
     carry_out)
-      local run newest files=()
+      # the warm phase's runs and the groups of CARRY_SKIP carry their metrics only: a lent machine returns 64 MiB
+      # at most, and twelve ANYmal C checkpoints (~6 MiB each) with the logs did not come back whole (2026-12-25)
+      local run newest group files=() skip=" warm ${CARRY_SKIP:-} " kib
       for run in "$OUT"/runs/*/*/; do
-        newest=$(ls "$run"model_*.pt 2>/dev/null | sed 's/.*model_\([0-9]*\)\.pt/\1/' | sort -n | tail -1)
-        [ -z "$newest" ] && continue
-        files+=("${run#"$OUT"/}model_$newest.pt")
+        group=$(basename "$(dirname "$run")")
         [ -f "${run}metrics.jsonl" ] && files+=("${run#"$OUT"/}metrics.jsonl")
+        [[ $skip == *" $group "* ]] && continue
+        newest=$(ls "$run"model_*.pt 2>/dev/null | sed 's/.*model_\([0-9]*\)\.pt/\1/' | sort -n | tail -1)
+        [ -n "$newest" ] && files+=("${run#"$OUT"/}model_$newest.pt")
       done
-      if [ "${#files[@]}" -eq 0 ]; then echo "carry_out: no checkpoint under $OUT/runs" | tee -a "$log"; return 0; fi
+      if [ "${#files[@]}" -eq 0 ]; then echo "carry_out: no run under $OUT/runs" | tee -a "$log"; return 0; fi
       rm -f "$OUT"/carry.tar.part*
       tar -C "$OUT" -cf - "${files[@]}" | split -b 15m -d - "$OUT/carry.tar.part" \
-        && ls -l "$OUT"/carry.tar.part* | tee -a "$log" && printf '  %s\n' "${files[@]}" | tee -a "$log" ;;
+        && ls -l "$OUT"/carry.tar.part* | tee -a "$log" && printf '  %s\n' "${files[@]}" | tee -a "$log"
+      kib=$(cat "$OUT"/carry.tar.part* | wc -c)
+      kib=$((kib / 1024))
+      [ "$kib" -gt $((48 * 1024)) ] && echo "carry_out: $((kib / 1024)) MiB, more than a lent machine returns beside" \
+        "the logs (64 MiB in all): CARRY_SKIP=\"GROUP ...\" leaves those groups' checkpoints behind" | tee -a "$log"
+      return 0 ;;
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;

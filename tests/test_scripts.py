@@ -281,6 +281,33 @@ def test_runner_carries_a_comparison_to_another_machine_and_goes_on_there(tmp_pa
     assert [json.loads(line)["iteration"] for line in (run / "metrics.jsonl").read_text().splitlines()] == [0, 1]
 
 
+def test_carry_out_leaves_the_warm_runs_and_the_skipped_groups_checkpoints_behind_but_keeps_their_metrics(tmp_path):
+    """A lent machine returns 64 MiB at most: the warm phase's throwaway runs and the groups of CARRY_SKIP carry their
+    metrics only; every other run its newest checkpoint as well."""
+    runs = tmp_path / "out" / "runs"
+    for group, name in (
+        ("warm", "anymal_c_flat"),
+        ("ablate_timeout", "exact_seed0"),
+        ("ablate_timeout_flat", "none_seed0"),
+    ):
+        run = runs / group / name
+        run.mkdir(parents=True)
+        for iteration in (5, 10):
+            (run / f"model_{iteration}.pt").write_bytes(b"x")
+        (run / "metrics.jsonl").write_text('{"iteration": 0}\n')
+    result = _runner(tmp_path, "carry_out", CARRY_SKIP="ablate_timeout_flat")
+    assert result.returncode == 0, result.stdout + result.stderr
+    listing = subprocess.run(
+        ["tar", "-tf", str(tmp_path / "out" / "carry.tar.part00")], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert sorted(listing) == [
+        "runs/ablate_timeout/exact_seed0/metrics.jsonl",
+        "runs/ablate_timeout/exact_seed0/model_10.pt",
+        "runs/ablate_timeout_flat/none_seed0/metrics.jsonl",
+        "runs/warm/anymal_c_flat/metrics.jsonl",
+    ]
+
+
 def test_runner_bench_flat_adds_the_variants_at_the_large_sizes_too(tmp_path):
     """FLAT_VARIANTS: rows beside legacy at 4096 and beside the default at BENCH_ENVS; a stand-in `python`
     records the benchmark's arguments."""
