@@ -44,7 +44,7 @@
 #                (none), ABL_PARALLEL (6) at a time; then the study's plot and table under $OUT/study_ablate_timeout
 #   ablate_timeout_flat  the same on flat ground, ABL_FLAT_ITERS (250) iterations
 #   rough_seeds  the default on rough terrain over seeds: SEEDS_ROBOT (a1), ROUGH_ITERS (1500) iterations, seeds
-#                ROUGH_SEEDS (1 2 3), SEEDS_PARALLEL (3) at a time; resumable like the ablations
+#                ROUGH_SEEDS (2 3: the default run is seed 1), SEEDS_PARALLEL (3) at a time; resumable like the ablations
 #   resume_check  whether a resume early in learning sets a run back: per seed of RC_SEEDS (1), RC_ROBOT (anymal_c)
 #                rough straight to RC_ITERS (200) beside the same seed stopped at RC_STOP (85) and resumed, side by
 #                side; from scratch each time, so it needs one call (~4 min on an H100); compare_arms at the end
@@ -303,7 +303,8 @@ run_phase() {
       python -m leggedrl.studies timeout_ablation "$OUT/runs/$1" --out "$OUT/study_$1" 2>&1 | tail -n 8 \
         | tee -a "$log" ;;
     rough_seeds)  # the default's learning result over seeds (issue 21: A1 level >= 5 by 1000; issue 18: tracking >= 0.7)
-      compare rough_seeds "${SEEDS_ROBOT:-a1}" "${ROUGH_ITERS:-1500}" "${SEEDS_PARALLEL:-3}" "${ROUGH_SEEDS:-1 2 3}" \
+      # seeds 2 and 3 by default: the runs of docs/results.md 19.1 and 19.2 are seed 1, the default one
+      compare rough_seeds "${SEEDS_ROBOT:-a1}" "${ROUGH_ITERS:-1500}" "${SEEDS_PARALLEL:-3}" "${ROUGH_SEEDS:-2 3}" \
         "default=" ;;
     resume_check)  # does a resume early in learning set a run back (docs/results.md 20)? Per seed of RC_SEEDS (1), one
       # run straight to RC_ITERS (200) beside the same seed stopped at RC_STOP (85) and resumed to RC_ITERS, all side by
