@@ -20,7 +20,7 @@ import re
 import statistics
 from pathlib import Path
 
-from leggedrl.tools.studies import STAGGERED_SHARE, read_metrics
+from leggedrl.tools.studies import FINISHED, STAGGERED, STAGGERED_SHARE, cut_short, read_metrics
 
 MEASURES = [
     ("Curriculum/terrain_levels", "terrain level", "{:.2f}"),
@@ -60,9 +60,8 @@ def staggered(records: dict[int, dict], at: int, window: int) -> bool:
     """Whether more than STAGGERED_SHARE of the episodes that ended in (at - window, at] began with a staggered step
     counter (`Train/staggered_episodes`; a run that logged none, an older one, is taken as whole)."""
     rows = [records[i] for i in range(at - window + 1, at + 1) if i in records]
-    cut = sum(r.get("Train/staggered_episodes", 0.0) for r in rows)
-    ended = sum(r.get("Train/finished_episodes", 0.0) for r in rows)
-    return ended > 0 and cut > STAGGERED_SHARE * ended
+    # the window's counts pooled, judged as one iteration's
+    return cut_short({key: sum(r.get(key, 0.0) for r in rows) for key in (STAGGERED, FINISHED)})
 
 
 def across_seeds(values: list[float | None], fmt: str) -> str:
@@ -104,10 +103,10 @@ def main() -> None:
         print()
 
     # an iteration whose window holds a start's or a resume's staggered first episodes, in any run
-    cut_short = {at for at in points if any(staggered(records, at, args.window) for records in runs)}
+    marked = {at for at in points if any(staggered(records, at, args.window) for records in runs)}
     for key, name, fmt in MEASURES:
-        table(f"{name} at iteration", [(f"{at} {MARK}" if at in cut_short else at, key, at) for at in points], fmt)
-    if cut_short:
+        table(f"{name} at iteration", [(f"{at} {MARK}" if at in marked else at, key, at) for at in points], fmt)
+    if marked:
         print(
             f"{MARK} more than {STAGGERED_SHARE:.0%} of a run's episodes ending in the window began with a staggered "
             "step counter (its start or a resume, docs/training.md): its tracking and reward there are cut short\n"

@@ -381,7 +381,7 @@ run_phase() {
     carry_out)
       # the warm phase's runs and the groups of CARRY_SKIP carry their metrics only: a lent machine returns 64 MiB
       # at most, and twelve ANYmal C checkpoints (~6 MiB each) with the logs did not come back whole (2026-12-25)
-      local run newest group files=() skip=" warm ${CARRY_SKIP:-} " kib
+      local run newest group files=() skip=" warm ${CARRY_SKIP:-} " bytes
       for run in "$OUT"/runs/*/*/; do
         group=$(basename "$(dirname "$run")")
         [ -f "${run}metrics.jsonl" ] && files+=("${run#"$OUT"/}metrics.jsonl")
@@ -393,9 +393,8 @@ run_phase() {
       rm -f "$OUT"/carry.tar.part*
       tar -C "$OUT" -cf - "${files[@]}" | split -b 15m -d - "$OUT/carry.tar.part" \
         && ls -l "$OUT"/carry.tar.part* | tee -a "$log" && printf '  %s\n' "${files[@]}" | tee -a "$log"
-      kib=$(cat "$OUT"/carry.tar.part* | wc -c)
-      kib=$((kib / 1024))
-      [ "$kib" -gt $((48 * 1024)) ] && echo "carry_out: $((kib / 1024)) MiB, more than a lent machine returns beside" \
+      bytes=$(cat "$OUT"/carry.tar.part* | wc -c)
+      [ "$bytes" -gt $((48 << 20)) ] && echo "carry_out: $((bytes >> 20)) MiB, more than a lent machine returns beside" \
         "the logs (64 MiB in all): CARRY_SKIP=\"GROUP ...\" leaves those groups' checkpoints behind" | tee -a "$log"
       return 0 ;;
     pack)  # written beside $OUT first: an archive growing inside the folder it packs would change under tar

@@ -224,6 +224,8 @@ def test_a_compiler_level_reaches_the_modules_whose_names_match_before_they_are_
         stats = pc.precompile(launches, "cpu", max_workers=2, optimization_levels={"_opt_level_": 1})
     assert stats["optimization_levels"] == {_opt_level_probe.module.name: 1}
     assert _opt_level_probe.module.options["optimization_level"] == 1
+    # set before the pool hashed it: Warp compiles with the options of a module's first hash
+    assert all(o["optimization_level"] == 1 for o in _opt_level_probe.module.resolved_options.values())
     assert _fill_ones.module.options["optimization_level"] is None  # not matched: Warp's level
     assert _opt_level_loaded_before.module.options["optimization_level"] is None
     assert f"{_opt_level_loaded_before.module.name} was hashed before" in caplog.text
