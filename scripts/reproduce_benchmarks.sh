@@ -51,6 +51,9 @@
 #   ablate_rand  issue 20's wider randomization: A1 rough, ABL_ITERS iterations, the paper's set beside the full
 #                set (docs/randomization.md's example ranges), side by side (ABL_PARALLEL 2): level and s/iteration
 #                (RAND_ARMS="full": the full set alone, against a paper-set run measured before)
+#   bf16_flat    whether the bfloat16 update (algo.update.autocast=bf16) costs learning: A1 flat, FLAT_ITERS (300)
+#                iterations, seeds BF16_SEEDS (0 1), the fp32 update beside bf16, the four side by side (learning compared)
+#   bench_bf16   benchmarks/throughput.py, A1 flat at BF16_ENVS (16384) robots: the default beside the bf16 update
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #                (both trainings then export their policy to $OUT/export_<name>/: policy.onnx, policy.yaml)
@@ -346,6 +349,11 @@ run_phase() {
         esac
       done
       compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "${arms%;}" ;;
+    bf16_flat)  # issue 18: the bf16 update would lift 16384 robots on an H100 to the 1.5 M target, if it learns alike
+      compare bf16_flat a1 "${FLAT_ITERS:-300}" 4 "${BF16_SEEDS:-0 1}" "fp32=;bf16=algo.update.autocast=bf16" flat ;;
+    bench_bf16)
+      box "$(phase_s bench_bf16)" python benchmarks/throughput.py --num-envs ${BF16_ENVS:-16384} --steps 50 terrain=flat \
+        --variant bf16=algo.update.autocast=bf16 $EXTRA 2>&1 | tee -a "$log" ;;
     train_flat) train "a1_flat${TAG:+_$TAG}" "${FLAT_ITERS:-300}" robot=a1 terrain=flat ;;
     train_rough) train "a1_rough${TAG:+_$TAG}" "${ROUGH_ITERS:-1500}" robot=a1 terrain=rough ;;
     distill)
@@ -401,7 +409,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_ccd_level bench_rand profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check distill train_flat train_rough train_anymal_c pack carry_out" \
+         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check bf16_flat bench_bf16 distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }
