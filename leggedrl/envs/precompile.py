@@ -50,17 +50,23 @@ def optimization_levels_of(hfield_ccd_level: int | None) -> dict[str, int]:
 def set_optimization_levels(modules, levels: Mapping[str, int]) -> dict[str, int]:
     """Give each module whose name matches a pattern of `levels` that compiler optimization level (Warp's module option,
     part of the module's hash: the kernel cache keeps both builds apart); returns {module name: level} of those set.
-    A module hashed already (loaded earlier in the process) keeps the level it was hashed with, which Warp compiles
-    with: it is logged and left out of the result."""
+
+    A module that is only hashed gets the level and is hashed anew (`mark_modified`): Warp hashes a `module="unique"`
+    kernel's module when the kernel is defined, to name it, and MJWarp's heightfield CCD kernels are such, so before
+    this they all kept Warp's level (2026-12-25, H100). A module loaded already keeps the level it was built with: it
+    is logged and left out of the result."""
     chosen = {}
     for module in modules:
         level = next((lv for pattern, lv in levels.items() if re.search(pattern, module.name)), None)
-        if level is None:
+        if level is None or module.options.get("optimization_level") == level:
+            if level is not None:
+                chosen[module.name] = level
             continue
-        if getattr(module, "hashers", None) and module.options.get("optimization_level") != level:
-            log.info("%s was hashed before: it keeps its compiler level, not %d", module.name, level)
+        if getattr(module, "execs", None):
+            log.info("%s was loaded before: it keeps its compiler level, not %d", module.name, level)
             continue
         module.options["optimization_level"] = level
+        module.mark_modified()  # the hash it was named with held the old level: the next load hashes the new one
         chosen[module.name] = level
     return chosen
 

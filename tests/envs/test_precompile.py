@@ -213,11 +213,13 @@ def _opt_level_loaded_before(out: wp.array(dtype=float)):
     out[wp.tid()] = 3.0
 
 
-def test_a_compiler_level_reaches_the_modules_whose_names_match_before_they_are_hashed(caplog):
-    """`env.physics.hfield_ccd_optimization_level` sets Warp's module option of the matching modules before the pool
-    hashes them (Warp compiles with the options of the first hash); a module loaded before keeps its level."""
+def test_a_compiler_level_reaches_the_modules_whose_names_match_hashed_or_not(caplog):
+    """`env.physics.hfield_ccd_optimization_level` sets Warp's module option of the matching modules and has them
+    hashed anew: Warp hashes a `module="unique"` kernel's module when it is defined (MJWarp's CCD kernels are such),
+    and compiles with the options of the module's hash; a module loaded before keeps its level."""
     out = wp.zeros(4, dtype=float, device="cpu")
     wp.launch(_opt_level_loaded_before, dim=4, inputs=[out], device="cpu")  # loaded, so hashed, at Warp's level
+    _opt_level_probe.module.get_module_hash()  # hashed, not loaded: as a unique module is from its definition on
     launches = [lambda k=k: wp.launch(k, dim=4, inputs=[out], device="cpu") for k in (_opt_level_probe, _fill_ones)]
     launches.append(lambda: wp.launch(_opt_level_loaded_before, dim=4, inputs=[out], device="cpu"))
     with caplog.at_level(logging.INFO, logger=pc.__name__):
@@ -228,28 +230,67 @@ def test_a_compiler_level_reaches_the_modules_whose_names_match_before_they_are_
     assert all(o["optimization_level"] == 1 for o in _opt_level_probe.module.resolved_options.values())
     assert _fill_ones.module.options["optimization_level"] is None  # not matched: Warp's level
     assert _opt_level_loaded_before.module.options["optimization_level"] is None
-    assert f"{_opt_level_loaded_before.module.name} was hashed before" in caplog.text
+    assert f"{_opt_level_loaded_before.module.name} was loaded before" in caplog.text
     wp.launch(_opt_level_probe, dim=4, inputs=[out], device="cpu")
     assert np.all(out.numpy() == 2.0)
 
 
-def test_the_heightfield_ccd_level_is_checked_and_names_mjwarps_ccd_modules(monkeypatch):
-    """The option's pattern matches the heightfield CCD modules a rough env compiles (MJWarp's names), and only an
-    optimization level 0-3 (or null) is taken."""
-    from leggedrl.runtime.build import make_env
+# In a process of its own: this one's tests have loaded MJWarp's CCD modules, and a loaded module keeps its level
+_CCD_LEVEL_CHILD = """
+import json, sys
+import torch
+from hydra import compose, initialize_config_dir
+import leggedrl.runtime.config  # registers the schema
+from leggedrl.envs import hfield_contacts, precompile as pc
+from leggedrl.runtime.build import make_env
+
+hfield_contacts.configure("drop")
+real, calls = pc.set_optimization_levels, []
+
+def record(modules, levels):  # the rest as without the option: no recompile of the CCD modules on this CPU
+    modules = list(modules)
+    saved = {m: m.options.get("optimization_level") for m in modules}
+    hashed = [m.name for m in modules if m.hashers]
+    chosen = real(modules, levels)
+    calls.append(dict(levels=dict(levels), names=[m.name for m in modules], hashed=hashed, chosen=chosen,
+                      rehashed=[m.name for m in modules if m.name in chosen and not m.hashers]))
+    for module, level in saved.items():  # back to Warp's level: the pool then loads the build it has
+        if module.options.get("optimization_level") != level:
+            module.options["optimization_level"] = level
+            module.mark_modified()
+    return {}
+
+pc.set_optimization_levels = record
+with initialize_config_dir(config_dir=sys.argv[1], version_base="1.3"):
+    cfg = compose("train", overrides=sys.argv[2:])
+make_env(cfg, torch.device("cpu"))
+print("CALL", json.dumps(calls[0]))
+"""
+
+
+def test_the_heightfield_ccd_level_is_checked_and_reaches_mjwarps_ccd_modules():
+    """The option's pattern matches the heightfield CCD modules a rough env compiles (MJWarp's names), every one of
+    them takes the level although Warp hashed it when MJWarp defined its kernel (until 2026-12-25 none did: the
+    H100's -O2 cold start compiled them at -O3), and only an optimization level 0-3 (or null) is taken."""
+    import json
+    import subprocess
+    import sys
+
+    from conftest import CONF, TEST_BUFFERS, subprocess_env
 
     assert pc.optimization_levels_of(None) == {}
     with pytest.raises(ValueError, match=r"hfield_ccd_optimization_level=5 is not one of \[None, 0, 1, 2, 3\]"):
         pc.optimization_levels_of(5)
-    seen = {}
-
-    def record(modules, levels):  # the rest as without the option: no recompile of the CCD modules on this CPU
-        seen.update(levels=dict(levels), names=[m.name for m in modules])
-        return {}
-
-    monkeypatch.setattr(pc, "set_optimization_levels", record)
-    cfg = compose_cfg("device=cpu", "num_envs=2", *TINY_ROUGH, "env.physics.hfield_ccd_optimization_level=2")
-    make_env(cfg, torch.device("cpu"))
-    assert seen["levels"] == {pc.HFIELD_CCD_MODULES: 2}
-    ccd = [name for name in seen["names"] if re.search(pc.HFIELD_CCD_MODULES, name)]
+    overrides = [*TEST_BUFFERS, "device=cpu", "num_envs=2", *TINY_ROUGH, "env.physics.hfield_ccd_optimization_level=2"]
+    done = subprocess.run(
+        [sys.executable, "-c", _CCD_LEVEL_CHILD, CONF, *overrides],
+        capture_output=True, text=True, env=subprocess_env(), timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-3000:]
+    call = json.loads(next(line for line in done.stdout.splitlines() if line.startswith("CALL "))[5:])
+    assert call["levels"] == {pc.HFIELD_CCD_MODULES: 2}
+    ccd = [name for name in call["names"] if re.search(pc.HFIELD_CCD_MODULES, name)]
     assert ccd and all("hfield" in name for name in ccd)
+    assert set(ccd) <= set(call["hashed"])  # MJWarp's case: hashed before the pool, by Warp, to name the module
+    assert call["chosen"] == dict.fromkeys(ccd, 2)
+    assert sorted(call["rehashed"]) == sorted(ccd)
