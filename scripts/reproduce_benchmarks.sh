@@ -54,6 +54,14 @@
 #   bf16_flat    whether the bfloat16 update (algo.update.autocast=bf16) costs learning: A1 flat, FLAT_ITERS (300)
 #                iterations, seeds BF16_SEEDS (0 1), the fp32 update beside bf16, the four side by side (learning compared)
 #   bench_bf16   benchmarks/throughput.py, A1 flat at BF16_ENVS (16384) robots: the default beside the bf16 update
+#   parallelism  issue 21's parallelism study (the paper's Fig. 3): PAR_ROBOT (anymal_c) on terrain=parallelism_study
+#                (no curriculum, every level, half-height steps), PAR_ITERS (1500) updates, seed PAR_SEED (1), for every
+#                robot count of PAR_ENVS (512 1024 2048 4096 8192 16384) at every batch size of PAR_BATCHES (49152
+#                98304 196608), PAR_PARALLEL (4) at a time, the fewest robots first (they take longest); resumable, a
+#                whole run is not started again; then the study's table and plot ($OUT/study_parallelism). The runs
+#                share the card, so their rewards are the study's and their times are not: parallelism_timing's are
+#   parallelism_timing  each of those configurations alone on the card for PAR_TIME_ITERS (20) updates: the study's
+#                median seconds per update, to be multiplied by 1500 ($OUT/study_parallelism_timing)
 #   train_flat   A1 flat, 4096 envs, FLAT_ITERS (300) iterations: time to walk
 #   train_rough  A1 rough, 4096 envs, ROUGH_ITERS (1500) iterations, timed as the whole command
 #                (both trainings then export their policy to $OUT/export_<name>/: policy.onnx, policy.yaml)
@@ -349,6 +357,26 @@ run_phase() {
         esac
       done
       compare ablate_rand a1 "${ABL_ITERS:-1500}" "${ABL_PARALLEL:-2}" "${ABL_SEEDS:-0}" "${arms%;}" ;;
+    parallelism|parallelism_timing)
+      local robot=${PAR_ROBOT:-anymal_c} iters=${PAR_ITERS:-1500} parallel=${PAR_PARALLEL:-4} group=$1 envs batch name
+      local dir resume running=0
+      [ "$1" = parallelism_timing ] && iters=${PAR_TIME_ITERS:-20} parallel=1
+      for envs in ${PAR_ENVS:-512 1024 2048 4096 8192 16384}; do
+        for batch in ${PAR_BATCHES:-49152 98304 196608}; do
+          name=b${batch}_n${envs} dir="$OUT/runs/$group/b${batch}_n${envs}" resume=""
+          [ -f "$dir/model_$iters.pt" ] && { echo "== $group: $name is whole" | tee -a "$log"; continue; }
+          ls "$dir"/model_*.pt >/dev/null 2>&1 && resume="resume=$dir"
+          echo "== $group: start $name ${resume:-from scratch}" | tee -a "$log"
+          box "$(phase_s "$group")" python -m leggedrl.train +sweep=parallelism robot="$robot" terrain=parallelism_study \
+            num_envs="$envs" study.batch_size="$batch" max_iterations="$iters" seed="${PAR_SEED:-1}" logger=none \
+            $resume $(limit "$(phase_s "$group")") "hydra.run.dir=$dir" $EXTRA >> "$OUT/${group}_$name.log" 2>&1 &
+          running=$((running + 1))
+          if [ "$running" -ge "$parallel" ]; then wait -n; running=$((running - 1)); fi
+        done
+      done
+      wait
+      python -m leggedrl.studies parallelism "$OUT/runs/$group" --out "$OUT/study_$group" 2>&1 | tail -n 30 \
+        | tee -a "$log" ;;
     bf16_flat)  # issue 18: the bf16 update would lift 16384 robots on an H100 to the 1.5 M target, if it learns alike
       compare bf16_flat a1 "${FLAT_ITERS:-300}" 4 "${BF16_SEEDS:-0 1}" "fp32=;bf16=algo.update.autocast=bf16" flat ;;
     bench_bf16)
@@ -409,7 +437,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_ccd_level bench_rand profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check bf16_flat bench_bf16 distill train_flat train_rough train_anymal_c pack carry_out" \
+         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check bf16_flat bench_bf16 parallelism parallelism_timing distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }

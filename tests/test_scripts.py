@@ -409,6 +409,49 @@ def test_runner_resume_check_runs_a_seed_straight_beside_the_same_seed_stopped_a
     assert any(c.startswith(f"scripts/compare_arms.py {runs}") for c in calls)
 
 
+def test_runner_bf16_checks_learning_on_two_seeds_and_times_16384_robots_beside_the_default(tmp_path):
+    path = _stand_in_python(tmp_path)
+    result = _runner(tmp_path, "bf16_flat bench_bf16", PATH=path, FLAT_ITERS="7")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    trainings = {re.search(r"runs/bf16_flat/(\S+)", c).group(1): c for c in calls if c.startswith("-m leggedrl.train")}
+    assert sorted(trainings) == ["bf16_seed0", "bf16_seed1", "fp32_seed0", "fp32_seed1"]
+    assert all("robot=a1 terrain=flat" in c and "max_iterations=7 " in c for c in trainings.values())
+    assert all(("algo.update.autocast=bf16" in c) == name.startswith("bf16") for name, c in trainings.items())
+    (bench,) = [c for c in calls if c.startswith("benchmarks/throughput.py")]
+    assert "--num-envs 16384" in bench and "--variant bf16=algo.update.autocast=bf16" in bench
+
+
+def test_runner_parallelism_trains_the_grid_fewest_robots_first_and_skips_whole_runs(tmp_path):
+    """Every (batch, robots) pair of the grid on the study's terrain, the fewest robots first; a run with its last
+    checkpoint is whole and not started again, one with an earlier checkpoint resumes; then the study. The timing
+    phase runs each pair alone for a few updates. A stand-in `python` records the calls."""
+    path = _stand_in_python(tmp_path)
+    runs = tmp_path / "out" / "runs" / "parallelism"
+    (runs / "b49152_n1024").mkdir(parents=True)
+    (runs / "b49152_n1024" / "model_9.pt").write_text("")  # whole
+    (runs / "b98304_n512").mkdir()
+    (runs / "b98304_n512" / "model_4.pt").write_text("")  # to resume
+    env = dict(PATH=path, PAR_ENVS="512 1024", PAR_BATCHES="49152 98304", PAR_ITERS="9", PAR_PARALLEL="2")
+    result = _runner(tmp_path, "parallelism parallelism_timing", **env, PAR_TIME_ITERS="3")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    trainings = [c for c in calls if c.startswith("-m leggedrl.train")]
+    study = [c for c in trainings if "runs/parallelism/" in c]
+    assert sorted(re.search(r"runs/parallelism/(\S+)", c).group(1) for c in study) == [
+        "b49152_n512", "b98304_n1024", "b98304_n512",
+    ]  # fmt: skip
+    assert all("+sweep=parallelism robot=anymal_c terrain=parallelism_study" in c for c in trainings)
+    assert all("max_iterations=9 " in c and "seed=1 " in c for c in study)
+    (resumed,) = [c for c in study if "b98304_n512" in c]
+    assert f"resume={runs}/b98304_n512" in resumed and "num_envs=512 study.batch_size=98304" in resumed
+    timing = [re.search(r"runs/parallelism_timing/(\S+)", c).group(1) for c in trainings if "_timing/" in c]
+    assert timing == ["b49152_n512", "b98304_n512", "b49152_n1024", "b98304_n1024"]  # alone, one after another
+    assert all("max_iterations=3 " in c for c in trainings if "_timing/" in c)
+    studies = [c for c in calls if c.startswith("-m leggedrl.studies parallelism")]
+    assert len(studies) == 2 and f"{runs} --out" in studies[0]
+
+
 def test_runner_times_the_heightfield_ccd_modules_at_o2_in_a_cold_start_and_in_commands_of_their_own(tmp_path):
     """COLD_O2=1 adds a rough cold start with the CCD modules at -O2; bench_ccd_level runs the rough benchmark once per
     level, since one process compiles a module at one level. A stand-in `python` records the calls."""

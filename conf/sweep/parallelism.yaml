@@ -3,7 +3,7 @@
 # updates and the total training time, for every number of robots at three batch sizes
 # (batch = num_envs x num_steps_per_env: 49,152 / 98,304 / 196,608 samples per update).
 #
-#   python -m leggedrl.train -m +sweep=parallelism robot=anymal_c terrain=rough     # the paper's setting
+#   python -m leggedrl.train -m +sweep=parallelism robot=anymal_c terrain=parallelism_study   # the paper's setting
 #   python -m leggedrl.studies parallelism logs/multirun/<date>                      # the plot
 #
 # Narrow the grid from the command line, e.g. num_envs=2048,4096 study.batch_size=98304.

@@ -20,6 +20,7 @@ hfield_chunk_m: 8.0        # [m] side of the MuJoCo heightfields the terrain is 
                            # float32 prism collision gives metres-deep contacts on one 130 m field)
 border_geom: box           # the flat border as four boxes (box: fewer geoms to pair with) or heightfield chunks (hfield)
 curriculum: true           # rows are levels and the game-inspired level update runs
+level_updates: true        # false: robots stay on the levels they start on (the parallelism study, sweep/parallelism.yaml)
 max_init_level: 5          # initial level ~ U{0 ... max_init_level}
 level_range: [0, 9]        # rows robots may be placed on (inclusive)
 types:

@@ -11,6 +11,7 @@ horizontal_scale: 0.1
 vertical_scale: 0.005
 border_size: 25.0
 curriculum: true
+level_updates: true
 max_init_level: 5
 level_range: [0, 9]
 types:

@@ -77,6 +77,12 @@ class Run:
     def training_time_s(self) -> float:
         return float(self.series(ITERATION_TIME)[1].sum())
 
+    def median_iteration_s(self) -> float:
+        """The median iteration time after the first (compiles, captures); a resume's slow first iteration is one
+        outlier the median passes over. nan: no iteration after the first."""
+        seconds = self.series(ITERATION_TIME)[1][1:]
+        return float(np.median(seconds)) if len(seconds) else float("nan")
+
 
 def read_metrics(path: Path) -> list[dict[str, float]]:
     """metrics.jsonl, keeping the last record of each iteration (a resumed run may repeat some); the
@@ -139,6 +145,8 @@ def parallelism_table(runs: Sequence[Run], window: int) -> list[dict[str, Any]]:
                 "iterations": len(run.metrics),
                 "final_reward": run.final_reward(window),
                 "training_time_s": run.training_time_s(),
+                # what a run alone on the card takes per update (the study's runs share it; parallelism_timing's do not)
+                "median_iteration_s": run.median_iteration_s(),
                 "run": run.path.name,
             }
         )

@@ -14,7 +14,7 @@ from hydra import compose, initialize_config_dir
 
 from leggedrl.runtime.build import validate
 from leggedrl.runtime.run_logger import RunLogger
-from leggedrl.tools.studies import find_runs, read_metrics, study
+from leggedrl.tools.studies import Run, find_runs, read_metrics, study
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -87,8 +87,17 @@ def test_parallelism_study_tables_reward_and_time_per_batch_and_robots(tmp_path,
     ]
     assert rows[0]["final_reward"] == pytest.approx(5.12 + 0.49152 / 2)  # mean of the last 2 iterations
     assert rows[0]["training_time_s"] == 8.0 and rows[0]["iterations"] == 4
+    assert rows[0]["median_iteration_s"] == 2.0  # what the run alone would take per update (parallelism_timing)
     for suffix in (".png", ".csv", ".md"):
         assert (tmp_path / "out" / f"parallelism{suffix}").stat().st_size > 0
+
+
+def test_the_median_update_time_passes_over_the_first_iteration_and_a_resumes_first(tmp_path):
+    times = [30.0, 0.5, 0.5, 0.6, 12.0, 0.5, 0.7]  # the first compiles; the fifth is a resume's first
+    path = tmp_path / "metrics.jsonl"
+    path.write_text("".join(json.dumps({"iteration": i, "Perf/iteration_time": t}) + "\n" for i, t in enumerate(times)))
+    run = Run(tmp_path, {}, read_metrics(path))
+    assert run.median_iteration_s() == pytest.approx(0.55) and run.training_time_s() == pytest.approx(sum(times))
 
 
 def test_timeout_study_groups_seeds_by_bootstrap(tmp_path):

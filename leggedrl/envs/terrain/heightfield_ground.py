@@ -36,6 +36,10 @@ class HeightfieldGround:
         self.device = device
         self.generator = generator
         self.curriculum = bool(cfg.get("curriculum", True)) and self.grid.curriculum
+        # level_updates=false keeps the curriculum's layout (rows are difficulties) but every robot on the level it
+        # starts on (max_init_level: 9 spreads them over all of them): the paper's parallelism study, whose reward must
+        # not fall as the task gets harder for a better policy (conf/sweep/parallelism.yaml)
+        self.level_updates = bool(cfg.get("level_updates", True))
         self.spawn_xy_noise = float(cfg.get("spawn_xy_noise", 1.0))
         self.tile_origins = torch.as_tensor(self.grid.origins, device=device)  # (rows, cols, 3)
         lo, hi = self.grid.level_range
@@ -108,7 +112,7 @@ class HeightfieldGround:
         self, mask: torch.Tensor, base_xy: torch.Tensor, command_xy: torch.Tensor, episode_length_s: float
     ) -> None:
         """Apply the curriculum to the worlds being reset and move their origins."""
-        if not self.curriculum:
+        if not (self.curriculum and self.level_updates):
             return
         distance = torch.linalg.vector_norm(base_xy - self.origins[:, :2], dim=1)
         # A resumed run's first episodes began with staggered step counters (the env's random initial episode
@@ -194,7 +198,7 @@ class HeightfieldGround:
         per_type = (hist * rows).sum(1) / hist.sum(1).clamp_min(1)
         for name, level in zip(self.grid.type_names, per_type):
             out[f"terrain_level/{name}"] = level
-        if self.curriculum:
+        if self.curriculum and self.level_updates:  # without updates no episode is judged, so none is counted
             for name, episodes, crossed in zip(
                 self.grid.type_names, self.top_episodes.clone(), self.top_crossed.clone()
             ):

@@ -189,6 +189,30 @@ def test_the_top_level_episodes_and_crossings_are_counted_per_type_and_reset_by_
     assert all(float(after[f"top_level_episodes/{name}"]) == 0 for name in ground.grid.type_names)
 
 
+def test_without_level_updates_robots_stay_on_the_levels_they_start_on_spread_over_all_of_them():
+    """terrain.level_updates=false (the parallelism study): the curriculum's layout, robots from every level of
+    level_range (max_init_level at the top), and no reset moves one, however far it walked or not; no top-level
+    episode is counted, since none is judged."""
+    from leggedrl.envs.terrain.heightfield_ground import HeightfieldGround
+
+    cfg = compose_cfg(*SMALL, "terrain.max_init_level=2", "terrain.level_updates=false").terrain
+    ground = HeightfieldGround(cfg, 300, torch.device("cpu"), torch.Generator().manual_seed(0))
+    assert ground.curriculum and ground.grid.curriculum  # rows are still difficulties
+    start, origins = ground.levels.clone(), ground.origins.clone()
+    assert set(start.tolist()) == {0, 1, 2}
+    walked = torch.zeros(300, 2)
+    walked[::2, 0] = 4.5  # half crossed their tile, half stood still with a command to walk
+    command = torch.tensor([[1.0, 0.0]]).expand(300, 2)
+    ground.on_reset(torch.ones(300, dtype=torch.bool), origins[:, :2] + walked, command, 20.0)
+    assert torch.equal(ground.levels, start) and torch.equal(ground.origins, origins)
+    stats = ground.stats()
+    assert not any(k.startswith("top_level") for k in stats)
+    with_updates = compose_cfg(*SMALL, "terrain.max_init_level=2").terrain
+    updated = HeightfieldGround(with_updates, 300, torch.device("cpu"), torch.Generator().manual_seed(0))
+    updated.on_reset(torch.ones(300, dtype=torch.bool), updated.origins[:, :2] + walked, command, 20.0)
+    assert not torch.equal(updated.levels, start)  # the same robots with the updates on do move
+
+
 def test_a_checkpoint_holds_the_levels_and_resume_puts_them_back(rough_env, tmp_path):
     """train.save writes the curriculum's levels; train.restore loads them into the env (before its reset)."""
     from types import SimpleNamespace

@@ -222,6 +222,27 @@ def test_config_errors_are_explicit():
         generate_terrain({"types": {"flat": {"proportion": 1.0}}, "level_range": [0, 10]}, 0)
 
 
+def test_the_parallelism_study_is_the_rough_mix_with_half_the_step_growth_and_no_level_updates():
+    """The paper's study task (conf/terrain/parallelism_study.yaml): rough.yaml's layout and mix, every robot on its
+    starting level, spread over all ten, and steps and obstacles growing half as fast (0.13 m and 0.14 m on top)."""
+    study, rough = load_preset("parallelism_study"), load_preset("rough")
+    assert study["level_updates"] is False and rough["level_updates"] is True
+    assert study["max_init_level"] == study["num_rows"] - 1 and study["level_range"] == rough["level_range"]
+    changed = {k for k in rough if study[k] != rough[k]}
+    assert changed == {"level_updates", "max_init_level", "types", "name"}
+
+    def but_growth(types):  # the same types in the same proportions: only the heights' growth differs
+        return {n: {**t, "step_height_per_difficulty": 0, "height_per_difficulty": 0} for n, t in types.items()}
+
+    assert but_growth(study["types"]) == but_growth(rough["types"])
+    top = LEVELS[-1]
+    kwargs = {k: v for k, v in study["types"]["stairs_up"].items() if k not in ("fn", "proportion")}
+    steps = np.abs(np.diff(tt.stairs(rng(), TILE_PX, top, HS, VS, **kwargs)[TILE_PX // 2]))
+    assert steps.max() == pytest.approx(0.13, abs=1e-6)  # 0.05 + 0.09 * 0.9, whole units of 5 mm
+    kwargs = {k: v for k, v in study["types"]["obstacles"].items() if k not in ("fn", "proportion")}
+    assert np.abs(tt.discrete_obstacles(rng(), TILE_PX, top, HS, VS, **kwargs)).max() == pytest.approx(0.14, abs=1e-6)
+
+
 def test_presets_load_and_flat_is_zero():
     presets = sorted(p.stem for p in TERRAIN_PRESET_DIR.glob("*.yaml"))
     assert {"rough", "flat", "stairs_up", "stairs_down", "slopes", "rough_slopes", "obstacles"} <= set(presets)
