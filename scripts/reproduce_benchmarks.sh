@@ -54,6 +54,8 @@
 #   bf16_flat    whether the bfloat16 update (algo.update.autocast=bf16) costs learning: A1 flat, FLAT_ITERS (300)
 #                iterations, seeds BF16_SEEDS (0 1), the fp32 update beside bf16, the four side by side (learning compared)
 #   bench_bf16   benchmarks/throughput.py, A1 flat at BF16_ENVS (16384) robots: the default beside the bf16 update
+#   bf16_rough   the same question on rough terrain: A1 rough, ROUGH_ITERS (1500) iterations, seeds BF16_ROUGH_SEEDS (2 3),
+#                fp32 beside bf16, the four side by side; resumable (its fp32 arm: two more seeds of the default)
 #   parallelism  issue 21's parallelism study (the paper's Fig. 3): PAR_ROBOT (anymal_c) on terrain=parallelism_study
 #                (no curriculum, every level, half-height steps), PAR_ITERS (1500) updates, seed PAR_SEED (1), for every
 #                robot count of PAR_ENVS (512 1024 2048 4096 8192 16384) at every batch size of PAR_BATCHES (49152
@@ -379,6 +381,8 @@ run_phase() {
         | tee -a "$log" ;;
     bf16_flat)  # issue 18: the bf16 update would lift 16384 robots on an H100 to the 1.5 M target, if it learns alike
       compare bf16_flat a1 "${FLAT_ITERS:-300}" 4 "${BF16_SEEDS:-0 1}" "fp32=;bf16=algo.update.autocast=bf16" flat ;;
+    bf16_rough)
+      compare bf16_rough a1 "${ROUGH_ITERS:-1500}" 4 "${BF16_ROUGH_SEEDS:-2 3}" "fp32=;bf16=algo.update.autocast=bf16" ;;
     bench_bf16)
       box "$(phase_s bench_bf16)" python benchmarks/throughput.py --num-envs ${BF16_ENVS:-16384} --steps 50 terrain=flat \
         --variant bf16=algo.update.autocast=bf16 $EXTRA 2>&1 | tee -a "$log" ;;
@@ -437,7 +441,7 @@ run_phase() {
       tar -C "$OUT" --exclude=bench_out.tar.gz --exclude='*.pt' -czf "$OUT.tar.gz.tmp" . \
         && mv "$OUT.tar.gz.tmp" "$OUT/bench_out.tar.gz" ;;
     *) echo "unknown phase '$1'; phases: tests bench_flat bench_rough bench_ccd_level bench_rand profile cold_start tf32 diagnose" \
-         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check bf16_flat bench_bf16 parallelism parallelism_timing distill train_flat train_rough train_anymal_c pack carry_out" \
+         "ablate_critic ablate_rand ablate_timeout ablate_timeout_flat warm_anymal_c rough_seeds resume_check bf16_flat bf16_rough bench_bf16 parallelism parallelism_timing distill train_flat train_rough train_anymal_c pack carry_out" \
          | tee -a "$log"; return 2 ;;
   esac
 }

@@ -422,6 +422,17 @@ def test_runner_bf16_checks_learning_on_two_seeds_and_times_16384_robots_beside_
     assert "--num-envs 16384" in bench and "--variant bf16=algo.update.autocast=bf16" in bench
 
 
+def test_runner_bf16_rough_trains_both_precisions_on_rough_terrain_per_seed(tmp_path):
+    path = _stand_in_python(tmp_path)
+    result = _runner(tmp_path, "bf16_rough", PATH=path, ROUGH_ITERS="5")
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
+    trainings = {re.search(r"runs/bf16_rough/(\S+)", c).group(1): c for c in calls if c.startswith("-m leggedrl.train")}
+    assert sorted(trainings) == ["bf16_seed2", "bf16_seed3", "fp32_seed2", "fp32_seed3"]
+    assert all("robot=a1 terrain=rough" in c and "max_iterations=5 " in c for c in trainings.values())
+    assert all(("algo.update.autocast=bf16" in c) == name.startswith("bf16") for name, c in trainings.items())
+
+
 def test_runner_parallelism_trains_the_grid_fewest_robots_first_and_skips_whole_runs(tmp_path):
     """Every (batch, robots) pair of the grid on the study's terrain, the fewest robots first; a run with its last
     checkpoint is whole and not started again, one with an earlier checkpoint resumes; then the study. The timing
@@ -767,3 +778,21 @@ def test_the_throughput_benchmark_refuses_variants_that_mix_what_one_process_com
     )
     assert out.returncode == 2
     assert named in out.stderr and "command of its own" in out.stderr
+
+
+def test_bf16_error_measures_the_ratio_and_value_rounding_of_bfloat16_against_fp32(cfg, env):
+    """scripts/bf16_error.py: every sample's |ratio - 1| and value difference under bfloat16 autocast; nonzero (the
+    networks did run in bfloat16), and small against the clip range for freshly initialized networks."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from leggedrl.runtime.build import make_training_graph
+
+    bf16_error = load_script(RUNNER.parent / "bf16_error.py")
+    graph = make_training_graph(cfg, env, torch.device("cpu"))
+    with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):  # sampled, as the script's and the collector's
+        batch = env.rollout(3, graph.actor, break_when_any_done=False).reshape(-1)
+    errors = bf16_error.precision_error(graph.actor, graph.critic, batch)
+    assert errors["ratio_error"].shape == (env.num_envs * 3,) == errors["value_error"].shape
+    assert torch.isfinite(errors["ratio_error"]).all() and torch.isfinite(errors["value_error"]).all()
+    assert errors["ratio_error"].max() > 0 and errors["value_error"].max() > 0  # bfloat16 rounds
+    assert errors["ratio_error"].max() < 0.05 and errors["value_error"].max() < 0.05

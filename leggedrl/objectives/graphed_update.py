@@ -115,6 +115,8 @@ class GraphedPPOUpdate(PPOUpdate):
         else:
             self._check_batch(batch)
             self._rollout.update_(batch)
+        if self.autocast is not None:  # eager, into the fixed buffers the captured step reads
+            self._behaviour_at_update_precision(self._rollout, in_place=True)
         device = self.device
         graphed = device.type == "cuda" and not first  # the first call warms up, the second captures
         if graphed and self._graph is None:

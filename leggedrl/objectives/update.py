@@ -105,10 +105,35 @@ class PPOUpdate:
         """`batch` is flat ([num_samples]); returns the mean of each loss term over all updates."""
         batch = batch.select(*self.minibatch_keys, strict=False)
         self._check_size(batch.shape[0])
+        if self.autocast is not None:
+            self._behaviour_at_update_precision(batch, in_place=False)
         totals = torch.zeros(len(LOSS_KEYS) + 2, device=self.device)  # + kl, clip_fraction
         for index in self._minibatch_indices(batch.shape[0], self.device):
             self._minibatch_step(batch[index], totals)
         return self._means(totals)
+
+    def _behaviour_at_update_precision(self, batch: TensorDictBase, in_place: bool) -> None:
+        """The behaviour policy's log-probabilities, mean and std re-evaluated by the update's own bfloat16 networks,
+        in place of the rollout's float32 ones, before the first epoch. PPO's ratio compares the two: against the
+        rollout's figures bfloat16's rounding alone moved it by 2 % on average, 6 % at the 95th percentile and up
+        to 31 % with the weights unchanged (a quarter of the clip range and beyond; scripts/bf16_error.py,
+        docs/results.md 21.2). Re-evaluated, the ratio is exactly 1 until a step changes the weights, as in fp32.
+        `in_place`: into the batch's own tensors (the graphed update's fixed buffers), else as new entries."""
+        keys = self.loss_module.tensor_keys
+        with torch.no_grad(), self._precision():
+            # on a shallow copy: the actor writes its outputs (loc, scale) into the tensordict it reads
+            log_prob, dist, _ = self.loss_module._get_cur_log_prob(batch.copy())
+        base = getattr(dist, "base_dist", dist)
+        fresh = {keys.sample_log_prob: log_prob, "loc": base.loc, "scale": base.scale}
+        for key, value in fresh.items():
+            if key not in batch.keys():
+                continue
+            old = batch.get(key)
+            value = value.to(old.dtype).reshape(old.shape)
+            if in_place:
+                old.copy_(value)
+            else:
+                batch.set(key, value)
 
     def _check_size(self, n: int) -> None:
         if n // self.num_minibatches < 1:

@@ -385,3 +385,33 @@ def test_the_configured_loss_computes_what_the_update_reads_and_skips_the_explai
     assert "explained_variance" not in out.keys() and "explained_variance" in reference.keys()
     for key in (*LOSS_KEYS, "kl_approx", "clip_fraction"):
         torch.testing.assert_close(out[key], reference[key], rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("graphed", [False, True], ids=["eager", "graphed"])
+def test_a_bf16_update_compares_the_policy_with_itself_at_bfloat16_before_its_first_step(graphed, monkeypatch):
+    """The bf16 update re-evaluates the behaviour policy's log-probabilities, mean and std with its own bfloat16
+    networks before the first epoch: the first minibatch, before any step, sees a ratio of exactly 1 (KL 0, nothing
+    clipped), as the float32 update does. Against the rollout's float32 figures bfloat16's rounding alone moved the
+    ratio by 2 % on average (scripts/bf16_error.py). The caller's batch is left as it was."""
+    from leggedrl.objectives import GraphedPPOUpdate
+
+    def one_minibatch_update():
+        torch.manual_seed(0)
+        actor, critic = make_actor(8, 3, (64, 64)), make_critic(8, (64, 64))
+        loss = RslClipPPOLoss(actor_network=actor, critic_network=critic, clip_epsilon=0.2, clip_value=0.2)
+        opt = torch.optim.Adam(loss.parameters(), lr=1e-3)
+        update = (GraphedPPOUpdate if graphed else PPOUpdate)(
+            loss, opt, num_epochs=1, num_minibatches=1, generator=torch.Generator().manual_seed(0), autocast="bf16"
+        )
+        return actor, update
+
+    actor, update = one_minibatch_update()
+    batch = _ppo_batch(actor, n=256)
+    rollout_log_prob = batch["action_log_prob"].clone()
+    metrics = update(batch)
+    assert metrics["kl"] == 0.0 and metrics["clip_fraction"] == 0.0
+    assert torch.equal(batch["action_log_prob"], rollout_log_prob)
+    # without the re-evaluation the same first minibatch compares bfloat16 with the rollout's float32
+    monkeypatch.setattr(PPOUpdate, "_behaviour_at_update_precision", lambda self, batch, in_place: None)
+    actor, update = one_minibatch_update()
+    assert update(_ppo_batch(actor, n=256))["kl"] > 0.0
