@@ -409,28 +409,28 @@ def test_runner_resume_check_runs_a_seed_straight_beside_the_same_seed_stopped_a
     assert any(c.startswith(f"scripts/compare_arms.py {runs}") for c in calls)
 
 
-def test_runner_bf16_checks_learning_on_two_seeds_and_times_16384_robots_beside_the_default(tmp_path):
+@pytest.mark.parametrize(
+    "phase, terrain, seeds, iterations",
+    [("bf16_flat", "flat", (0, 1), {"FLAT_ITERS": "7"}), ("bf16_rough", "rough", (2, 3), {"ROUGH_ITERS": "7"})],
+)
+def test_runner_bf16_trains_both_precisions_per_seed_on_its_terrain(tmp_path, phase, terrain, seeds, iterations):
     path = _stand_in_python(tmp_path)
-    result = _runner(tmp_path, "bf16_flat bench_bf16", PATH=path, FLAT_ITERS="7")
+    result = _runner(tmp_path, phase, PATH=path, **iterations)
     assert result.returncode == 0, result.stdout + result.stderr
     calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
-    trainings = {re.search(r"runs/bf16_flat/(\S+)", c).group(1): c for c in calls if c.startswith("-m leggedrl.train")}
-    assert sorted(trainings) == ["bf16_seed0", "bf16_seed1", "fp32_seed0", "fp32_seed1"]
-    assert all("robot=a1 terrain=flat" in c and "max_iterations=7 " in c for c in trainings.values())
+    trainings = {re.search(rf"runs/{phase}/(\S+)", c).group(1): c for c in calls if c.startswith("-m leggedrl.train")}
+    assert sorted(trainings) == sorted(f"{arm}_seed{seed}" for arm in ("bf16", "fp32") for seed in seeds)
+    assert all(f"robot=a1 terrain={terrain}" in c and "max_iterations=7 " in c for c in trainings.values())
     assert all(("algo.update.autocast=bf16" in c) == name.startswith("bf16") for name, c in trainings.items())
+
+
+def test_runner_bench_bf16_times_16384_robots_with_the_bf16_update_beside_the_default(tmp_path):
+    path = _stand_in_python(tmp_path)
+    result = _runner(tmp_path, "bench_bf16", PATH=path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
     (bench,) = [c for c in calls if c.startswith("benchmarks/throughput.py")]
     assert "--num-envs 16384" in bench and "--variant bf16=algo.update.autocast=bf16" in bench
-
-
-def test_runner_bf16_rough_trains_both_precisions_on_rough_terrain_per_seed(tmp_path):
-    path = _stand_in_python(tmp_path)
-    result = _runner(tmp_path, "bf16_rough", PATH=path, ROUGH_ITERS="5")
-    assert result.returncode == 0, result.stdout + result.stderr
-    calls = (tmp_path / "out" / "calls.txt").read_text().splitlines()
-    trainings = {re.search(r"runs/bf16_rough/(\S+)", c).group(1): c for c in calls if c.startswith("-m leggedrl.train")}
-    assert sorted(trainings) == ["bf16_seed2", "bf16_seed3", "fp32_seed2", "fp32_seed3"]
-    assert all("robot=a1 terrain=rough" in c and "max_iterations=5 " in c for c in trainings.values())
-    assert all(("algo.update.autocast=bf16" in c) == name.startswith("bf16") for name, c in trainings.items())
 
 
 def test_runner_parallelism_trains_the_grid_fewest_robots_first_and_skips_whole_runs(tmp_path):

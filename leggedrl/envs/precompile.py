@@ -58,15 +58,14 @@ def set_optimization_levels(modules, levels: Mapping[str, int]) -> dict[str, int
     chosen = {}
     for module in modules:
         level = next((lv for pattern, lv in levels.items() if re.search(pattern, module.name)), None)
-        if level is None or module.options.get("optimization_level") == level:
-            if level is not None:
-                chosen[module.name] = level
+        if level is None:
             continue
-        if getattr(module, "execs", None):
-            log.info("%s was loaded before: it keeps its compiler level, not %d", module.name, level)
-            continue
-        module.options["optimization_level"] = level
-        module.mark_modified()  # the hash it was named with held the old level: the next load hashes the new one
+        if module.options.get("optimization_level") != level:
+            if getattr(module, "execs", None):
+                log.info("%s was loaded before: it keeps its compiler level, not %d", module.name, level)
+                continue
+            module.options["optimization_level"] = level
+            module.mark_modified()  # the hash it was named with held the old level: the next load hashes the new one
         chosen[module.name] = level
     return chosen
 
