@@ -180,6 +180,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     )
                     break
         finally:
+            closing = time.perf_counter()
             if videos is not None:
                 videos.close()
             if pictures is not None:
@@ -187,6 +188,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             logger.close()
             collector.shutdown()
             distributed.shutdown()
+            # what a whole command spends after this line is the interpreter's exit (its threads, pools, CUDA)
+            log.info("shut down in %.1f s, %.1f s after the start", time.perf_counter() - closing, _since_start())
     if stopped_at is not None:
         raise Preempted(stopped_at)
     return metrics
@@ -393,8 +396,20 @@ def remove_if_unused(run_dir: Path, run_name: str) -> bool:
     return True
 
 
+def exit_at_once(code: int = 0) -> None:
+    """Leave without the interpreter's teardown. By now every run of the command (all of a multirun's) has written
+    and closed what it writes; what the teardown does then, garbage-collecting the CUDA graphs, Warp's and MuJoCo's
+    objects and torch's caches, writes nothing and took 4.6 s of a one-iteration CPU run here (the whole command 22.0
+    s; 4-8 s on a GPU host, docs/benchmarks.md 2026-12-25 14:07). The log handlers and streams are flushed first."""
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
     if int(os.environ.get("RANK", 0)) > 0:
         # Ranks other than 0 write nothing: no run directory, no .hydra/ files, no log file of their own.
         sys.argv += ["hydra.run.dir=.", "hydra.output_subdir=null", "hydra/job_logging=disabled"]
-    main()
+    main()  # an error or a stop leaves through SystemExit with its exit code, past the line below
+    exit_at_once()

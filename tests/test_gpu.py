@@ -217,7 +217,7 @@ def test_graph_captured_ppo_update_matches_eager(precision, compile_loss, autoca
     """algo/update=cuda_graph: call 1 eager, call 2 captures and replays, call 3 replays; == PPOUpdate, in exact
     fp32 and in TF32 (the default's algo.matmul_precision=high), set here rather than left to earlier tests; with
     algo.update.compile_loss, torch.compile's fused kernels captured in the graph; and with algo.update.autocast=bf16
-    (both updates), the bfloat16 matmuls captured."""
+    (both updates), the bfloat16 matmuls captured, and the behaviour policy's re-evaluation in a graph of its own."""
     from leggedrl.objectives import GraphedPPOUpdate, PPOUpdate
     from leggedrl.runtime.build import apply_matmul_precision
 
@@ -228,6 +228,8 @@ def test_graph_captured_ppo_update_matches_eager(precision, compile_loss, autoca
         GraphedPPOUpdate, batches, compile_loss=compile_loss, autocast=autocast
     )
     assert isinstance(graphed._graph, torch.cuda.CUDAGraph) and graph_opt.param_groups[0]["capturable"]
+    # bf16: the behaviour policy's re-evaluation is replayed as a graph of its own
+    assert isinstance(graphed._behaviour_graph, torch.cuda.CUDAGraph) == (autocast is not None)
     for e, c in zip(eager_logs, graph_logs):
         for k in e:
             assert c[k] == pytest.approx(e[k], rel=1e-3, abs=1e-5), k

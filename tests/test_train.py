@@ -279,6 +279,29 @@ def test_a_missing_resume_path_fails_before_anything_is_built_and_leaves_no_run_
     assert not (tmp_path / "logs" / "a1_flat").exists(), "no run directory is left"
 
 
+@pytest.mark.slow
+def test_the_command_exits_without_the_interpreters_teardown_having_written_everything(tmp_path):
+    """`python -m leggedrl.train` leaves through os._exit once the run has closed (exit_at_once): exit status 0,
+    and nothing it writes is lost to the skipped teardown: the last checkpoint, every metrics line, the W&B
+    offline files and train.log to its last record, and what it printed."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    run = tmp_path / "run"
+    args = [*TINY, "max_iterations=2", "logger=wandb", f"hydra.run.dir={run}"]
+    result = subprocess.run(
+        [sys.executable, "-m", "leggedrl.train", *args], cwd=Path(__file__).resolve().parents[1],
+        env=subprocess_env(WANDB_MODE="offline"), capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert (run / "model_2.pt").exists()
+    assert len((run / "metrics.jsonl").read_text().splitlines()) == 2
+    assert list(run.glob("wandb/offline-run-*/run-*.wandb")), "W&B offline run files"
+    assert re.search(r"shut down in [\d.]+ s, [\d.]+ s after the start\n$", (run / "train.log").read_text())
+    assert "Learning iteration 2/2" in result.stdout + result.stderr
+
+
 def test_only_a_run_directory_holding_nothing_but_the_runs_own_files_is_removed(tmp_path):
     from leggedrl.train import remove_if_unused
 

@@ -13,6 +13,8 @@ What changes against `PPOUpdate`, and why it is the same algorithm:
 - Adam runs `capturable` with that tensor as its learning rate (fused, or foreach).
 - the rollout is copied once per update into fixed buffers, the permutation's slice into a fixed index
   buffer per minibatch, so the captured graph always reads the same addresses.
+- with autocast=bf16 the behaviour policy's re-evaluation (PPOUpdate._behaviour_at_update_precision) reads and
+  writes those buffers too, and is a graph of its own: eager, it cost more than bfloat16 saved at 4096 robots.
 The first call runs eagerly (real updates through the same code: it warms up cuBLAS, autograd and the
 optimizer state, which capture needs); the second captures, then replays. On the CPU every call is
 eager, which is what the CPU tests check against `PPOUpdate`.
@@ -57,6 +59,7 @@ class GraphedPPOUpdate(PPOUpdate):
             )
         self._rollout: TensorDictBase | None = None
         self._graph: torch.cuda.CUDAGraph | None = None
+        self._behaviour_graph: torch.cuda.CUDAGraph | None = None
 
     # ------------------------------------------------------------------------------------------ setup
     def _setup(self, batch: TensorDictBase) -> None:
@@ -103,6 +106,22 @@ class GraphedPPOUpdate(PPOUpdate):
             self._minibatch_step(self._rollout[self._index], self._totals, zero_grad=False)
         self._graph = graph
 
+    def _refresh_behaviour(self, graphed: bool) -> None:
+        """The behaviour policy re-evaluated at the update's precision, in place: eager on the first call, then
+        captured once and replayed. Eager, it is small operators and their Python (the actor over the whole batch,
+        the distribution, the log-probabilities): with it, bf16's learning phase took 31.2 ms against fp32's 27.8 ms
+        (A1 rough, 4096 robots, an H200), without it 23.5 ms (an H100; docs/benchmarks.md, 2026-12-25)."""
+        if not graphed:
+            self._behaviour_at_update_precision(self._rollout, in_place=True)
+            return
+        if self._behaviour_graph is None:
+            torch.cuda.synchronize()
+            graph = torch.cuda.CUDAGraph()
+            with torch.cuda.graph(graph):  # records only: the replay below computes
+                self._behaviour_at_update_precision(self._rollout, in_place=True)
+            self._behaviour_graph = graph
+        self._behaviour_graph.replay()
+
     # --------------------------------------------------------------------------------------- update
     def __call__(self, batch: TensorDictBase) -> dict[str, float]:
         if not self.graphed:
@@ -115,10 +134,10 @@ class GraphedPPOUpdate(PPOUpdate):
         else:
             self._check_batch(batch)
             self._rollout.update_(batch)
-        if self.autocast is not None:  # eager, into the fixed buffers the captured step reads
-            self._behaviour_at_update_precision(self._rollout, in_place=True)
         device = self.device
         graphed = device.type == "cuda" and not first  # the first call warms up, the second captures
+        if self.autocast is not None:  # into the fixed buffers the captured step reads
+            self._refresh_behaviour(graphed)
         if graphed and self._graph is None:
             self._capture()  # records only: nothing runs, nothing changes
         self._totals.zero_()
