@@ -400,7 +400,8 @@ def exit_at_once(code: int = 0) -> None:
     """Leave without the interpreter's teardown. By now every run of the command (all of a multirun's) has written
     and closed what it writes; what the teardown does then, garbage-collecting the CUDA graphs, Warp's and MuJoCo's
     objects and torch's caches, writes nothing and took 4.6 s of a one-iteration CPU run here (the whole command 22.0
-    s; 4-8 s on a GPU host, docs/benchmarks.md 2026-12-25 14:07). The log handlers and streams are flushed first."""
+    s). On an H200 a rough run's process ended ~8 s after its last pictures (docs/benchmarks.md, 2026-12-25 14:07),
+    before this existed. The log handlers and streams are flushed first."""
     logging.shutdown()
     sys.stdout.flush()
     sys.stderr.flush()
