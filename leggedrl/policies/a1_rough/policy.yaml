@@ -1,6 +1,6 @@
 format: leggedrl-policy/2
 source:
-  checkpoint: runs/a1_rough/2026-12-22_h100_2a87834/model_1500.pt
+  checkpoint: runs/a1_rough/2026-12-25_h200_447be09/model_1500.pt
   iteration: 1500
 files:
   onnx: policy.onnx
@@ -890,6 +890,7 @@ training_config:
   max_iterations: 1500
   num_steps_per_env: 24
   save_interval: 50
+  time_limit_s: 500.0
   resume: null
   resume_config: composed
   init_actor: null
@@ -931,6 +932,7 @@ training_config:
         joint: 20.0
       damping:
         joint: 0.5
+      torque_limits: null
       action_scale: 0.25
       actuator:
         _target_: leggedrl.envs.actuators.PDServos
@@ -970,6 +972,7 @@ training_config:
       hfield_chunk_m: 8.0
       border_geom: box
       curriculum: true
+      level_updates: true
       max_init_level: 5
       level_range:
       - 0
@@ -1039,12 +1042,15 @@ training_config:
       broadphase: auto
       compile_workers: null
       cuda_output: auto
+      hfield_side_contacts: drop
+      hfield_ccd_optimization_level: null
       contact_solref: null
       contact_solimp: null
       cuda_graphs: true
+      base_contact: auto
     buffers:
-      nconmax: 26
-      njmax: 154
+      nconmax: 24
+      njmax: 152
     commands:
       resampling_time_s: 10.0
       heading_command: true
@@ -1199,6 +1205,7 @@ training_config:
       joint: 20.0
     damping:
       joint: 0.5
+    torque_limits: null
     action_scale: 0.25
     actuator:
       _target_: leggedrl.envs.actuators.PDServos
@@ -1238,6 +1245,7 @@ training_config:
     hfield_chunk_m: 8.0
     border_geom: box
     curriculum: true
+    level_updates: true
     max_init_level: 5
     level_range:
     - 0
@@ -1304,6 +1312,7 @@ training_config:
       max_grad_norm: 1.0
       reshuffle_each_epoch: false
       compile_loss: auto
+      autocast: null
     matmul_precision: high
     actor_observation: observation
     policy:
