@@ -188,7 +188,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             logger.close()
             collector.shutdown()
             distributed.shutdown()
-            # what a whole command spends after this line is the interpreter's exit (its threads, pools, CUDA)
+            # after this line the command leaves at once (exit_at_once), or through its error or stop
             log.info("shut down in %.1f s, %.1f s after the start", time.perf_counter() - closing, _since_start())
     if stopped_at is not None:
         raise Preempted(stopped_at)

@@ -98,13 +98,20 @@ class GraphedPPOUpdate(PPOUpdate):
             s = self.lr_scheduler
             kl_adaptive_lr_(self._lr, kl, s.target_kl, s.factor, s.min_lr, s.max_lr)
 
-    def _capture(self) -> None:
+    @staticmethod
+    def _record(work) -> torch.cuda.CUDAGraph:
+        """`work()` captured as a CUDA graph: recorded only, nothing runs until a replay."""
         torch.cuda.synchronize()
-        self.optimizer.zero_grad(set_to_none=True)  # the graph allocates the gradients it writes
         graph = torch.cuda.CUDAGraph()
         with torch.cuda.graph(graph):
-            self._minibatch_step(self._rollout[self._index], self._totals, zero_grad=False)
-        self._graph = graph
+            work()
+        return graph
+
+    def _capture(self) -> None:
+        self.optimizer.zero_grad(set_to_none=True)  # the graph allocates the gradients it writes
+        self._graph = self._record(
+            lambda: self._minibatch_step(self._rollout[self._index], self._totals, zero_grad=False)
+        )
 
     def _refresh_behaviour(self, graphed: bool) -> None:
         """The behaviour policy re-evaluated at the update's precision, in place: eager on the first call, then
@@ -114,12 +121,10 @@ class GraphedPPOUpdate(PPOUpdate):
         if not graphed:
             self._behaviour_at_update_precision(self._rollout, in_place=True)
             return
-        if self._behaviour_graph is None:
-            torch.cuda.synchronize()
-            graph = torch.cuda.CUDAGraph()
-            with torch.cuda.graph(graph):  # records only: the replay below computes
-                self._behaviour_at_update_precision(self._rollout, in_place=True)
-            self._behaviour_graph = graph
+        if self._behaviour_graph is None:  # recorded only: the replay below computes
+            self._behaviour_graph = self._record(
+                lambda: self._behaviour_at_update_precision(self._rollout, in_place=True)
+            )
         self._behaviour_graph.replay()
 
     # --------------------------------------------------------------------------------------- update
