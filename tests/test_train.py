@@ -279,6 +279,32 @@ def test_a_missing_resume_path_fails_before_anything_is_built_and_leaves_no_run_
     assert not (tmp_path / "logs" / "a1_flat").exists(), "no run directory is left"
 
 
+def test_exit_at_once_skips_the_teardown_after_flushing_the_logs_and_streams(tmp_path):
+    """exit_at_once: the exit code given, no atexit handler run (the interpreter's teardown skipped), and what was
+    logged or printed into buffers still written."""
+    import subprocess
+    import sys
+
+    log_file = tmp_path / "run.log"
+    code = f"""
+import atexit, logging, logging.handlers, sys
+from leggedrl.train import exit_at_once
+atexit.register(lambda: print("teardown ran"))
+# a handler that holds its records until flushed: only logging's shutdown in exit_at_once writes them
+handler = logging.handlers.MemoryHandler(100, target=logging.FileHandler({str(log_file)!r}, delay=True))
+logging.getLogger().addHandler(handler)
+logging.getLogger().warning("last record")
+sys.stdout = open(1, "w", closefd=False)  # a buffered stdout no log handler flushes: only exit_at_once does
+print("buffered output", end="")
+exit_at_once(3)
+"""
+    env = {k: v for k, v in subprocess_env().items() if k != "PYTHONUNBUFFERED"}  # stdout buffered, as in a pipe
+    result = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 3, result.stderr[-2000:]
+    assert result.stdout == "buffered output"  # flushed, and no "teardown ran"
+    assert log_file.read_text() == "last record\n"
+
+
 @pytest.mark.slow
 def test_the_command_exits_without_the_interpreters_teardown_having_written_everything(tmp_path):
     """`python -m leggedrl.train` leaves through os._exit once the run has closed (exit_at_once): exit status 0,
